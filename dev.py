@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Set up the project's virtual environment and run one job in it.
+
+    python3 dev.py demo   # the main job on the built-in lab scenario
+    python3 dev.py test   # the whole test suite
+    python3 dev.py check  # ruff and mypy, then the tests
+
+Needs nothing but Python 3.11+. The environment lives in `.venv/` and is
+reinstalled only when `pyproject.toml` changes (a hash of it is kept in the
+venv), so the second call of any job starts at once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+STAMP = VENV / "spice-installed.sha256"
+BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
+
+
+def _project_hash() -> str:
+    return hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()
+
+
+def ensure_venv() -> None:
+    """Create `.venv` if needed and install the project with its dev extras."""
+    if sys.version_info < (3, 11):
+        sys.exit(f"error: SPICE needs Python 3.11 or newer, this is {sys.version.split()[0]}")
+    if not (BIN / "python").exists():
+        print(f"creating virtual environment in {VENV}", flush=True)
+        venv.EnvBuilder(with_pip=True, clear=True).create(VENV)
+    want = _project_hash()
+    if STAMP.exists() and STAMP.read_text().strip() == want:
+        return
+    print("installing spice and its dependencies into .venv (once)", flush=True)
+    pip = [str(BIN / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "install", "--upgrade", "pip"], check=True)
+    subprocess.run([*pip, "install", "-e", f"{ROOT}[dev]"], check=True)
+    STAMP.write_text(want)
+
+
+def run(*argv: str) -> int:
+    """Run a program from the venv with the repository as working directory."""
+    return subprocess.run([str(BIN / argv[0]), *argv[1:]], cwd=ROOT).returncode
+
+
+def demo() -> int:
+    """Simulate the lab scenario, then summarise and plot the run."""
+    (ROOT / "runs").mkdir(exist_ok=True)
+    log = "runs/demo.mcap"
+    return run("spice", "demo", "-o", log) or run("spice", "info", log)
+
+
+def test() -> int:
+    """Run the whole test suite."""
+    return run("python", "-m", "pytest", *sys.argv[2:])
+
+
+def check() -> int:
+    """Lint and type-check, then test."""
+    return run("ruff", "check", "spice", "tests", "bench") or run("mypy") or test()
+
+
+JOBS = {"demo": demo, "test": test, "check": check}
+
+
+def main() -> int:
+    if len(sys.argv) < 2 or sys.argv[1] not in JOBS:
+        print(f"usage: python3 dev.py {{{','.join(JOBS)}}} [args]", file=sys.stderr)
+        return 2
+    ensure_venv()
+    return JOBS[sys.argv[1]]()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""The MCAP record layer shared by the writer and the reader.
+
+Records other than messages are built and parsed with the `mcap` library's
+record classes; messages inside chunks are packed and unpacked here with
+`struct`, since at a million events per run the per-record objects of the
+library would dominate the cost.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+from typing import Any
+
+from mcap.data_stream import ReadDataStream, RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import McapRecord
+
+__all__ = [
+    "MAGIC",
+    "MESSAGE_HEADER",
+    "RECORD_HEADER",
+    "Opcode",
+    "encode_record",
+    "parse_record",
+]
+
+MAGIC = b"\x89MCAP0\r\n"
+
+#: opcode, record length
+RECORD_HEADER = struct.Struct("<BQ")
+#: opcode, record length, channel id, sequence, log time, publish time
+MESSAGE_HEADER = struct.Struct("<BQHIQQ")
+
+_PARSERS: dict[int, Any] = {}
+
+
+def _parsers() -> dict[int, Any]:
+    if not _PARSERS:
+        from mcap import records
+
+        for opcode, cls in (
+            (Opcode.HEADER, records.Header),
+            (Opcode.FOOTER, records.Footer),
+            (Opcode.SCHEMA, records.Schema),
+            (Opcode.CHANNEL, records.Channel),
+            (Opcode.CHUNK_INDEX, records.ChunkIndex),
+            (Opcode.MESSAGE_INDEX, records.MessageIndex),
+            (Opcode.METADATA, records.Metadata),
+            (Opcode.METADATA_INDEX, records.MetadataIndex),
+            (Opcode.STATISTICS, records.Statistics),
+            (Opcode.SUMMARY_OFFSET, records.SummaryOffset),
+            (Opcode.DATA_END, records.DataEnd),
+        ):
+            _PARSERS[opcode] = cls.read
+    return _PARSERS
+
+
+def encode_record(record: McapRecord) -> bytes:
+    """The bytes of one record, opcode and length included."""
+    builder = RecordBuilder()
+    record.write(builder)
+    data: bytes = builder.end()
+    return data
+
+
+def parse_record(opcode: int, body: bytes) -> McapRecord | None:
+    """Parse the body of a non-message record; None for opcodes we do not read.
+
+    Raises whatever the `mcap` parser raises on a malformed body; callers turn
+    that into a `LogError` with the file and offset.
+    """
+    read = _parsers().get(opcode)
+    if read is None:
+        return None
+    record: McapRecord = read(ReadDataStream(io.BytesIO(body)))
+    return record

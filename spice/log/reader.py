@@ -1,0 +1,524 @@
+"""The log reader: typed events in log-time order, from clean or crashed files.
+
+A file closed by `LogWriter` has a summary; the reader uses its chunk indexes
+to read only the chunks that hold the wanted topics and times. A file without
+a valid summary (a run that crashed) is streamed from the start: every
+complete record is read and the damaged tail is reported in `report`.
+
+Decoding is batched per chunk and channel: the JSON payloads of one channel
+are joined into one JSON array and decoded by msgspec in a single call.
+"""
+
+from __future__ import annotations
+
+import os
+import zlib
+from collections import Counter
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+import msgspec
+from mcap.records import Channel, ChunkIndex, Footer, Metadata, MetadataIndex, Schema, Statistics
+
+from spice.errors import LogError
+from spice.events import CATALOG, Event, EventType
+from spice.log._chunks import MessageBatch, decompress, parse_chunk_header, split_chunk
+from spice.log._records import MAGIC, RECORD_HEADER, Opcode, parse_record
+
+__all__ = ["DEFAULT_LIMIT", "ChannelInfo", "LogReader", "ReadReport", "read_events"]
+
+DEFAULT_LIMIT = 64 << 20
+_FOOTER_SIZE = RECORD_HEADER.size + 20
+_NO_END = 1 << 64
+
+
+@dataclass(frozen=True, slots=True)
+class ChannelInfo:
+    """One channel of the file and the event type its messages decode to."""
+
+    id: int
+    topic: str
+    schema_name: str
+    encoding: str
+    event_type: EventType | None
+
+
+@dataclass
+class ReadReport:
+    """What the reader found out about the file while reading it."""
+
+    path: Path
+    file_size: int
+    clean: bool = False
+    """The file has a valid footer and summary: it was closed by its writer."""
+    end_offset: int = 0
+    """Bytes of the file that were read as complete records."""
+    end_reason: str = ""
+    """Why reading stopped before the end of the file, or ''."""
+    unknown: Counter[str] = field(default_factory=Counter)
+    """Messages skipped because their topic has no event type here, per topic."""
+    unreadable: Counter[str] = field(default_factory=Counter)
+    """Messages whose payload did not decode as their type, per topic."""
+
+
+class LogReader:
+    """Read an MCAP log written by SPICE (or any JSON-encoded MCAP file).
+
+    Every exception a malformed file can raise is turned into a `LogError`
+    naming the file and the byte offset. `max_chunk_bytes` caps a chunk's
+    decompressed size and `max_record_bytes` any other record.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        max_chunk_bytes: int = DEFAULT_LIMIT,
+        max_record_bytes: int = DEFAULT_LIMIT,
+    ) -> None:
+        self.path = Path(path)
+        try:
+            self._file: IO[bytes] = open(self.path, "rb")  # noqa: SIM115
+        except FileNotFoundError:
+            raise LogError(f"{self.path}: no such file") from None
+        except IsADirectoryError:
+            raise LogError(f"{self.path}: is a folder, not an MCAP file") from None
+        except OSError as err:
+            raise LogError(f"{self.path}: cannot open: {err.strerror}") from err
+        self._max_chunk = max_chunk_bytes
+        self._max_record = max_record_bytes
+        self.report = ReadReport(self.path, os.fstat(self._file.fileno()).st_size)
+        self.channels: dict[int, ChannelInfo] = {}
+        self._schemas: dict[int, Schema] = {}
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._statistics: Statistics | None = None
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._metadata: dict[str, dict[str, str]] | None = None
+        self._counts: Counter[int] | None = None
+        self._decoders: dict[int, msgspec.json.Decoder[Any]] = {}
+        if self._read(0, len(MAGIC)) != MAGIC:
+            self.close()
+            raise LogError(f"{self.path}: not an MCAP file (its first bytes are not MCAP magic)")
+        self._read_summary()
+
+    # -- what the file holds -------------------------------------------------
+
+    @property
+    def clean(self) -> bool:
+        """Whether the file was closed cleanly (valid footer and summary)."""
+        return self.report.clean
+
+    def topics(self) -> dict[str, int]:
+        """Message count per topic, in channel order."""
+        counts = self._message_counts()
+        totals: dict[str, int] = {}
+        for channel in self.channels.values():
+            totals[channel.topic] = totals.get(channel.topic, 0) + counts.get(channel.id, 0)
+        return totals
+
+    def time_range(self) -> tuple[int, int] | None:
+        """(first, last) log time in ns, or None for a file without messages."""
+        if self._statistics is not None and self._statistics.message_count:
+            return self._statistics.message_start_time, self._statistics.message_end_time
+        starts_ends = self._scan_times()
+        return starts_ends
+
+    def metadata(self) -> dict[str, dict[str, str]]:
+        """Every metadata record by name (a later record of a name wins)."""
+        if self._metadata is None:
+            self._metadata = {}
+            if self.report.clean:
+                for index in self._metadata_indexes:
+                    record = self._record_at(index.offset, Opcode.METADATA)
+                    assert isinstance(record, Metadata)
+                    self._metadata[record.name] = dict(record.metadata)
+            else:
+                self._stream_scan()
+        return self._metadata
+
+    # -- messages ------------------------------------------------------------
+
+    def events(
+        self,
+        topics: list[str] | None = None,
+        start_ns: int | None = None,
+        end_ns: int | None = None,
+    ) -> Iterator[Event]:
+        """Typed events in log-time order, optionally for some topics within [start, end).
+
+        Messages on topics without an event type are counted in
+        `report.unknown`, payloads that fail to decode in `report.unreadable`.
+        """
+        for batch in self._batches(topics, start_ns, end_ns):
+            yield from self._decode(batch)
+
+    def raw(
+        self,
+        topics: list[str] | None = None,
+        start_ns: int | None = None,
+        end_ns: int | None = None,
+    ) -> Iterator[tuple[ChannelInfo, int, bytes]]:
+        """(channel, log time, payload bytes) in log-time order, nothing decoded."""
+        for batch in self._batches(topics, start_ns, end_ns):
+            channels = self.channels
+            for channel, t, payload in zip(batch.channels, batch.times, batch.payloads, strict=True):
+                yield channels[channel], t, payload
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    def __enter__(self) -> LogReader:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # -- reading records -----------------------------------------------------
+
+    def _where(self, offset: int) -> str:
+        return f"{self.path}: at byte {offset}"
+
+    def _read(self, offset: int, length: int) -> bytes:
+        self._file.seek(offset)
+        return self._file.read(length)
+
+    def _record_at(self, offset: int, opcode: int) -> Any:
+        head = self._read(offset, RECORD_HEADER.size)
+        if len(head) < RECORD_HEADER.size:
+            raise LogError(f"{self._where(offset)}: the summary points past the end of the file")
+        found, length = RECORD_HEADER.unpack(head)
+        if found != opcode or length > min(self._max_record, self.report.file_size):
+            raise LogError(f"{self._where(offset)}: expected record {opcode:#x}, found {found:#x}")
+        return self._parse(found, self._read(offset + RECORD_HEADER.size, length), offset)
+
+    def _parse(self, opcode: int, body: bytes, offset: int) -> Any:
+        try:
+            return parse_record(opcode, body)
+        except Exception as err:  # the mcap parsers raise anything on bad bytes
+            raise LogError(f"{self._where(offset)}: malformed record {opcode:#x}: {err}") from err
+
+    def _read_summary(self) -> None:
+        size = self.report.file_size
+        if size < len(MAGIC) * 2 + _FOOTER_SIZE:
+            return
+        tail = self._read(size - len(MAGIC) - _FOOTER_SIZE, _FOOTER_SIZE + len(MAGIC))
+        opcode, length = RECORD_HEADER.unpack_from(tail, 0)
+        if tail[-len(MAGIC) :] != MAGIC or opcode != Opcode.FOOTER or length != 20:
+            return
+        footer_at = size - len(MAGIC) - _FOOTER_SIZE
+        footer = self._parse(opcode, tail[RECORD_HEADER.size : _FOOTER_SIZE], footer_at)
+        assert isinstance(footer, Footer)
+        start = footer.summary_start
+        if start == 0 or not len(MAGIC) <= start <= footer_at:
+            return
+        if footer_at - start > self._max_record:
+            raise LogError(f"{self._where(start)}: summary larger than {self._max_record} bytes")
+        summary = self._read(start, footer_at - start)
+        if footer.summary_crc:
+            crc = zlib.crc32(tail[: _FOOTER_SIZE - 4], zlib.crc32(summary))
+            if crc != footer.summary_crc:
+                self.report.end_reason = "summary CRC mismatch; read by streaming"
+                return
+        self._load_summary(summary, start)
+
+    def _load_summary(self, summary: bytes, base: int) -> None:
+        at = 0
+        while at < len(summary):
+            opcode, length = RECORD_HEADER.unpack_from(summary, at)
+            body = summary[at + RECORD_HEADER.size : at + RECORD_HEADER.size + length]
+            record = self._parse(opcode, body, base + at)
+            if isinstance(record, Schema):
+                self._schemas[record.id] = record
+            elif isinstance(record, Channel):
+                self._add_channel(record)
+            elif isinstance(record, ChunkIndex):
+                self._chunk_indexes.append(record)
+            elif isinstance(record, Statistics):
+                self._statistics = record
+            elif isinstance(record, MetadataIndex):
+                self._metadata_indexes.append(record)
+            at += RECORD_HEADER.size + length
+        stats = self._statistics
+        if stats is None or stats.chunk_count != len(self._chunk_indexes):
+            # Unchunked or partly indexed files are streamed; the summary's
+            # channels still tell which topics exist.
+            return
+        self.report.clean = True
+        self.report.end_offset = self.report.file_size
+
+    def _add_channel(self, channel: Channel) -> None:
+        schema = self._schemas.get(channel.schema_id)
+        schema_name = schema.name if schema is not None else ""
+        cls = CATALOG.get(channel.topic)
+        if cls is not None and (cls.schema_name != schema_name or channel.message_encoding != "json"):
+            cls = None
+        self.channels[channel.id] = ChannelInfo(
+            channel.id, channel.topic, schema_name, channel.message_encoding, cls
+        )
+
+    def _on_record(self, opcode: int, body: bytes, offset: int) -> None:
+        record = self._parse(opcode, body, offset)
+        if isinstance(record, Schema):
+            self._schemas[record.id] = record
+        elif isinstance(record, Channel) and record.id not in self.channels:
+            self._add_channel(record)
+
+    # -- batches of messages -------------------------------------------------
+
+    def _batches(
+        self, topics: list[str] | None, start_ns: int | None, end_ns: int | None
+    ) -> Iterator[MessageBatch]:
+        start = 0 if start_ns is None else start_ns
+        end = _NO_END if end_ns is None else end_ns
+        wanted_topics = None if topics is None else set(topics)
+        if self.report.clean:
+            yield from self._indexed_batches(wanted_topics, start, end)
+        else:
+            yield from self._streamed_batches(wanted_topics, start, end)
+
+    def _wanted(self, topics: set[str] | None) -> set[int] | None:
+        if topics is None:
+            return None
+        return {c.id for c in self.channels.values() if c.topic in topics}
+
+    def _indexed_batches(self, topics: set[str] | None, start: int, end: int) -> Iterator[MessageBatch]:
+        wanted = self._wanted(topics)
+        chosen = [
+            index
+            for index in sorted(self._chunk_indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset))
+            if index.message_start_time < end
+            and index.message_end_time >= start
+            and (wanted is None or not wanted.isdisjoint(index.message_index_offsets))
+        ]
+        group: list[MessageBatch] = []
+        group_end = -1
+        for index in chosen:
+            batch = self._chunk_batch(index.chunk_start_offset, wanted, start, end)
+            if group and index.message_start_time < group_end:
+                group.append(batch)  # chunks overlap in time: merge them
+            else:
+                yield from _merged(group)
+                group = [batch]
+            group_end = max(group_end, index.message_end_time)
+        yield from _merged(group)
+
+    def _chunk_batch(self, offset: int, wanted: set[int] | None, start: int, end: int) -> MessageBatch:
+        head = self._read(offset, RECORD_HEADER.size)
+        opcode, length = RECORD_HEADER.unpack(head)
+        if opcode != Opcode.CHUNK or length > self.report.file_size - offset:
+            raise LogError(f"{self._where(offset)}: the chunk index points at no chunk")
+        self._check_record_size(opcode, length, offset)
+        body = self._read(offset + RECORD_HEADER.size, length)
+        return self._split(body, offset, wanted, start, end)
+
+    def _split(
+        self, body: bytes, offset: int, wanted: set[int] | None, start: int, end: int
+    ) -> MessageBatch:
+        where = self._where(offset)
+        header = parse_chunk_header(body, where)
+        raw = decompress(body, header, self._max_chunk, where)
+        batch = split_chunk(raw, wanted, start, end, where)
+        for opcode, record_body in batch.records:
+            self._on_record(opcode, record_body, offset)
+        return batch
+
+    def _check_record_size(self, opcode: int, length: int, offset: int) -> None:
+        limit = self._max_chunk + (1 << 20) if opcode == Opcode.CHUNK else self._max_record
+        if length > limit:
+            raise LogError(
+                f"{self._where(offset)}: record {opcode:#x} declares {length} bytes, more than "
+                f"the limit of {limit}; raise the limit only for a file you trust"
+            )
+
+    def _records(self) -> Iterator[tuple[int, int, int]]:
+        """(offset, opcode, length) of each complete record, from the start of the file.
+
+        Stops at the footer or at the first record that does not fit in the
+        file, recording where and why in `report`.
+        """
+        size = self.report.file_size
+        offset = len(MAGIC)
+        while True:
+            head = self._read(offset, RECORD_HEADER.size)
+            if len(head) < RECORD_HEADER.size:
+                self._stop(offset, "the file ends without a summary (it was not closed)")
+                return
+            opcode, length = RECORD_HEADER.unpack(head)
+            if length > size - offset - RECORD_HEADER.size:
+                self._stop(offset, f"the record at byte {offset} is cut off (truncated file)")
+                return
+            self._check_record_size(opcode, length, offset)
+            yield offset, opcode, length
+            offset += RECORD_HEADER.size + length
+            self.report.end_offset = offset
+            if opcode in (Opcode.DATA_END, Opcode.FOOTER):
+                if not self.report.clean and not self.report.end_reason:
+                    self.report.end_reason = "the file has no valid summary"
+                return
+
+    def _stop(self, offset: int, reason: str) -> None:
+        self.report.end_offset = offset
+        self.report.end_reason = reason
+
+    def _streamed_batches(self, topics: set[str] | None, start: int, end: int) -> Iterator[MessageBatch]:
+        wanted = self._wanted(topics)
+        for offset, opcode, length in self._records():
+            if opcode == Opcode.CHUNK:
+                body = self._read(offset + RECORD_HEADER.size, length)
+                header = parse_chunk_header(body, self._where(offset))
+                if header.start_ns >= end or header.end_ns < start:
+                    continue
+                batch = self._split(body, offset, None, start, end)
+                yield self._keep(batch, topics, wanted)
+            elif opcode == Opcode.MESSAGE:
+                body = self._read(offset, RECORD_HEADER.size + length)
+                batch = split_chunk(body, None, start, end, self._where(offset))
+                yield self._keep(batch, topics, wanted)
+            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                self._on_record(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
+
+    def _keep(self, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None) -> MessageBatch:
+        """Filter a batch by topic, with channels that may have appeared in it."""
+        if topics is None:
+            return batch
+        assert wanted is not None
+        wanted |= {c.id for c in self.channels.values() if c.topic in topics}
+        keep = [i for i, channel in enumerate(batch.channels) if channel in wanted]
+        return MessageBatch(
+            [batch.channels[i] for i in keep],
+            [batch.times[i] for i in keep],
+            [batch.payloads[i] for i in keep],
+            [],
+        )
+
+    # -- decoding ------------------------------------------------------------
+
+    def _decoder(self, channel: int) -> msgspec.json.Decoder[Any] | None:
+        decoder = self._decoders.get(channel)
+        if decoder is None:
+            cls = self.channels[channel].event_type
+            if cls is None:
+                return None
+            decoder = self._decoders[channel] = msgspec.json.Decoder(list[cls])  # type: ignore[valid-type]
+        return decoder
+
+    def _decode(self, batch: MessageBatch) -> list[Event]:
+        by_channel: dict[int, list[bytes]] = {}
+        for channel, payload in zip(batch.channels, batch.payloads, strict=True):
+            by_channel.setdefault(channel, []).append(payload)
+        decoded: dict[int, Iterator[Event]] = {}
+        for channel, payloads in by_channel.items():
+            decoded[channel] = iter(self._decode_channel(channel, payloads))
+        if len(by_channel) == 1:
+            return list(next(iter(decoded.values())))
+        out: list[Event] = []
+        skip = {c for c in by_channel if self.channels[c].event_type is None}
+        for channel in batch.channels:
+            if channel in skip:
+                continue
+            event = next(decoded[channel], None)
+            if event is not None:
+                out.append(event)
+        return out
+
+    def _decode_channel(self, channel: int, payloads: list[bytes]) -> list[Event]:
+        info = self.channels[channel]
+        decoder = self._decoder(channel)
+        if decoder is None:
+            self.report.unknown[info.topic] += len(payloads)
+            return []
+        try:
+            events: list[Event] = decoder.decode(b"[" + b",".join(payloads) + b"]")
+            return events
+        except (msgspec.DecodeError, msgspec.ValidationError):
+            return self._decode_each(info, payloads)
+
+    def _decode_each(self, info: ChannelInfo, payloads: list[bytes]) -> list[Event]:
+        assert info.event_type is not None
+        decode: Callable[[bytes], Event] = msgspec.json.Decoder(info.event_type).decode
+        out: list[Event] = []
+        for payload in payloads:
+            try:
+                out.append(decode(payload))
+            except (msgspec.DecodeError, msgspec.ValidationError):
+                self.report.unreadable[info.topic] += 1
+        return out
+
+    # -- full scans for files without summary -------------------------------
+
+    def _message_counts(self) -> Counter[int]:
+        if self._counts is None:
+            if self.report.clean and self._statistics is not None:
+                self._counts = Counter(self._statistics.channel_message_counts)
+            else:
+                self._stream_scan()
+        assert self._counts is not None
+        return self._counts
+
+    def _scan_times(self) -> tuple[int, int] | None:
+        self._message_counts()
+        return self._scan_range
+
+    def _stream_scan(self) -> None:
+        """One pass over every record: counts, times and metadata, nothing decoded."""
+        counts: Counter[int] = Counter()
+        metadata: dict[str, dict[str, str]] = {}
+        first, last = _NO_END, -1
+        for offset, opcode, length in self._records():
+            if opcode == Opcode.METADATA:
+                record = self._parse(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
+                metadata[record.name] = dict(record.metadata)
+                continue
+            if opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+                self._on_record(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
+                continue
+            if opcode == Opcode.CHUNK:
+                batch = self._split(self._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END)
+            elif opcode == Opcode.MESSAGE:
+                body = self._read(offset, RECORD_HEADER.size + length)
+                batch = split_chunk(body, None, 0, _NO_END, self._where(offset))
+            else:
+                continue
+            counts.update(batch.channels)
+            if batch.times:
+                first, last = min(first, batch.times[0]), max(last, max(batch.times))
+        self._counts = counts
+        if self._metadata is None:
+            self._metadata = metadata
+        self._scan_range = None if last < 0 else (first, last)
+
+    _scan_range: tuple[int, int] | None = None
+
+
+def _merged(group: list[MessageBatch]) -> Iterator[MessageBatch]:
+    if len(group) <= 1:
+        yield from group
+        return
+    rows = sorted(
+        (t, n, i)
+        for n, batch in enumerate(group)
+        for i, t in enumerate(batch.times)
+    )
+    yield MessageBatch(
+        [group[n].channels[i] for _, n, i in rows],
+        [t for t, _, _ in rows],
+        [group[n].payloads[i] for _, n, i in rows],
+        [],
+    )
+
+
+def read_events(path: str | os.PathLike[str], topics: list[str] | None = None) -> list[Event]:
+    """All typed events of a log (or of some topics), in log-time order."""
+    with LogReader(path) as reader:
+        return list(reader.events(topics))
+
+

@@ -1,0 +1,378 @@
+"""The append-only MCAP writer.
+
+One channel per topic, JSON message encoding with `jsonschema` schemas derived
+from the event types, zstd chunks each followed by its message indexes, and a
+summary (schemas, channels, statistics, metadata and chunk indexes, summary
+offsets) at the end, so Foxglove and any MCAP tool can open the file.
+
+Durability: a chunk is finished and handed to the OS when its events span 1 s
+of run time, when it reaches `chunk_bytes`, or when it has been open for
+`flush_wall_s` of wall time, whichever comes first. A process killed at any
+moment leaves a file whose finished chunks all read back, so it loses at most
+that window. The wall-time rule makes chunk boundaries depend on the machine's
+speed; pass `flush_wall_s=None` when byte-identical files matter more than
+durability in wall time (a simulation in virtual time, where 1 s of run time
+passes in milliseconds anyway).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import zlib
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from struct import error as struct_error
+from types import TracebackType
+from typing import IO
+
+import msgspec
+import zstandard
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+
+from spice import __version__
+from spice.errors import LogError
+from spice.events import Event, EventType, schema_bytes
+from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_record
+
+__all__ = ["PROFILE", "LogWriter"]
+
+PROFILE = "spice"
+RUN_METADATA = "spice.run"
+_SECOND = 1_000_000_000
+
+
+class LogWriter:
+    """Write typed events to a new MCAP file, in log-time order.
+
+    Use as a context manager; `close()` writes the summary. A writer that is
+    never closed leaves a readable file without summary (see `LogReader`).
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        metadata: Mapping[str, str] | None = None,
+        overwrite: bool = False,
+        chunk_bytes: int = 1 << 20,
+        flush_run_ns: int = _SECOND,
+        flush_wall_s: float | None = 0.1,
+        compression: str = "zstd",
+        fsync: bool = False,
+        wall_clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if compression not in ("zstd", ""):
+            raise LogError(f"compression {compression!r} is not supported; use 'zstd' or ''")
+        self.path = Path(path)
+        try:
+            self._file: IO[bytes] = open(self.path, "wb" if overwrite else "xb")  # noqa: SIM115
+        except FileExistsError:
+            raise LogError(f"{self.path}: file exists; choose another name or overwrite") from None
+        except OSError as err:
+            raise LogError(f"{self.path}: cannot create the log: {err.strerror}") from err
+        self._chunk_bytes = chunk_bytes
+        self._flush_run_ns = flush_run_ns
+        self._flush_wall_s = flush_wall_s
+        self._compression = compression
+        self._compress = zstandard.ZstdCompressor(level=3).compress if compression else bytes
+        self._fsync = fsync
+        self._wall = wall_clock
+        self._encode = msgspec.json.Encoder().encode
+        self._offset = 0
+        self._data_crc = 0
+        self._closed = False
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._channel_of: dict[EventType, int] = {}
+        self._sequence: list[int] = []
+        self._counts: list[int] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._first_t: int | None = None
+        self._last_t = 0
+        self._reset_chunk()
+        header = Header(profile=PROFILE, library=f"spice {__version__}")
+        self._emit(MAGIC + encode_record(header))
+        if metadata is not None:
+            self.add_metadata(RUN_METADATA, metadata)
+
+    # -- public API -------------------------------------------------------
+
+    def write(self, event: Event) -> None:
+        """Append one event; its `t_ns` must not be earlier than the last one's."""
+        cls = type(event)
+        channel = self._channel_of.get(cls)
+        if channel is None:
+            channel = self._add_channel(cls)
+        t = event.t_ns
+        if not isinstance(t, int) or not 0 <= t < 1 << 63:
+            raise LogError(f"{self.path}: {cls.__name__}.t_ns={t!r} is not a run time in ns (0..2**63)")
+        if t < self._last_t:
+            raise LogError(
+                f"{self.path}: event {cls.__name__} at t_ns={t} is earlier than the last "
+                f"event at t_ns={self._last_t}; the log is written in log-time order"
+            )
+        if self._pending_t and (
+            t - self._pending_t[0] >= self._flush_run_ns or self._pending_size >= self._chunk_bytes
+        ):
+            self._finish_chunk()
+        data = self._encode_checked(event)
+        if not self._pending_t:
+            self._chunk_opened = self._wall()
+        self._pending_channel.append(channel)
+        self._pending_t.append(t)
+        self._pending_data.append(data)
+        self._pending_size += len(data) + MESSAGE_HEADER.size
+        self._last_t = t
+        if self._flush_wall_s is not None and self._wall() - self._chunk_opened >= self._flush_wall_s:
+            self._finish_chunk()
+
+    def write_all(self, events: Iterable[Event]) -> None:
+        """Append events in order."""
+        for event in events:
+            self.write(event)
+
+    def poll(self) -> None:
+        """Finish the open chunk if it has waited `flush_wall_s`; call it when idle."""
+        if (
+            self._pending_t
+            and self._flush_wall_s is not None
+            and self._wall() - self._chunk_opened >= self._flush_wall_s
+        ):
+            self._finish_chunk()
+
+    def flush(self) -> None:
+        """Finish the open chunk now and hand everything written to the OS."""
+        self._finish_chunk()
+
+    def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
+        """Write a metadata record (string to string) outside the chunks."""
+        try:
+            record = encode_record(Metadata(name=name, metadata=dict(values)))
+        except (TypeError, AttributeError, struct_error) as err:
+            raise LogError(f"{self.path}: metadata {name!r} must map strings to strings") from err
+        self._metadata_indexes.append(
+            MetadataIndex(offset=self._offset, length=len(record), name=name)
+        )
+        self._emit(record)
+
+    def close(self) -> None:
+        """Finish the last chunk and write the summary and footer."""
+        if self._closed:
+            return
+        self._finish_chunk()
+        self._closed = True
+        self._emit(encode_record(DataEnd(data_section_crc=self._data_crc)))
+        summary_start = self._offset
+        groups: list[tuple[Opcode, bytes]] = [
+            (Opcode.SCHEMA, b"".join(encode_record(s) for s in self._schemas)),
+            (Opcode.CHANNEL, b"".join(encode_record(c) for c in self._channels)),
+            (Opcode.STATISTICS, encode_record(self._statistics())),
+            (Opcode.METADATA_INDEX, b"".join(encode_record(m) for m in self._metadata_indexes)),
+            (Opcode.CHUNK_INDEX, b"".join(encode_record(c) for c in self._chunk_indexes)),
+        ]
+        summary = bytearray()
+        offsets = bytearray()
+        for opcode, data in groups:
+            if data:
+                start = summary_start + len(summary)
+                offsets += encode_record(SummaryOffset(opcode, start, len(data)))
+                summary += data
+        summary_offset_start = summary_start + len(summary)
+        footer = encode_record(Footer(summary_start, summary_offset_start, 0))
+        crc = zlib.crc32(footer[:-4], zlib.crc32(offsets, zlib.crc32(summary)))
+        footer = encode_record(Footer(summary_start, summary_offset_start, crc))
+        self._file.write(bytes(summary) + bytes(offsets) + footer + MAGIC)
+        self._file.flush()
+        if self._fsync:
+            os.fsync(self._file.fileno())
+        self._file.close()
+
+    @property
+    def message_count(self) -> int:
+        """Events written so far, in finished chunks or pending."""
+        return sum(self._counts)
+
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # -- internals --------------------------------------------------------
+
+    def _emit(self, data: bytes) -> None:
+        self._file.write(data)
+        self._offset += len(data)
+        self._data_crc = zlib.crc32(data, self._data_crc)
+
+    def _encode_checked(self, event: Event) -> bytes:
+        try:
+            data = self._encode(event)
+        except (TypeError, ValueError, OverflowError) as err:
+            raise LogError(f"{self.path}: cannot encode {type(event).__name__}: {err}") from err
+        if b"null" in data:
+            # JSON has no NaN or infinity: msgspec writes them as null, which
+            # would make the event unreadable. Check the rare case exactly.
+            _reject_non_finite(self.path, event)
+        return data
+
+    def _reset_chunk(self) -> None:
+        self._pending_records: list[bytes] = []
+        self._pending_channel: list[int] = []
+        self._pending_t: list[int] = []
+        self._pending_data: list[bytes] = []
+        self._pending_size = 0
+        self._chunk_opened = 0.0
+
+    def _add_channel(self, cls: EventType) -> int:
+        if self._closed:
+            raise LogError(f"{self.path}: the log is closed")
+        schema = Schema(
+            id=len(self._schemas) + 1,
+            name=cls.schema_name,
+            encoding="jsonschema",
+            data=schema_bytes(cls),
+        )
+        channel = Channel(
+            id=len(self._channels),
+            topic=cls.topic,
+            message_encoding="json",
+            schema_id=schema.id,
+            metadata={},
+        )
+        self._schemas.append(schema)
+        self._channels.append(channel)
+        self._channel_of[cls] = channel.id
+        self._sequence.append(0)
+        self._counts.append(0)
+        # Definitions travel in the chunk of their first message, so every
+        # finished chunk can be decoded with what precedes it in the file.
+        self._pending_records.append(encode_record(schema) + encode_record(channel))
+        self._pending_size += len(self._pending_records[-1])
+        return channel.id
+
+    def _finish_chunk(self) -> None:
+        if not self._pending_t:
+            if self._pending_records:
+                # Channels without messages yet: keep them for the next chunk.
+                return
+            self._file.flush()
+            return
+        head = b"".join(self._pending_records)
+        parts = [head]
+        offset = len(head)
+        index: dict[int, list[tuple[int, int]]] = {}
+        sequence, counts, pack = self._sequence, self._counts, MESSAGE_HEADER.pack
+        for channel, t, data in zip(
+            self._pending_channel, self._pending_t, self._pending_data, strict=True
+        ):
+            seq = sequence[channel]
+            sequence[channel] = seq + 1
+            counts[channel] += 1
+            parts.append(pack(Opcode.MESSAGE, 22 + len(data), channel, seq & 0xFFFFFFFF, t, t))
+            parts.append(data)
+            entries = index.get(channel)
+            if entries is None:
+                entries = index[channel] = []
+            entries.append((t, offset))
+            offset += MESSAGE_HEADER.size + len(data)
+        raw = b"".join(parts)
+        start, end = self._pending_t[0], self._pending_t[-1]
+        if self._first_t is None:
+            self._first_t = start
+        compressed = self._compress(raw)
+        chunk = encode_record(
+            Chunk(
+                compression=self._compression,
+                data=compressed,
+                message_start_time=start,
+                message_end_time=end,
+                uncompressed_crc=zlib.crc32(raw),
+                uncompressed_size=len(raw),
+            )
+        )
+        chunk_offset = self._offset
+        index_offsets: dict[int, int] = {}
+        index_records = []
+        position = chunk_offset + len(chunk)
+        for channel in sorted(index):
+            record = encode_record(MessageIndex(channel_id=channel, records=index[channel]))
+            index_offsets[channel] = position
+            position += len(record)
+            index_records.append(record)
+        indexes = b"".join(index_records)
+        self._emit(chunk + indexes)
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=start,
+                message_end_time=end,
+                chunk_start_offset=chunk_offset,
+                chunk_length=len(chunk),
+                message_index_offsets=index_offsets,
+                message_index_length=len(indexes),
+                compression=self._compression,
+                compressed_size=len(compressed),
+                uncompressed_size=len(raw),
+            )
+        )
+        self._reset_chunk()
+        self._file.flush()
+        if self._fsync:
+            os.fsync(self._file.fileno())
+
+    def _statistics(self) -> Statistics:
+        return Statistics(
+            message_count=sum(self._counts),
+            schema_count=len(self._schemas),
+            channel_count=len(self._channels),
+            attachment_count=0,
+            metadata_count=len(self._metadata_indexes),
+            chunk_count=len(self._chunk_indexes),
+            message_start_time=self._first_t or 0,
+            message_end_time=self._last_t,
+            channel_message_counts={i: n for i, n in enumerate(self._counts) if n},
+        )
+
+
+
+def _reject_non_finite(path: Path, event: Event) -> None:
+    bad = _first_non_finite(event, type(event).__name__)
+    if bad is not None:
+        raise LogError(f"{path}: {bad[0]}={bad[1]} is not a finite number; JSON cannot hold it")
+
+
+def _first_non_finite(value: object, where: str) -> tuple[str, float] | None:
+    if isinstance(value, float):
+        return None if math.isfinite(value) else (where, value)
+    if isinstance(value, msgspec.Struct):
+        for field in msgspec.structs.fields(value):
+            found = _first_non_finite(getattr(value, field.name), f"{where}.{field.name}")
+            if found:
+                return found
+    elif isinstance(value, tuple | list):
+        for i, item in enumerate(value):
+            found = _first_non_finite(item, f"{where}[{i}]")
+            if found:
+                return found
+    return None
