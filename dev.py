@@ -31,7 +31,7 @@ def _project_hash() -> str:
 
 def ensure_venv() -> None:
     """Create `.venv` if needed and install the project with its dev extras."""
-    if sys.version_info < (3, 11):
+    if sys.version_info < (3, 11):  # noqa: UP036 - dev.py runs before any check
         sys.exit(f"error: SPICE needs Python 3.11 or newer, this is {sys.version.split()[0]}")
     if not (BIN / "python").exists():
         print(f"creating virtual environment in {VENV}", flush=True)

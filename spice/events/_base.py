@@ -20,7 +20,7 @@ class Event(msgspec.Struct, frozen=True, kw_only=True):
 
     Subclasses name their MCAP topic in the class variable `topic`
     (``/area/name``) and declare their fields keyword-only
-    (``class Pose(Event, kw_only=True)``), so the two common fields come first.
+    (``class Pose(Event, frozen=True, kw_only=True)``), so the two common fields come first.
     The JSON Schema of each type is derived from its annotations
     (`spice.events.json_schema`), never written by hand.
     """

@@ -9,7 +9,7 @@ from spice.events._base import Event
 __all__ = ["FaultInjected"]
 
 
-class FaultInjected(Event, kw_only=True):
+class FaultInjected(Event, frozen=True, kw_only=True):
     """Something outside the system broke: a carrier stalled, a heartbeat was lost."""
 
     topic: ClassVar[str] = "/faults/injected"

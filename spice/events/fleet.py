@@ -9,7 +9,7 @@ from spice.events._base import Event
 __all__ = ["CarrierJoined", "CarrierLeft", "Pose", "StateChanged"]
 
 
-class CarrierJoined(Event, kw_only=True):
+class CarrierJoined(Event, frozen=True, kw_only=True):
     """A carrier was switched on at a pose and asks to join the swarm (an input)."""
 
     topic: ClassVar[str] = "/fleet/carrier_joined"
@@ -20,7 +20,7 @@ class CarrierJoined(Event, kw_only=True):
     theta: float
 
 
-class CarrierLeft(Event, kw_only=True):
+class CarrierLeft(Event, frozen=True, kw_only=True):
     """A carrier was switched off or lost (an input)."""
 
     topic: ClassVar[str] = "/fleet/carrier_left"
@@ -29,7 +29,7 @@ class CarrierLeft(Event, kw_only=True):
     reason: str = ""
 
 
-class Pose(Event, kw_only=True):
+class Pose(Event, frozen=True, kw_only=True):
     """Where a carrier is: world frame of the floor map, metres and radians.
 
     Logged at 10 Hz per carrier, like the real robots' `map` -> base `/tf`.
@@ -43,7 +43,7 @@ class Pose(Event, kw_only=True):
     theta: float
 
 
-class StateChanged(Event, kw_only=True):
+class StateChanged(Event, frozen=True, kw_only=True):
     """A state machine (carrier or workstation, named by `source`) changed state."""
 
     topic: ClassVar[str] = "/fleet/state_changed"

@@ -9,7 +9,7 @@ from spice.events._base import Event, NonNegInt
 __all__ = ["TaskAssigned", "TaskCompleted"]
 
 
-class TaskAssigned(Event, kw_only=True):
+class TaskAssigned(Event, frozen=True, kw_only=True):
     """The task allocator gave a carrier a product to make (a decision)."""
 
     topic: ClassVar[str] = "/production/task_assigned"
@@ -19,7 +19,7 @@ class TaskAssigned(Event, kw_only=True):
     variant: str
 
 
-class TaskCompleted(Event, kw_only=True):
+class TaskCompleted(Event, frozen=True, kw_only=True):
     """A carrier finished the last step of its product (a decision)."""
 
     topic: ClassVar[str] = "/production/task_completed"

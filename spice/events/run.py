@@ -18,7 +18,7 @@ class Version(msgspec.Struct, frozen=True, kw_only=True):
     version: str
 
 
-class RunStarted(Event, kw_only=True):
+class RunStarted(Event, frozen=True, kw_only=True):
     """The run header: everything needed to reproduce the run.
 
     `config` is the resolved scenario as canonical JSON (sorted keys, no
@@ -40,7 +40,7 @@ class RunStarted(Event, kw_only=True):
     versions: tuple[Version, ...] = ()
 
 
-class RunEnded(Event, kw_only=True):
+class RunEnded(Event, frozen=True, kw_only=True):
     """The last event of a run that ended in an orderly way."""
 
     topic: ClassVar[str] = "/run/ended"

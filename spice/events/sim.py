@@ -9,7 +9,7 @@ from spice.events._base import Event
 __all__ = ["Contact"]
 
 
-class Contact(Event, kw_only=True):
+class Contact(Event, frozen=True, kw_only=True):
     """Two bodies touched: two carriers, or a carrier (`a`) and a wall or workstation (`b`)."""
 
     topic: ClassVar[str] = "/sim/contact"

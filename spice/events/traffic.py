@@ -24,7 +24,7 @@ class Waypoint(msgspec.Struct, frozen=True, kw_only=True):
     t_ns: NonNegInt
 
 
-class PlanEmitted(Event, kw_only=True):
+class PlanEmitted(Event, frozen=True, kw_only=True):
     """A planner gave a carrier a path to a goal (a decision)."""
 
     topic: ClassVar[str] = "/traffic/plan"

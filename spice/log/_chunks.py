@@ -63,7 +63,8 @@ def parse_chunk_header(body: bytes, where: str) -> ChunkHeader:
     at += 8
     if at + data_length > len(body):
         raise LogError(
-            f"{where}: chunk declares {data_length} bytes of data, the record holds {len(body) - at}"
+            f"{where}: chunk declares {data_length} bytes of data, "
+            f"the record holds {len(body) - at}"
         )
     return ChunkHeader(start, end, size, crc, compression, at, data_length)
 

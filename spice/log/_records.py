@@ -60,7 +60,7 @@ def encode_record(record: McapRecord) -> bytes:
     """The bytes of one record, opcode and length included."""
     builder = RecordBuilder()
     record.write(builder)
-    data: bytes = builder.end()
+    data: bytes = builder.end()  # type: ignore[no-untyped-call]
     return data
 
 

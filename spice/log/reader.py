@@ -164,7 +164,9 @@ class LogReader:
         """(channel, log time, payload bytes) in log-time order, nothing decoded."""
         for batch in self._batches(topics, start_ns, end_ns):
             channels = self.channels
-            for channel, t, payload in zip(batch.channels, batch.times, batch.payloads, strict=True):
+            for channel, t, payload in zip(
+                batch.channels, batch.times, batch.payloads, strict=True
+            ):
                 yield channels[channel], t, payload
 
     def close(self) -> None:
@@ -259,7 +261,9 @@ class LogReader:
         schema = self._schemas.get(channel.schema_id)
         schema_name = schema.name if schema is not None else ""
         cls = CATALOG.get(channel.topic)
-        if cls is not None and (cls.schema_name != schema_name or channel.message_encoding != "json"):
+        if cls is not None and (
+            cls.schema_name != schema_name or channel.message_encoding != "json"
+        ):
             cls = None
         self.channels[channel.id] = ChannelInfo(
             channel.id, channel.topic, schema_name, channel.message_encoding, cls
@@ -290,11 +294,15 @@ class LogReader:
             return None
         return {c.id for c in self.channels.values() if c.topic in topics}
 
-    def _indexed_batches(self, topics: set[str] | None, start: int, end: int) -> Iterator[MessageBatch]:
+    def _indexed_batches(
+        self, topics: set[str] | None, start: int, end: int
+    ) -> Iterator[MessageBatch]:
         wanted = self._wanted(topics)
         chosen = [
             index
-            for index in sorted(self._chunk_indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset))
+            for index in sorted(
+                self._chunk_indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset)
+            )
             if index.message_start_time < end
             and index.message_end_time >= start
             and (wanted is None or not wanted.isdisjoint(index.message_index_offsets))
@@ -311,7 +319,9 @@ class LogReader:
             group_end = max(group_end, index.message_end_time)
         yield from _merged(group)
 
-    def _chunk_batch(self, offset: int, wanted: set[int] | None, start: int, end: int) -> MessageBatch:
+    def _chunk_batch(
+        self, offset: int, wanted: set[int] | None, start: int, end: int
+    ) -> MessageBatch:
         head = self._read(offset, RECORD_HEADER.size)
         opcode, length = RECORD_HEADER.unpack(head)
         if opcode != Opcode.CHUNK or length > self.report.file_size - offset:
@@ -369,7 +379,9 @@ class LogReader:
         self.report.end_offset = offset
         self.report.end_reason = reason
 
-    def _streamed_batches(self, topics: set[str] | None, start: int, end: int) -> Iterator[MessageBatch]:
+    def _streamed_batches(
+        self, topics: set[str] | None, start: int, end: int
+    ) -> Iterator[MessageBatch]:
         wanted = self._wanted(topics)
         for offset, opcode, length in self._records():
             if opcode == Opcode.CHUNK:
@@ -386,7 +398,9 @@ class LogReader:
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 self._on_record(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
 
-    def _keep(self, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None) -> MessageBatch:
+    def _keep(
+        self, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None
+    ) -> MessageBatch:
         """Filter a batch by topic, with channels that may have appeared in it."""
         if topics is None:
             return batch
@@ -475,14 +489,18 @@ class LogReader:
         first, last = _NO_END, -1
         for offset, opcode, length in self._records():
             if opcode == Opcode.METADATA:
-                record = self._parse(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
+                record = self._parse(
+                    opcode, self._read(offset + RECORD_HEADER.size, length), offset
+                )
                 metadata[record.name] = dict(record.metadata)
                 continue
             if opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 self._on_record(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
                 continue
             if opcode == Opcode.CHUNK:
-                batch = self._split(self._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END)
+                batch = self._split(
+                    self._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END
+                )
             elif opcode == Opcode.MESSAGE:
                 body = self._read(offset, RECORD_HEADER.size + length)
                 batch = split_chunk(body, None, 0, _NO_END, self._where(offset))
@@ -503,11 +521,7 @@ def _merged(group: list[MessageBatch]) -> Iterator[MessageBatch]:
     if len(group) <= 1:
         yield from group
         return
-    rows = sorted(
-        (t, n, i)
-        for n, batch in enumerate(group)
-        for i, t in enumerate(batch.times)
-    )
+    rows = sorted((t, n, i) for n, batch in enumerate(group) for i, t in enumerate(batch.times))
     yield MessageBatch(
         [group[n].channels[i] for _, n, i in rows],
         [t for t, _, _ in rows],
@@ -520,5 +534,3 @@ def read_events(path: str | os.PathLike[str], topics: list[str] | None = None) -
     """All typed events of a log (or of some topics), in log-time order."""
     with LogReader(path) as reader:
         return list(reader.events(topics))
-
-

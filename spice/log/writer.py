@@ -121,7 +121,9 @@ class LogWriter:
             channel = self._add_channel(cls)
         t = event.t_ns
         if not isinstance(t, int) or not 0 <= t < 1 << 63:
-            raise LogError(f"{self.path}: {cls.__name__}.t_ns={t!r} is not a run time in ns (0..2**63)")
+            raise LogError(
+                f"{self.path}: {cls.__name__}.t_ns={t!r} is not a run time in ns (0..2**63)"
+            )
         if t < self._last_t:
             raise LogError(
                 f"{self.path}: event {cls.__name__} at t_ns={t} is earlier than the last "
@@ -139,7 +141,10 @@ class LogWriter:
         self._pending_data.append(data)
         self._pending_size += len(data) + MESSAGE_HEADER.size
         self._last_t = t
-        if self._flush_wall_s is not None and self._wall() - self._chunk_opened >= self._flush_wall_s:
+        if (
+            self._flush_wall_s is not None
+            and self._wall() - self._chunk_opened >= self._flush_wall_s
+        ):
             self._finish_chunk()
 
     def write_all(self, events: Iterable[Event]) -> None:
@@ -353,7 +358,6 @@ class LogWriter:
             message_end_time=self._last_t,
             channel_message_counts={i: n for i, n in enumerate(self._counts) if n},
         )
-
 
 
 def _reject_non_finite(path: Path, event: Event) -> None:

@@ -1,0 +1,121 @@
+"""Malformed files give a LogError naming the file and offset, fast and without huge allocations."""
+
+from __future__ import annotations
+
+import struct
+import time
+import zlib
+from pathlib import Path
+
+import pytest
+import zstandard
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mcap.records import Chunk
+
+from spice.errors import LogError
+from spice.events import Pose
+from spice.log import LogReader, LogWriter
+from spice.log._records import MAGIC, encode_record
+
+
+def small_log(tmp_path: Path) -> bytes:
+    path = tmp_path / "ok.mcap"
+    with LogWriter(path, overwrite=True, chunk_bytes=300, flush_wall_s=None) as log:
+        for i in range(40):
+            log.write(Pose(t_ns=i, source="sim", carrier="c", x=i, y=0.0, theta=0.0))
+    return path.read_bytes()
+
+
+def read_all(path: Path) -> int:
+    with LogReader(path) as reader:
+        return len(list(reader.events())) + len(reader.topics())
+
+
+def with_chunk(tmp_path: Path, chunk: Chunk) -> Path:
+    path = tmp_path / "bad.mcap"
+    path.write_bytes(MAGIC + encode_record(chunk))
+    return path
+
+
+def test_a_chunk_declaring_a_terabyte_is_refused_at_once(tmp_path: Path) -> None:
+    chunk = Chunk("zstd", b"\0" * 32, 1, 0, 0, 1 << 40)
+    path = with_chunk(tmp_path, chunk)
+    started = time.perf_counter()
+    with pytest.raises(LogError, match=r"bad\.mcap: at byte 8: .*limit"):
+        read_all(path)
+    assert time.perf_counter() - started < 0.5
+
+
+def test_a_zstd_frame_larger_than_its_chunk_is_refused(tmp_path: Path) -> None:
+    bomb = zstandard.ZstdCompressor().compress(b"\0" * (200 << 20))
+    chunk = Chunk("zstd", bomb, 1, 0, 0, 1000)
+    started = time.perf_counter()
+    with pytest.raises(LogError, match="zstd frame declares"):
+        read_all(with_chunk(tmp_path, chunk))
+    assert time.perf_counter() - started < 0.5
+
+
+def test_a_lying_lz4_chunk_is_refused(tmp_path: Path) -> None:
+    import lz4.frame
+
+    data = lz4.frame.compress(b"\0" * (50 << 20))
+    with pytest.raises(LogError, match="decompressed to"):
+        read_all(with_chunk(tmp_path, Chunk("lz4", data, 1, 0, 0, 1000)))
+
+
+def test_a_corrupt_chunk_crc_is_an_error(tmp_path: Path) -> None:
+    raw = b"\x05" + struct.pack("<Q", 22) + b"\0" * 22
+    chunk = Chunk("", raw, 0, 0, zlib.crc32(raw) ^ 1, len(raw))
+    with pytest.raises(LogError, match="CRC"):
+        read_all(with_chunk(tmp_path, chunk))
+
+
+def test_a_huge_record_is_refused_without_reading_it(tmp_path: Path) -> None:
+    path = tmp_path / "bad.mcap"
+    body = b"\0" * (2 << 20)
+    path.write_bytes(MAGIC + struct.pack("<BQ", 0x0C, len(body)) + body)
+    with (
+        LogReader(path, max_record_bytes=1 << 20) as reader,
+        pytest.raises(LogError, match="more than the limit"),
+    ):
+        reader.metadata()
+
+
+def test_a_record_longer_than_the_file_is_a_truncated_tail(tmp_path: Path) -> None:
+    path = tmp_path / "cut.mcap"
+    path.write_bytes(MAGIC + struct.pack("<BQ", 0x06, 1 << 50) + b"\0" * 10)
+    with LogReader(path) as reader:
+        assert list(reader.events()) == []
+        assert "cut off" in reader.report.end_reason
+
+
+@pytest.mark.parametrize("content", [b"", b"hello", b"\x89MCAP0\r", b"{}" * 100])
+def test_not_mcap(tmp_path: Path, content: bytes) -> None:
+    path = tmp_path / "x.mcap"
+    path.write_bytes(content)
+    with pytest.raises(LogError, match=r"x\.mcap: not an MCAP file"):
+        LogReader(path)
+
+
+def test_missing_file_and_folder(tmp_path: Path) -> None:
+    with pytest.raises(LogError, match="no such file"):
+        LogReader(tmp_path / "nope.mcap")
+    with pytest.raises(LogError, match="is a folder"):
+        LogReader(tmp_path)
+
+
+@settings(max_examples=300, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_flipped_bytes_give_events_or_a_log_error(tmp_path: Path, data: st.DataObject) -> None:
+    original = small_log(tmp_path)
+    damaged = bytearray(original)
+    for _ in range(data.draw(st.integers(1, 4))):
+        at = data.draw(st.integers(0, len(damaged) - 1))
+        damaged[at] = data.draw(st.integers(0, 255))
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(bytes(damaged))
+    try:
+        read_all(path)
+    except LogError as err:
+        assert str(err).startswith(str(path))
