@@ -11,16 +11,21 @@ are joined into one JSON array and decoded by msgspec in a single call.
 
 from __future__ import annotations
 
+import functools
+import inspect
 import os
+import struct
 import zlib
 from collections import Counter
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import msgspec
+import zstandard
+from mcap.exceptions import McapError
 from mcap.records import Channel, ChunkIndex, Footer, Metadata, MetadataIndex, Schema, Statistics
 
 from spice.errors import LogError
@@ -33,6 +38,53 @@ __all__ = ["DEFAULT_LIMIT", "ChannelInfo", "LogReader", "ReadReport", "read_even
 DEFAULT_LIMIT = 64 << 20
 _FOOTER_SIZE = RECORD_HEADER.size + 20
 _NO_END = 1 << 64
+
+#: What bad bytes make the parsers below raise (not TypeError or
+#: AttributeError: those are bugs here and keep their traceback).
+_BAD_BYTES = (
+    struct.error,
+    ValueError,
+    KeyError,
+    IndexError,
+    OverflowError,
+    EOFError,
+    McapError,
+    zstandard.ZstdError,
+    RuntimeError,
+)
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _guarded(method: _F) -> _F:
+    """Turn what a malformed file raises inside `method` into a `LogError` with the offset."""
+
+    def fail(self: LogReader, err: Exception) -> LogError:
+        return LogError(f"{self._where(self._at)}: malformed data: {err}")
+
+    if inspect.isgeneratorfunction(method):
+
+        @functools.wraps(method)
+        def generator(self: LogReader, *args: Any, **kwargs: Any) -> Any:
+            try:
+                yield from method(self, *args, **kwargs)
+            except LogError:
+                raise
+            except _BAD_BYTES as err:
+                raise fail(self, err) from err
+
+        return generator  # type: ignore[return-value]
+
+    @functools.wraps(method)
+    def function(self: LogReader, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return method(self, *args, **kwargs)
+        except LogError:
+            raise
+        except _BAD_BYTES as err:
+            raise fail(self, err) from err
+
+    return function  # type: ignore[return-value]
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,10 +151,15 @@ class LogReader:
         self._metadata: dict[str, dict[str, str]] | None = None
         self._counts: Counter[int] | None = None
         self._decoders: dict[int, msgspec.json.Decoder[Any]] = {}
+        self._at = 0  # offset of the record being read, for error messages
         if self._read(0, len(MAGIC)) != MAGIC:
             self.close()
             raise LogError(f"{self.path}: not an MCAP file (its first bytes are not MCAP magic)")
-        self._read_summary()
+        try:
+            self._read_summary()
+        except BaseException:
+            self.close()
+            raise
 
     # -- what the file holds -------------------------------------------------
 
@@ -111,6 +168,7 @@ class LogReader:
         """Whether the file was closed cleanly (valid footer and summary)."""
         return self.report.clean
 
+    @_guarded
     def topics(self) -> dict[str, int]:
         """Message count per topic, in channel order."""
         counts = self._message_counts()
@@ -119,6 +177,7 @@ class LogReader:
             totals[channel.topic] = totals.get(channel.topic, 0) + counts.get(channel.id, 0)
         return totals
 
+    @_guarded
     def time_range(self) -> tuple[int, int] | None:
         """(first, last) log time in ns, or None for a file without messages."""
         if self._statistics is not None and self._statistics.message_count:
@@ -126,6 +185,7 @@ class LogReader:
         starts_ends = self._scan_times()
         return starts_ends
 
+    @_guarded
     def metadata(self) -> dict[str, dict[str, str]]:
         """Every metadata record by name (a later record of a name wins)."""
         if self._metadata is None:
@@ -141,6 +201,7 @@ class LogReader:
 
     # -- messages ------------------------------------------------------------
 
+    @_guarded
     def events(
         self,
         topics: list[str] | None = None,
@@ -155,6 +216,7 @@ class LogReader:
         for batch in self._batches(topics, start_ns, end_ns):
             yield from self._decode(batch)
 
+    @_guarded
     def raw(
         self,
         topics: list[str] | None = None,
@@ -190,10 +252,13 @@ class LogReader:
         return f"{self.path}: at byte {offset}"
 
     def _read(self, offset: int, length: int) -> bytes:
+        if not 0 <= offset <= self.report.file_size:
+            return b""  # an offset from a damaged index: nothing is there
         self._file.seek(offset)
         return self._file.read(length)
 
     def _record_at(self, offset: int, opcode: int) -> Any:
+        self._at = offset
         head = self._read(offset, RECORD_HEADER.size)
         if len(head) < RECORD_HEADER.size:
             raise LogError(f"{self._where(offset)}: the summary points past the end of the file")
@@ -208,6 +273,7 @@ class LogReader:
         except Exception as err:  # the mcap parsers raise anything on bad bytes
             raise LogError(f"{self._where(offset)}: malformed record {opcode:#x}: {err}") from err
 
+    @_guarded
     def _read_summary(self) -> None:
         size = self.report.file_size
         if size < len(MAGIC) * 2 + _FOOTER_SIZE:
@@ -217,6 +283,7 @@ class LogReader:
         if tail[-len(MAGIC) :] != MAGIC or opcode != Opcode.FOOTER or length != 20:
             return
         footer_at = size - len(MAGIC) - _FOOTER_SIZE
+        self._at = footer_at
         footer = self._parse(opcode, tail[RECORD_HEADER.size : _FOOTER_SIZE], footer_at)
         assert isinstance(footer, Footer)
         start = footer.summary_start
@@ -235,6 +302,7 @@ class LogReader:
     def _load_summary(self, summary: bytes, base: int) -> None:
         at = 0
         while at < len(summary):
+            self._at = base + at
             opcode, length = RECORD_HEADER.unpack_from(summary, at)
             body = summary[at + RECORD_HEADER.size : at + RECORD_HEADER.size + length]
             record = self._parse(opcode, body, base + at)
@@ -322,7 +390,12 @@ class LogReader:
     def _chunk_batch(
         self, offset: int, wanted: set[int] | None, start: int, end: int
     ) -> MessageBatch:
+        self._at = offset
         head = self._read(offset, RECORD_HEADER.size)
+        if len(head) < RECORD_HEADER.size:
+            raise LogError(
+                f"{self._where(offset)}: the chunk index points past the end of the file"
+            )
         opcode, length = RECORD_HEADER.unpack(head)
         if opcode != Opcode.CHUNK or length > self.report.file_size - offset:
             raise LogError(f"{self._where(offset)}: the chunk index points at no chunk")
@@ -358,6 +431,7 @@ class LogReader:
         size = self.report.file_size
         offset = len(MAGIC)
         while True:
+            self._at = offset
             head = self._read(offset, RECORD_HEADER.size)
             if len(head) < RECORD_HEADER.size:
                 self._stop(offset, "the file ends without a summary (it was not closed)")

@@ -7,6 +7,7 @@ import time
 import zlib
 from pathlib import Path
 
+import msgspec
 import pytest
 import zstandard
 from hypothesis import HealthCheck, given, settings
@@ -14,7 +15,7 @@ from hypothesis import strategies as st
 from mcap.records import Chunk
 
 from spice.errors import LogError
-from spice.events import Pose
+from spice.events import Pose, schema_bytes
 from spice.log import LogReader, LogWriter
 from spice.log._records import MAGIC, encode_record
 
@@ -27,9 +28,28 @@ def small_log(tmp_path: Path) -> bytes:
     return path.read_bytes()
 
 
+def foreign_log_without_crcs(tmp_path: Path) -> bytes:
+    """A file whose corruption no CRC catches, so the parsers see the damage."""
+    from mcap.writer import Writer
+
+    path = tmp_path / "nocrc.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f, chunk_size=300, enable_crcs=False)
+        writer.start()
+        schema = writer.register_schema(Pose.schema_name, "jsonschema", schema_bytes(Pose))
+        channel = writer.register_channel(Pose.topic, "json", schema)
+        writer.add_metadata("m", {"k": "v"})
+        for i in range(40):
+            pose = Pose(t_ns=i, source="sim", carrier="c", x=i, y=0.0, theta=0.0)
+            writer.add_message(channel, i, msgspec.json.encode(pose), i)
+        writer.finish()
+    return path.read_bytes()
+
+
 def read_all(path: Path) -> int:
     with LogReader(path) as reader:
-        return len(list(reader.events())) + len(reader.topics())
+        n = len(list(reader.events())) + len(list(reader.events([Pose.topic], 5, 30)))
+        return n + len(reader.topics()) + len(reader.metadata()) + bool(reader.time_range())
 
 
 def with_chunk(tmp_path: Path, chunk: Chunk) -> Path:
@@ -105,17 +125,37 @@ def test_missing_file_and_folder(tmp_path: Path) -> None:
         LogReader(tmp_path)
 
 
-@settings(max_examples=300, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(data=st.data())
-def test_flipped_bytes_give_events_or_a_log_error(tmp_path: Path, data: st.DataObject) -> None:
-    original = small_log(tmp_path)
+@settings(max_examples=400, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data(), crcs=st.booleans())
+def test_damaged_bytes_give_events_or_a_log_error_with_the_offset(
+    tmp_path: Path, data: st.DataObject, crcs: bool
+) -> None:
+    original = small_log(tmp_path) if crcs else foreign_log_without_crcs(tmp_path)
     damaged = bytearray(original)
-    for _ in range(data.draw(st.integers(1, 4))):
+    for _ in range(data.draw(st.integers(1, 6))):
         at = data.draw(st.integers(0, len(damaged) - 1))
         damaged[at] = data.draw(st.integers(0, 255))
+    if data.draw(st.booleans()):
+        damaged = damaged[: data.draw(st.integers(8, len(damaged)))]
     path = tmp_path / "damaged.mcap"
     path.write_bytes(bytes(damaged))
     try:
         read_all(path)
     except LogError as err:
-        assert str(err).startswith(str(path))
+        assert str(err).startswith(f"{path}: ")
+        assert "at byte" in str(err) or "not an MCAP file" in str(err)
+
+
+def test_plain_mcap_reader_fails_on_a_crashed_file_where_ours_streams(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    path = tmp_path / "crashed.mcap"
+    log = LogWriter(path, flush_wall_s=None, chunk_bytes=256)
+    events = [Pose(t_ns=i, source="sim", carrier="c", x=i, y=0.0, theta=0.0) for i in range(50)]
+    log.write_all(events)
+    log.flush()  # the process dies here: no summary, no footer
+    with path.open("rb") as f, pytest.raises(Exception):  # noqa: B017
+        list(make_reader(f).iter_messages())
+    with LogReader(path) as reader:
+        assert list(reader.events()) == events
+        assert not reader.clean
