@@ -1,0 +1,303 @@
+"""Scenario files: the floor, the workstations, the carriers and their start pose.
+
+A scenario is a TOML file (read with `tomllib`)::
+
+    name = "lab"
+    floor = "../maps/a4_lab.yaml"        # map_server YAML, relative to this file
+
+    [carriers]
+    count = 5                            # ids polybot01 .. polybot05
+    prefix = "polybot"                   # optional, this is the default
+
+    [start]                              # shared start pose, metres and radians
+    x = 4.25
+    y = 1.25
+    theta = 1.5707963267948966
+
+    [processing]                         # optional, seconds per workstation type
+    drill = 8.0                          # types left out take 5 s (report 3.3.2)
+
+    [[workstations]]
+    id = "lid_cell"
+    type = "lid"                         # back_cover, drill, fuses or lid
+    x = 2.5
+    y = 2.5
+    heading = 0.0                        # radians; carriers drive through along it
+    queue_side = "right"                 # side of the static queue points
+
+    [params]                             # free-form, for the strategies (queue gains ...)
+
+Carrier ids are the prefix and a 1-based number zero-padded to two digits (or
+more for 100 carriers and up): `polybot01`, `polybot02`, ... Workstations are
+kept sorted by id, so iteration order does not depend on the file's order.
+Shipped scenarios and their map are package data in `spice/data/` (found next
+to this module, so they work from an installed wheel); `fixtures/` is test data.
+Every mistake raises one ConfigError line naming the file and the field, e.g.
+`lab.toml: workstations[2].type: 'lids' is not a workstation type (...)`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from spice.errors import ConfigError
+from spice.floor import (
+    OccupancyMap,
+    Pose2D,
+    QueueSide,
+    WorkstationGeometry,
+    layout_problems,
+    load_map,
+    workstation_geometry,
+)
+
+__all__ = [
+    "DEFAULT_PROCESSING_S",
+    "WORKSTATION_TYPES",
+    "Carriers",
+    "Scenario",
+    "Workstation",
+    "load_scenario",
+    "shipped_scenarios",
+]
+
+#: Workstation types of the report's product (3.3.2), sorted.
+WORKSTATION_TYPES = ("back_cover", "drill", "fuses", "lid")
+#: Processing time of a workstation (report 3.3.2: "a fixed amount of time (5 seconds)").
+DEFAULT_PROCESSING_S = 5.0
+
+_DATA = Path(__file__).parent / "data" / "scenarios"
+_ID = re.compile(r"^[a-z][a-z0-9_]*$")
+_TOP = {"name", "floor", "carriers", "start", "processing", "workstations", "params"}
+
+
+@dataclass(frozen=True, slots=True)
+class Workstation:
+    """One workstation: where it stands, what it does and where its queue is."""
+
+    id: str
+    type: str
+    x: float
+    y: float
+    heading: float
+    processing_s: float
+    queue_side: QueueSide
+
+    def geometry(self) -> WorkstationGeometry:
+        """Its gantry poses, footprint and static queue points."""
+        return workstation_geometry(self.x, self.y, self.heading, self.queue_side)
+
+
+@dataclass(frozen=True, slots=True)
+class Carriers:
+    """The fleet: `count` carriers named `prefix` + a zero-padded number from 01."""
+
+    count: int
+    prefix: str = "polybot"
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        """The carrier ids in order, e.g. ('polybot01', 'polybot02', 'polybot03')."""
+        width = max(2, len(str(self.count)))
+        return tuple(f"{self.prefix}{n:0{width}d}" for n in range(1, self.count + 1))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario; `floor` is the absolute path of the map YAML."""
+
+    name: str
+    source: Path
+    floor: Path
+    workstations: tuple[Workstation, ...]
+    carriers: Carriers
+    start: Pose2D
+    params: Mapping[str, Any]
+
+    def floor_map(self) -> OccupancyMap:
+        """Load the floor map (the scenario was validated against it)."""
+        return load_map(self.floor)
+
+    def workstation(self, workstation_id: str) -> Workstation:
+        """The workstation with this id (KeyError if there is none)."""
+        for station in self.workstations:
+            if station.id == workstation_id:
+                return station
+        raise KeyError(workstation_id)
+
+
+def shipped_scenarios() -> tuple[str, ...]:
+    """Names of the scenarios shipped with SPICE, for `load_scenario(name)`."""
+    return tuple(sorted(path.stem for path in _DATA.glob("*.toml")))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario: a shipped one by name (`"lab"`) or a TOML file by path.
+
+    A string without a directory part or `.toml` suffix is a shipped name.
+    """
+    path = Path(name_or_path)
+    if isinstance(name_or_path, str) and path.suffix != ".toml" and len(path.parts) == 1:
+        if name_or_path not in shipped_scenarios():
+            known = ", ".join(shipped_scenarios())
+            raise ConfigError(
+                f"no shipped scenario is named {name_or_path!r} (shipped: {known}); "
+                "give the path of a .toml file instead."
+            )
+        path = _DATA / f"{name_or_path}.toml"
+    try:
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read the scenario ({err.strerror}).") from err
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"{path.name}: is not valid TOML ({err}).") from err
+    return _Reader(path).scenario(document)
+
+
+@dataclass(frozen=True, slots=True)
+class _Reader:
+    """Turns a parsed TOML document into a Scenario, naming the field of every mistake."""
+
+    path: Path
+
+    def fail(self, field: str, message: str) -> ConfigError:
+        return ConfigError(f"{self.path.name}: {field}: {message}")
+
+    def scenario(self, doc: dict[str, Any]) -> Scenario:
+        self.keys("", doc, required=_TOP - {"processing", "params"}, optional=_TOP)
+        name = self.string("name", doc["name"])
+        floor = (self.path.parent / self.string("floor", doc["floor"])).resolve()
+        carriers = self.carriers(doc["carriers"])
+        start = self.start(doc["start"])
+        processing = self.processing(doc.get("processing", {}))
+        stations = self.workstations(doc["workstations"], processing)
+        for i, station in enumerate(stations):
+            if station.id in carriers.ids:
+                raise self.fail(f"workstations[{i}].id", f"{station.id!r} is also a carrier id.")
+        try:
+            omap = load_map(floor)
+        except ConfigError as err:
+            raise self.fail("floor", str(err)) from err
+        self.check_layout(omap, stations, start)
+        params = self.table("params", doc.get("params", {}))
+        return Scenario(
+            name=name,
+            source=self.path.resolve(),
+            floor=floor,
+            workstations=tuple(sorted(stations, key=lambda s: s.id)),
+            carriers=carriers,
+            start=start,
+            params=_freeze(params),
+        )
+
+    def carriers(self, value: Any) -> Carriers:
+        table = self.table("carriers", value)
+        self.keys("carriers", table, required={"count"}, optional={"count", "prefix"})
+        count = table["count"]
+        if isinstance(count, bool) or not isinstance(count, int):
+            raise self.fail("carriers.count", f"{count!r} is not a whole number.")
+        if count < 1:
+            raise self.fail("carriers.count", f"{count} carriers cannot run a floor (need 1+).")
+        prefix = self.ident("carriers.prefix", table.get("prefix", "polybot"))
+        return Carriers(count, prefix)
+
+    def start(self, value: Any) -> Pose2D:
+        table = self.table("start", value)
+        self.keys("start", table, required={"x", "y", "theta"}, optional={"x", "y", "theta"})
+        return Pose2D(*(self.number(f"start.{k}", table[k]) for k in ("x", "y", "theta")))
+
+    def processing(self, value: Any) -> dict[str, float]:
+        table = self.table("processing", value)
+        self.keys("processing", table, required=set(), optional=set(WORKSTATION_TYPES))
+        times = dict.fromkeys(WORKSTATION_TYPES, DEFAULT_PROCESSING_S)
+        for kind, seconds in table.items():
+            times[kind] = self.number(f"processing.{kind}", seconds)
+            if times[kind] <= 0:
+                raise self.fail(f"processing.{kind}", f"{seconds} s is not a positive time.")
+        return times
+
+    def workstations(self, value: Any, processing: dict[str, float]) -> list[Workstation]:
+        if not isinstance(value, list) or not value:
+            raise self.fail("workstations", "needs at least one [[workstations]] table.")
+        stations: list[Workstation] = []
+        for i, item in enumerate(value):
+            at = f"workstations[{i}]"
+            table = self.table(at, item)
+            fields = {"id", "type", "x", "y", "heading", "queue_side"}
+            self.keys(at, table, required=fields - {"queue_side"}, optional=fields)
+            ident = self.ident(f"{at}.id", table["id"])
+            if any(s.id == ident for s in stations):
+                raise self.fail(f"{at}.id", f"{ident!r} is used by an earlier workstation.")
+            kind = table["type"]
+            if kind not in WORKSTATION_TYPES:
+                expected = ", ".join(WORKSTATION_TYPES)
+                raise self.fail(
+                    f"{at}.type",
+                    f"{kind!r} is not a workstation type (expected one of {expected}).",
+                )
+            side = table.get("queue_side", "left")
+            if side not in ("left", "right"):
+                raise self.fail(f"{at}.queue_side", f"{side!r} is not 'left' or 'right'.")
+            x, y, heading = (self.number(f"{at}.{k}", table[k]) for k in ("x", "y", "heading"))
+            stations.append(Workstation(ident, kind, x, y, heading, processing[kind], side))
+        return stations
+
+    def check_layout(self, omap: OccupancyMap, stations: list[Workstation], start: Pose2D) -> None:
+        placed = [(s.id, s.geometry()) for s in stations]
+        for problem in layout_problems(omap, placed, start):
+            base = "start" if problem.index is None else f"workstations[{problem.index}]"
+            field = f"{base}.{problem.field}" if problem.field else base
+            raise self.fail(field, problem.message)
+
+    def keys(
+        self, at: str, table: dict[str, Any], *, required: set[str], optional: set[str]
+    ) -> None:
+        prefix = f"{at}." if at else ""
+        for key in table:
+            if key not in optional:
+                expected = ", ".join(sorted(optional))
+                raise self.fail(
+                    f"{prefix}{key}", f"is not a known key (expected one of {expected})."
+                )
+        for key in sorted(required):
+            if key not in table:
+                raise self.fail(f"{prefix}{key}", "is missing.")
+
+    def table(self, at: str, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(at, f"{value!r} is not a table.")
+        return value
+
+    def string(self, at: str, value: Any) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(at, f"{value!r} is not a non-empty string.")
+        return value
+
+    def ident(self, at: str, value: Any) -> str:
+        text = self.string(at, value)
+        if not _ID.match(text):
+            raise self.fail(at, f"{text!r} is not an id (lower case, digits and _, e.g. lid_cell).")
+        return text
+
+    def number(self, at: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(at, f"{value!r} is not a number.")
+        if not math.isfinite(value):
+            raise self.fail(at, f"{value!r} is not a finite number.")
+        return float(value)
+
+
+def _freeze(value: Any) -> Any:
+    """A read-only deep copy of a TOML value: tables as mapping proxies, arrays as tuples."""
+    if isinstance(value, dict):
+        return MappingProxyType({k: _freeze(v) for k, v in value.items()})
+    if isinstance(value, list):
+        return tuple(_freeze(v) for v in value)
+    return value
