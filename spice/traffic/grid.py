@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from array import array
 from collections import OrderedDict
+from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt
@@ -40,8 +41,12 @@ class Grid:
 
     __slots__ = ("_cache", "_graph", "blocked", "free_count", "height", "neighbours", "width")
 
-    def __init__(self, blocked: npt.ArrayLike) -> None:
-        """Build the grid from a 2-D bool array, True where a cell is blocked."""
+    def __init__(self, blocked: npt.ArrayLike, closed: Iterable[tuple[Cell, Cell]] = ()) -> None:
+        """Build the grid from a 2-D bool array, True where a cell is blocked.
+
+        `closed` lists moves between neighbouring free cells that are walled
+        off in both directions (the sides of a workstation's gantry lane).
+        """
         cells = np.array(blocked, dtype=bool)
         if cells.ndim != 2 or cells.size == 0:
             raise TrafficError(f"a grid needs a non-empty 2-D bool array, not shape {cells.shape}")
@@ -49,8 +54,14 @@ class Grid:
         self.blocked: npt.NDArray[np.bool_] = cells
         self.height, self.width = (int(n) for n in cells.shape)
         self.free_count = int(np.count_nonzero(~cells))
-        self.neighbours = _neighbour_lists(cells)
-        self._graph = _adjacency(cells)
+        width = self.width
+        walls = {
+            (a[0] * width + a[1], b[0] * width + b[1])
+            for pair in closed
+            for a, b in (pair, pair[::-1])
+        }
+        self.neighbours = _neighbour_lists(cells, walls)
+        self._graph = _adjacency(cells, walls)
         self._cache: OrderedDict[int, array[int]] = OrderedDict()
 
     @property
@@ -103,8 +114,10 @@ class Grid:
         return None if d >= UNREACHABLE else d
 
 
-def _neighbour_lists(blocked: npt.NDArray[np.bool_]) -> list[tuple[int, ...]]:
-    """Per cell index: itself (wait) then its free N, E, S, W neighbours."""
+def _neighbour_lists(
+    blocked: npt.NDArray[np.bool_], walls: set[tuple[int, int]]
+) -> list[tuple[int, ...]]:
+    """Per cell index: itself (wait) then its free N, E, S, W neighbours not walled off."""
     height, width = blocked.shape
     result: list[tuple[int, ...]] = []
     for row in range(height):
@@ -117,14 +130,17 @@ def _neighbour_lists(blocked: npt.NDArray[np.bool_]) -> list[tuple[int, ...]]:
                 tuple(
                     r * width + c
                     for r, c in cells
-                    if 0 <= r < height and 0 <= c < width and not blocked[r, c]
+                    if 0 <= r < height
+                    and 0 <= c < width
+                    and not blocked[r, c]
+                    and (row * width + col, r * width + c) not in walls
                 )
             )
     return result
 
 
-def _adjacency(blocked: npt.NDArray[np.bool_]) -> csr_matrix:
-    """The symmetric 4-connected adjacency matrix of the free cells."""
+def _adjacency(blocked: npt.NDArray[np.bool_], walls: set[tuple[int, int]]) -> csr_matrix:
+    """The symmetric 4-connected adjacency matrix of the free cells, less the walls."""
     height, width = blocked.shape
     free = ~blocked
     index = np.arange(height * width).reshape(height, width)
@@ -132,6 +148,9 @@ def _adjacency(blocked: npt.NDArray[np.bool_]) -> csr_matrix:
     down = free[:-1, :] & free[1:, :]
     a = np.concatenate([index[:, :-1][right], index[:-1, :][down]])
     b = np.concatenate([index[:, 1:][right], index[1:, :][down]])
+    if walls:
+        open_ = np.array([(int(i), int(j)) not in walls for i, j in zip(a, b, strict=True)])
+        a, b = a[open_], b[open_]
     rows = np.concatenate([a, b])
     cols = np.concatenate([b, a])
     data = np.ones(rows.size, dtype=np.int8)

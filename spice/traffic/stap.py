@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from heapq import heappop, heappush
 
 from spice.traffic.errors import TrafficError
-from spice.traffic.grid import UNREACHABLE
+from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
 from spice.traffic.reservations import Token
 
@@ -62,6 +62,7 @@ def plan(
     *,
     spacing: bool = True,
     max_expansions: int | None = None,
+    grid: Grid | None = None,
 ) -> Plan | None:
     """A conflict-free plan for `agent` from `start` at `t0` to rest at `goal`.
 
@@ -71,8 +72,18 @@ def plan(
     caller waits a step and plans again. Raises `GoalTakenError` if `goal`
     is another agent's goal or resting cell, `TrafficError` for any other bad
     argument. The token is only read; `Token.commit` reserves the plan.
+
+    `grid` searches on another grid of the token's shape, one with fewer open
+    cells and moves (a workstation's lane is open only to the carrier it
+    called in); the token's own grid must be open wherever any agent goes.
     """
-    grid = token.grid
+    if grid is None:
+        grid = token.grid
+    elif (grid.height, grid.width) != (token.grid.height, token.grid.width):
+        raise TrafficError(
+            f"search grid is {grid.height} x {grid.width}, the token's "
+            f"{token.grid.height} x {token.grid.width}; plan on grids of one shape"
+        )
     me = token.agent_id(agent)
     if t0 < token.now:
         raise TrafficError(f"cannot plan {agent!r} from t={t0}, before now={token.now}")
