@@ -19,14 +19,14 @@ Command = Callable[[argparse.Namespace], int]
 
 
 def _parser() -> argparse.ArgumentParser:
-    from spice.cli import _demo, _events, _info
+    from spice.cli import _demo, _events, _info, _metrics
 
     parser = argparse.ArgumentParser(
         prog="spice", description="Swarm production research: runs, logs, replay and reports."
     )
     parser.add_argument("--version", action="version", version=f"spice {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (_demo, _info, _events):
+    for module in (_demo, _info, _events, _metrics):
         module.register(commands)
     return parser
 
