@@ -7,31 +7,82 @@ JSON Schema. Importing this package registers every type in `CATALOG`.
 
 from spice.events._base import CATALOG, Event, EventType, NonNegInt, event_type
 from spice.events.faults import FaultInjected
-from spice.events.fleet import CarrierJoined, CarrierLeft, Pose, StateChanged
-from spice.events.production import TaskAssigned, TaskCompleted
+from spice.events.fleet import (
+    AgentLost,
+    CarrierJoined,
+    CarrierLeft,
+    Heartbeat,
+    Pose,
+    Registered,
+    RegistrationRejected,
+    RegistrationRequested,
+    StateChanged,
+)
+from spice.events.production import (
+    CarrierArrived,
+    CarrierCalled,
+    CarrierReady,
+    ProcessingDone,
+    ProcessingStarted,
+    QueueAssigned,
+    QueueReleased,
+    TaskAborted,
+    TaskAssigned,
+    TaskCompleted,
+    WorkstationAssigned,
+    WorkstationRequested,
+    WorkstationUnavailable,
+)
 from spice.events.run import RunEnded, RunStarted, Version
 from spice.events.schema import json_schema, schema_bytes
 from spice.events.sim import Contact
-from spice.events.traffic import PlanEmitted, Waypoint
+from spice.events.traffic import (
+    GoalReached,
+    GoalSet,
+    PlanEmitted,
+    PlanFailed,
+    StepAdvanced,
+    Waypoint,
+)
 
 __all__ = [
     "CATALOG",
+    "AgentLost",
+    "CarrierArrived",
+    "CarrierCalled",
     "CarrierJoined",
     "CarrierLeft",
+    "CarrierReady",
     "Contact",
     "Event",
     "EventType",
     "FaultInjected",
+    "GoalReached",
+    "GoalSet",
+    "Heartbeat",
     "NonNegInt",
     "PlanEmitted",
+    "PlanFailed",
     "Pose",
+    "ProcessingDone",
+    "ProcessingStarted",
+    "QueueAssigned",
+    "QueueReleased",
+    "Registered",
+    "RegistrationRejected",
+    "RegistrationRequested",
     "RunEnded",
     "RunStarted",
     "StateChanged",
+    "StepAdvanced",
+    "TaskAborted",
     "TaskAssigned",
     "TaskCompleted",
     "Version",
     "Waypoint",
+    "WorkstationAssigned",
+    "WorkstationRequested",
+    "WorkstationUnavailable",
     "event_type",
     "json_schema",
     "schema_bytes",

@@ -1,0 +1,1 @@
+"""Products, tasks and the state machines of workstations and carriers."""

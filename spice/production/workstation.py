@@ -1,0 +1,255 @@
+"""The workstations: state machine, queue manager and heartbeats (report 3.3.2, 4.5.2).
+
+STARTUP -> READY_FOR_ROBOT -> ROBOT_ENTERING -> PROCESSING -> ROBOT_EXITING
+-> READY_FOR_ROBOT. A carrier the allocator sends here is registered and
+given the lowest free queue point (the queue manager); it holds that point
+until it has exited (report 4.5.2). The workstation calls in its queued
+carriers first come, first served: the one that first reported it was
+within 1 m of its point. Processing takes a fixed time per type (5 s in the
+report).
+
+Every registered carrier sends a heartbeat each second; one silent for more
+than `HEARTBEAT_TIMEOUT_NS` is dropped and its queue point freed. The
+workstation has no error state: losing its carrier sends it back to
+READY_FOR_ROBOT (report 3.3.2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from spice.events import (
+    CarrierArrived,
+    CarrierCalled,
+    CarrierReady,
+    Event,
+    Heartbeat,
+    ProcessingDone,
+    ProcessingStarted,
+    QueueAssigned,
+    QueueReleased,
+    Registered,
+    RegistrationRequested,
+    StateChanged,
+    TaskAborted,
+    WorkstationAssigned,
+)
+from spice.floor import Pose2D
+from spice.runtime.component import Component, Emitted, applies, reacts
+
+__all__ = ["HEARTBEAT_TIMEOUT_NS", "StationSpec", "StationState", "Workstations"]
+
+#: Silence after which a workstation drops a registered carrier (the report gives no value).
+HEARTBEAT_TIMEOUT_NS = 5_000_000_000
+_IDLE = ("STARTUP", "READY_FOR_ROBOT")
+
+
+@dataclass(frozen=True, slots=True)
+class StationSpec:
+    """A workstation as the scenario places it."""
+
+    id: str
+    type: str
+    processing_ns: int
+    queue_points: tuple[Pose2D, ...]
+
+
+@dataclass(slots=True)
+class StationState:
+    """The live state of one workstation."""
+
+    state: str = "STARTUP"
+    slots: list[str | None] = field(default_factory=list)
+    ready: list[str] = field(default_factory=list)
+    """Queued carriers within 1 m of their point, in the order they said so."""
+    current: str | None = None
+    done_at_ns: int | None = None
+    last_seen: dict[str, int] = field(default_factory=dict)
+
+
+class Workstations(Component):
+    """All workstations of the floor; each is its own agent (`source` = its id)."""
+
+    name = "workstations"
+
+    def __init__(self, specs: Sequence[StationSpec]) -> None:
+        self.specs = {s.id: s for s in sorted(specs, key=lambda s: s.id)}
+        self.stations = {
+            s.id: StationState(slots=[None] * len(s.queue_points)) for s in self.specs.values()
+        }
+        self._where: dict[str, str] = {}  # carrier -> workstation it is registered at
+        self._started = False
+
+    # -- folding -------------------------------------------------------------
+
+    @applies(StateChanged)
+    def _state(self, event: Event) -> None:
+        station = self.stations.get(event.source)
+        if station is not None:
+            assert isinstance(event, StateChanged)
+            station.state = event.new
+
+    @applies(QueueAssigned)
+    def _queued(self, event: Event) -> None:
+        assert isinstance(event, QueueAssigned)
+        station = self.stations[event.workstation]
+        station.slots[event.slot] = event.carrier
+        station.last_seen[event.carrier] = event.t_ns
+        self._where[event.carrier] = event.workstation
+
+    @applies(QueueReleased)
+    def _released(self, event: Event) -> None:
+        assert isinstance(event, QueueReleased)
+        station = self.stations[event.workstation]
+        station.slots[event.slot] = None
+        station.last_seen.pop(event.carrier, None)
+        if event.carrier in station.ready:
+            station.ready.remove(event.carrier)
+        if station.current == event.carrier:
+            station.current = None
+            station.done_at_ns = None
+        self._where.pop(event.carrier, None)
+
+    @applies(CarrierReady)
+    def _ready(self, event: Event) -> None:
+        assert isinstance(event, CarrierReady)
+        station = self.stations[event.workstation]
+        if event.carrier not in station.ready:
+            station.ready.append(event.carrier)
+
+    @applies(CarrierCalled)
+    def _called(self, event: Event) -> None:
+        assert isinstance(event, CarrierCalled)
+        station = self.stations[event.workstation]
+        station.ready.remove(event.carrier)
+        station.current = event.carrier
+
+    @applies(ProcessingStarted)
+    def _processing(self, event: Event) -> None:
+        assert isinstance(event, ProcessingStarted)
+        spec = self.specs[event.workstation]
+        self.stations[event.workstation].done_at_ns = event.t_ns + spec.processing_ns
+
+    @applies(ProcessingDone)
+    def _done(self, event: Event) -> None:
+        assert isinstance(event, ProcessingDone)
+        self.stations[event.workstation].done_at_ns = None
+
+    @applies(Heartbeat)
+    def _beat(self, event: Event) -> None:
+        where = self._where.get(event.source)
+        if where is not None:
+            self.stations[where].last_seen[event.source] = event.t_ns
+
+    # -- reacting ------------------------------------------------------------
+
+    @reacts(Registered)
+    def _registered(self, event: Event) -> Emitted:
+        assert isinstance(event, Registered)
+        station = self.stations.get(event.agent)
+        if station is None or station.state != "STARTUP":
+            return ()
+        return (self._to(event.t_ns, event.agent, "READY_FOR_ROBOT"),)
+
+    @reacts(WorkstationAssigned)
+    def _register_carrier(self, event: Event) -> Emitted:
+        assert isinstance(event, WorkstationAssigned)
+        spec, station = self.specs[event.workstation], self.stations[event.workstation]
+        slot = station.slots.index(None)  # the allocator only sends carriers there is room for
+        pose = spec.queue_points[slot]
+        return (
+            QueueAssigned(
+                t_ns=event.t_ns,
+                source=spec.id,
+                carrier=event.carrier,
+                workstation=spec.id,
+                slot=slot,
+                x=pose.x,
+                y=pose.y,
+                theta=pose.theta,
+            ),
+        )
+
+    @reacts(CarrierArrived)
+    def _arrived(self, event: Event) -> Emitted:
+        assert isinstance(event, CarrierArrived)
+        station = self.stations[event.workstation]
+        if station.current != event.carrier:
+            return ()
+        t, ws = event.t_ns, event.workstation
+        if event.at == "processing" and station.state == "ROBOT_ENTERING":
+            step = self.specs[ws].type
+            return (
+                self._to(t, ws, "PROCESSING"),
+                ProcessingStarted(
+                    t_ns=t, source=ws, carrier=event.carrier, workstation=ws, step=step
+                ),
+            )
+        if event.at == "exit" and station.state == "ROBOT_EXITING":
+            return (
+                *self._release(t, ws, event.carrier, "exited"),
+                self._to(t, ws, "READY_FOR_ROBOT"),
+            )
+        return ()
+
+    @reacts(TaskAborted)
+    def _aborted(self, event: Event) -> Emitted:
+        assert isinstance(event, TaskAborted)
+        where = self._where.get(event.carrier)
+        if where is None:
+            return ()
+        return self._drop(event.t_ns, where, event.carrier, "task aborted")
+
+    def tick(self, t_ns: int) -> Emitted:
+        """Register at start-up, call carriers in, finish processing, drop silent carriers."""
+        out: list[Event] = []
+        if not self._started:
+            self._started = True
+            for spec in self.specs.values():
+                out.append(
+                    RegistrationRequested(t_ns=t_ns, source=spec.id, agent=spec.id, kind=spec.type)
+                )
+        for ws, station in self.stations.items():
+            for carrier in sorted(station.last_seen):
+                if t_ns - station.last_seen[carrier] > HEARTBEAT_TIMEOUT_NS:
+                    out.extend(self._drop(t_ns, ws, carrier, "heartbeat lost"))
+            done_at, current = station.done_at_ns, station.current
+            if (
+                station.state == "PROCESSING"
+                and current
+                and done_at is not None
+                and t_ns >= done_at
+            ):
+                step = self.specs[ws].type
+                out.append(self._to(t_ns, ws, "ROBOT_EXITING"))
+                out.append(
+                    ProcessingDone(t_ns=t_ns, source=ws, carrier=current, workstation=ws, step=step)
+                )
+            if station.state == "READY_FOR_ROBOT" and station.ready and station.current is None:
+                carrier = station.ready[0]
+                out.append(self._to(t_ns, ws, "ROBOT_ENTERING"))
+                out.append(CarrierCalled(t_ns=t_ns, source=ws, carrier=carrier, workstation=ws))
+        return out
+
+    # -- helpers -------------------------------------------------------------
+
+    def _to(self, t_ns: int, ws: str, new: str, reason: str = "") -> StateChanged:
+        return StateChanged(
+            t_ns=t_ns, source=ws, old=self.stations[ws].state, new=new, reason=reason
+        )
+
+    def _release(self, t_ns: int, ws: str, carrier: str, reason: str) -> tuple[Event, ...]:
+        slot = self.stations[ws].slots.index(carrier)
+        return (
+            QueueReleased(
+                t_ns=t_ns, source=ws, carrier=carrier, workstation=ws, slot=slot, reason=reason
+            ),
+        )
+
+    def _drop(self, t_ns: int, ws: str, carrier: str, reason: str) -> tuple[Event, ...]:
+        """Free a carrier's point; if it was the one inside, wait for the next."""
+        out = self._release(t_ns, ws, carrier, reason)
+        if self.stations[ws].current == carrier and self.stations[ws].state not in _IDLE:
+            out = (*out, self._to(t_ns, ws, "READY_FOR_ROBOT", reason))
+        return out

@@ -1,0 +1,1 @@
+"""The run loop, its components, and how runs are assembled and executed."""

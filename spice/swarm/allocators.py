@@ -1,0 +1,188 @@
+"""The task allocator (report 4.4.2) and the workstation allocator (report 4.4.3).
+
+The task allocator hands the four product variants out in a fixed cycle,
+every 10 s, one task to each carrier that is ready for one (sorted by id,
+so the order is the same on every run).
+
+The workstation allocator answers a carrier's request for a workstation of
+some types. Two strategies:
+
+- `nearest` (the report's greedy choice): the workstation whose centre is
+  closest to the carrier, straight-line distance;
+- `shortest-wait`: the least expected time until the carrier could be
+  processed: carriers already registered there times the processing time,
+  plus the straight-line travel time at the carriers' top speed.
+
+Either only considers registered, live workstations with a free queue point
+(a workstation holds a carrier's point from registration until it exits,
+report 4.5.2); with none, the carrier is told to ask again. Ties go to the
+smaller id.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from spice.events import (
+    AgentLost,
+    Event,
+    QueueReleased,
+    Registered,
+    StateChanged,
+    TaskAssigned,
+    WorkstationAssigned,
+    WorkstationRequested,
+    WorkstationUnavailable,
+)
+from spice.production.products import variant
+from spice.runtime.component import Component, Emitted, applies, reacts
+
+__all__ = ["ALLOCATORS", "TASK_PERIOD_NS", "Station", "TaskAllocator", "WorkstationAllocator"]
+
+TASK_PERIOD_NS = 10_000_000_000
+#: Straight-line speed the `shortest-wait` strategy assumes (the PolyBot's top speed).
+TRAVEL_SPEED = 0.4
+ALLOCATORS = ("nearest", "shortest-wait")
+
+
+class TaskAllocator(Component):
+    """Every 10 s, give each carrier that is READY_FOR_TASK the next product variant."""
+
+    name = "task_allocator"
+
+    def __init__(self) -> None:
+        self.states: dict[str, str] = {}
+        self.carriers: set[str] = set()
+        self.next_task = 0
+
+    @applies(Registered)
+    def _registered(self, event: Event) -> None:
+        assert isinstance(event, Registered)
+        if event.kind == "carrier":
+            self.carriers.add(event.agent)
+
+    @applies(AgentLost)
+    def _lost(self, event: Event) -> None:
+        assert isinstance(event, AgentLost)
+        self.carriers.discard(event.agent)
+
+    @applies(StateChanged)
+    def _state(self, event: Event) -> None:
+        assert isinstance(event, StateChanged)
+        self.states[event.source] = event.new
+
+    @applies(TaskAssigned)
+    def _assigned(self, event: Event) -> None:
+        assert isinstance(event, TaskAssigned)
+        self.next_task = max(self.next_task, event.task_id + 1)
+        # Until the carrier's own state change arrives it is no longer ready.
+        self.states[event.carrier] = "TASK_ASSIGNED"
+
+    def tick(self, t_ns: int) -> Emitted:
+        """On the 10 s timer, one task per ready carrier."""
+        if t_ns % TASK_PERIOD_NS:
+            return ()
+        out = []
+        task_id = self.next_task
+        for carrier in sorted(self.carriers):
+            if self.states.get(carrier) == "READY_FOR_TASK":
+                name, stages = variant(task_id)
+                out.append(
+                    TaskAssigned(
+                        t_ns=t_ns,
+                        source=self.name,
+                        carrier=carrier,
+                        task_id=task_id,
+                        variant=name,
+                        stages=stages,
+                    )
+                )
+                task_id += 1
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class Station:
+    """What the workstation allocator knows of a workstation from the scenario."""
+
+    id: str
+    type: str
+    x: float
+    y: float
+    processing_s: float
+    capacity: int
+
+
+class WorkstationAllocator(Component):
+    """Choose a workstation for a carrier's next step with the run's strategy."""
+
+    name = "workstation_allocator"
+
+    def __init__(self, stations: Sequence[Station], strategy: str = "nearest") -> None:
+        if strategy not in ALLOCATORS:
+            raise ValueError(f"allocator {strategy!r} is not one of {', '.join(ALLOCATORS)}")
+        self.strategy = strategy
+        self.stations = {s.id: s for s in sorted(stations, key=lambda s: s.id)}
+        self.live: set[str] = set()
+        self.load: dict[str, int] = {s: 0 for s in self.stations}
+
+    @applies(Registered)
+    def _registered(self, event: Event) -> None:
+        assert isinstance(event, Registered)
+        if event.agent in self.stations:
+            self.live.add(event.agent)
+
+    @applies(AgentLost)
+    def _lost(self, event: Event) -> None:
+        assert isinstance(event, AgentLost)
+        self.live.discard(event.agent)
+
+    @applies(WorkstationAssigned)
+    def _assigned(self, event: Event) -> None:
+        assert isinstance(event, WorkstationAssigned)
+        self.load[event.workstation] += 1
+
+    @applies(QueueReleased)
+    def _released(self, event: Event) -> None:
+        assert isinstance(event, QueueReleased)
+        self.load[event.workstation] -= 1
+
+    @reacts(WorkstationRequested)
+    def _choose(self, event: Event) -> Emitted:
+        assert isinstance(event, WorkstationRequested)
+        best: tuple[float, str] | None = None
+        for station in self.stations.values():
+            if (
+                station.type in event.types
+                and station.id in self.live
+                and self.load[station.id] < station.capacity
+            ):
+                score = self._score(station, event.x, event.y)
+                if best is None or score < best[0]:
+                    best = (score, station.id)
+        if best is None:
+            return (
+                WorkstationUnavailable(
+                    t_ns=event.t_ns, source=self.name, carrier=event.carrier, types=event.types
+                ),
+            )
+        score, chosen = best
+        return (
+            WorkstationAssigned(
+                t_ns=event.t_ns,
+                source=self.name,
+                carrier=event.carrier,
+                workstation=chosen,
+                step=self.stations[chosen].type,
+                strategy=self.strategy,
+                score=score,
+            ),
+        )
+
+    def _score(self, station: Station, x: float, y: float) -> float:
+        distance = math.hypot(station.x - x, station.y - y)
+        if self.strategy == "nearest":
+            return distance
+        return self.load[station.id] * station.processing_s + distance / TRAVEL_SPEED

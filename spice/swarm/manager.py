@@ -1,0 +1,96 @@
+"""The swarm manager node (report 4.4.1): who is in the swarm, and whether they are alive.
+
+Agents register with a unique id; a second registration of an id that is
+known and alive is rejected (and the rejection logged). Every agent sends a
+heartbeat each second; one silent for more than 10 s becomes unknown, and may
+then register again, as a restarted robot did after waiting out the timeout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from spice.events import (
+    AgentLost,
+    Event,
+    Heartbeat,
+    Registered,
+    RegistrationRejected,
+    RegistrationRequested,
+    StateChanged,
+)
+from spice.runtime.component import Component, Emitted, applies, reacts
+
+__all__ = ["HEARTBEAT_TIMEOUT_NS", "AgentRecord", "SwarmManager"]
+
+HEARTBEAT_TIMEOUT_NS = 10_000_000_000
+
+
+@dataclass(slots=True)
+class AgentRecord:
+    """What the swarm manager knows of one agent."""
+
+    kind: str
+    last_seen_ns: int
+    state: str = "STARTUP"
+    alive: bool = True
+
+
+class SwarmManager(Component):
+    """The registry of agents; source id `swarm_manager`."""
+
+    name = "swarm_manager"
+
+    def __init__(self) -> None:
+        self.agents: dict[str, AgentRecord] = {}
+        self._now = 0
+
+    @reacts(RegistrationRequested)
+    def _register(self, event: Event) -> Emitted:
+        assert isinstance(event, RegistrationRequested)
+        known = self.agents.get(event.agent)
+        if known is not None and known.alive:
+            return (
+                RegistrationRejected(
+                    t_ns=event.t_ns,
+                    source=self.name,
+                    agent=event.agent,
+                    kind=event.kind,
+                    reason=f"id {event.agent!r} is already registered ({known.kind})",
+                ),
+            )
+        return (Registered(t_ns=event.t_ns, source=self.name, agent=event.agent, kind=event.kind),)
+
+    @applies(Registered)
+    def _add(self, event: Event) -> None:
+        assert isinstance(event, Registered)
+        self.agents[event.agent] = AgentRecord(event.kind, event.t_ns)
+
+    @applies(Heartbeat)
+    def _beat(self, event: Event) -> None:
+        record = self.agents.get(event.source)
+        if record is not None and record.alive:
+            record.last_seen_ns = event.t_ns
+
+    @applies(StateChanged)
+    def _state(self, event: Event) -> None:
+        assert isinstance(event, StateChanged)
+        record = self.agents.get(event.source)
+        if record is not None:
+            record.state = event.new
+
+    @applies(AgentLost)
+    def _lost(self, event: Event) -> None:
+        assert isinstance(event, AgentLost)
+        if event.source == self.name:
+            self.agents[event.agent].alive = False
+
+    def tick(self, t_ns: int) -> Emitted:
+        """Declare agents whose heartbeat stopped more than 10 s ago unknown."""
+        lost = []
+        for agent in sorted(self.agents):
+            record = self.agents[agent]
+            silent = t_ns - record.last_seen_ns
+            if record.alive and silent > HEARTBEAT_TIMEOUT_NS:
+                lost.append(AgentLost(t_ns=t_ns, source=self.name, agent=agent, silent_ns=silent))
+        return lost

@@ -1,0 +1,243 @@
+"""STAP in the live system: token passing, planning on request, synchronised steps.
+
+Report 4.4.5. Carriers join the token where they are switched on; a carrier
+without a plan is a static obstacle. A goal request (`GoalSet`) is planned at
+once from the carrier's cell at the current step; when no plan exists yet
+the request waits and is tried again whenever the token changed (a step was
+taken, a plan committed, a carrier joined). Execution is tick-synchronised:
+the step advances when every carrier still on its plan is within
+`STEP_TOLERANCE` of its cell, and a carrier whose plan is done and that
+stands within `GOAL_TOLERANCE` of its goal has reached it.
+
+State changes only in `apply` handlers (the token is committed from the
+`PlanEmitted` event, not when the plan is made), so folding a recorded log
+rebuilds exactly the planner the run had.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from spice.events import (
+    CarrierJoined,
+    Event,
+    GoalReached,
+    GoalSet,
+    PlanEmitted,
+    PlanFailed,
+    Pose,
+    StepAdvanced,
+    Waypoint,
+)
+from spice.runtime.component import Component, Emitted, applies, reacts
+from spice.traffic.errors import GoalTakenError
+from spice.traffic.grid import Grid
+from spice.traffic.model import Cell, Plan
+from spice.traffic.reservations import Token
+from spice.traffic.stap import plan
+from spice.traffic.stap_layout import StapLayout
+
+__all__ = ["GOAL_TOLERANCE", "STEP_TOLERANCE", "StapTraffic"]
+
+#: Report 4.4.5: carriers count as at their point within 0.25 m.
+STEP_TOLERANCE = 0.25
+#: The tracking controller stops within d_max = 0.1 m of its goal as it sees it;
+#: the true pose may differ by the localisation noise, hence the margin.
+GOAL_TOLERANCE = 0.15
+
+
+@dataclass(slots=True)
+class _Request:
+    goal: GoalSet
+    cell: Cell
+    grid: Grid
+    failed: bool = False
+
+
+class StapTraffic(Component):
+    """The space-time planner with token passing; source id `stap`."""
+
+    name = "stap"
+
+    def __init__(self, layout: StapLayout, spacing: bool = True) -> None:
+        self.layout = layout
+        self.spacing = spacing
+        self.token = Token(layout.token_grid)
+        self.step = 0
+        self.plans: dict[str, Plan] = {}
+        self.purpose: dict[str, str] = {}
+        self.pending: dict[str, _Request] = {}
+        self.reached: set[str] = set()
+        self.xy: dict[str, tuple[float, float]] = {}
+        self._where: dict[str, str] = {}  # carrier -> workstation it was last sent to
+        self._dirty = False
+
+    # -- folding -------------------------------------------------------------
+
+    @applies(CarrierJoined)
+    def _joined(self, event: Event) -> None:
+        assert isinstance(event, CarrierJoined)
+        self.token.join(event.carrier, self.layout.cell_of(event.x, event.y))
+        self.xy[event.carrier] = (event.x, event.y)
+        self.reached.add(event.carrier)
+        self._dirty = True
+
+    @applies(Pose)
+    def _pose(self, event: Event) -> None:
+        assert isinstance(event, Pose)
+        self.xy[event.carrier] = (event.x, event.y)
+
+    @applies(GoalSet)
+    def _goal(self, event: Event) -> None:
+        assert isinstance(event, GoalSet)
+        self.pending[event.carrier] = self._request(event)
+        self.purpose[event.carrier] = event.purpose
+        self.reached.discard(event.carrier)
+
+    @applies(PlanEmitted)
+    def _plan(self, event: Event) -> None:
+        assert isinstance(event, PlanEmitted)
+        cells = tuple(self.layout.cell_of(w.x, w.y) for w in event.waypoints)
+        committed = Plan(agent=event.carrier, t0=event.start_step, cells=cells)
+        self.token.commit(committed)
+        self.plans[event.carrier] = committed
+        self.pending.pop(event.carrier, None)
+        self._dirty = True
+
+    @applies(PlanFailed)
+    def _failed(self, event: Event) -> None:
+        assert isinstance(event, PlanFailed)
+        self.pending[event.carrier].failed = True
+
+    @applies(StepAdvanced)
+    def _advanced(self, event: Event) -> None:
+        assert isinstance(event, StepAdvanced)
+        self.step = event.step
+        self.token.advance(event.step)
+        self._dirty = True
+
+    @applies(GoalReached)
+    def _reached(self, event: Event) -> None:
+        assert isinstance(event, GoalReached)
+        self.reached.add(event.carrier)
+        self.plans.pop(event.carrier, None)
+
+    # -- reacting ------------------------------------------------------------
+
+    @reacts(GoalSet)
+    def _plan_now(self, event: Event) -> Emitted:
+        assert isinstance(event, GoalSet)
+        return self._try(event.carrier, event.t_ns)
+
+    def tick(self, t_ns: int) -> Emitted:
+        """Advance the step, report arrivals, retry waiting requests."""
+        out: list[Event] = []
+        if self._all_on_their_cells():
+            out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
+        for carrier in sorted(self.plans):
+            p = self.plans[carrier]
+            if self.step >= p.t_end and carrier not in self.reached and self._near(carrier, p.goal):
+                purpose = self.purpose.get(carrier, "")
+                out.append(
+                    GoalReached(t_ns=t_ns, source=self.name, carrier=carrier, purpose=purpose)
+                )
+        if self._dirty:
+            self._dirty = False
+            for carrier in sorted(self.pending):
+                out.extend(self._try(carrier, t_ns))
+        return out
+
+    # -- helpers -------------------------------------------------------------
+
+    def _request(self, goal: GoalSet) -> _Request:
+        layout, carrier = self.layout, goal.carrier
+        if goal.purpose in ("processing", "exit"):
+            ws = self._station_at(goal)
+            self._where[carrier] = ws
+            station = layout.stations[ws]
+            if goal.purpose == "processing":
+                return _Request(goal, station.processing, layout.enter[ws])
+            return _Request(goal, station.exit, layout.leave[ws])
+        here = self.token.position(carrier, self.step)
+        grid = layout.from_start if here == layout.start else layout.base
+        if goal.purpose == "park":
+            return _Request(goal, self._parking_cell(carrier, here), grid)
+        return _Request(goal, layout.cell_of(goal.x, goal.y), grid)
+
+    def _station_at(self, goal: GoalSet) -> str:
+        cell = self.layout.cell_of(goal.x, goal.y)
+        for ws, station in sorted(self.layout.stations.items()):
+            if cell in station.lane or cell == station.exit:
+                return ws
+        raise AssertionError(f"goal {goal} is at no workstation")
+
+    def _parking_cell(self, carrier: str, here: Cell) -> Cell:
+        """The nearest free parking cell: here if it is one, else by distance, then cell."""
+        if here in self.layout.parking:
+            return here
+        distances = self.layout.base.distances(here) if self.layout.base.is_free(here) else None
+        best: tuple[int, Cell] | None = None
+        for cell in self.layout.parking:
+            if self.token.occupant(cell, self.step) is not None or self._goal_taken(carrier, cell):
+                continue
+            d = distances[self.layout.base.index(cell)] if distances is not None else 0
+            if best is None or (d, cell) < best:
+                best = (d, cell)
+        return here if best is None else best[1]
+
+    def _goal_taken(self, carrier: str, cell: Cell) -> bool:
+        try:
+            self.token.check_goal(carrier, cell)
+        except GoalTakenError:
+            return True
+        return False
+
+    def _try(self, carrier: str, t_ns: int) -> list[Event]:
+        request = self.pending.get(carrier)
+        if request is None:
+            return []
+        start = self.token.position(carrier, self.step)
+        try:
+            found = plan(
+                self.token,
+                carrier,
+                start,
+                request.cell,
+                self.step,
+                spacing=self.spacing,
+                grid=request.grid,
+            )
+            reason = "no conflict-free path within the horizon"
+        except GoalTakenError:
+            found, reason = None, "the goal cell is taken"
+        if found is None:
+            if request.failed:
+                return []
+            return [
+                PlanFailed(
+                    t_ns=t_ns, source=self.name, carrier=carrier, planner="stap", reason=reason
+                )
+            ]
+        waypoints = tuple(Waypoint(x=x, y=y) for x, y in map(self.layout.centre, found.cells))
+        return [
+            PlanEmitted(
+                t_ns=t_ns,
+                source=self.name,
+                carrier=carrier,
+                planner="stap",
+                start_step=found.t0,
+                waypoints=waypoints,
+            )
+        ]
+
+    def _all_on_their_cells(self) -> bool:
+        moving = [c for c, p in self.plans.items() if p.t_end > self.step]
+        if not moving:
+            return False
+        return all(self._near(c, self.plans[c].cell_at(self.step), STEP_TOLERANCE) for c in moving)
+
+    def _near(self, carrier: str, cell: Cell, tolerance: float = GOAL_TOLERANCE) -> bool:
+        x, y = self.xy[carrier]
+        cx, cy = self.layout.centre(cell)
+        return math.hypot(x - cx, y - cy) <= tolerance
