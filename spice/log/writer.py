@@ -82,7 +82,9 @@ class LogWriter:
         try:
             self._file: IO[bytes] = open(self.path, "wb" if overwrite else "xb")  # noqa: SIM115
         except FileExistsError:
-            raise LogError(f"{self.path}: file exists; choose another name or overwrite") from None
+            raise LogError(
+                f"{self.path}: file exists; choose another name, or replace it (--force)"
+            ) from None
         except OSError as err:
             raise LogError(f"{self.path}: cannot create the log: {err.strerror}") from err
         self._chunk_bytes = chunk_bytes
@@ -94,7 +96,6 @@ class LogWriter:
         self._wall = wall_clock
         self._encode = msgspec.json.Encoder().encode
         self._offset = 0
-        self._data_crc = 0
         self._closed = False
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
@@ -182,7 +183,10 @@ class LogWriter:
             return
         self._finish_chunk()
         self._closed = True
-        self._emit(encode_record(DataEnd(data_section_crc=self._data_crc)))
+        # No data-section CRC (0: "not available", the mcap library's default):
+        # it would cover the wall-clock metadata, so two runs of one config
+        # would differ beyond those fields; every chunk carries its own CRC.
+        self._emit(encode_record(DataEnd(data_section_crc=0)))
         summary_start = self._offset
         groups: list[tuple[Opcode, bytes]] = [
             (Opcode.SCHEMA, b"".join(encode_record(s) for s in self._schemas)),
@@ -229,7 +233,6 @@ class LogWriter:
     def _emit(self, data: bytes) -> None:
         self._file.write(data)
         self._offset += len(data)
-        self._data_crc = zlib.crc32(data, self._data_crc)
 
     def _encode_checked(self, event: Event) -> bytes:
         try:

@@ -168,7 +168,8 @@ class Carriers(Component):
     @applies(QueueAssigned)
     def _queued(self, event: Event) -> None:
         assert isinstance(event, QueueAssigned)
-        self.carriers[event.carrier].queue = Pose2D(event.x, event.y, event.theta)
+        c = self.carriers[event.carrier]
+        c.queue, c.ready_sent = Pose2D(event.x, event.y, event.theta), False
 
     @applies(CarrierReady)
     def _ready(self, event: Event) -> None:
@@ -302,7 +303,8 @@ class Carriers(Component):
     @reacts(QueueReleased)
     def _dropped(self, event: Event) -> Emitted:
         assert isinstance(event, QueueReleased)
-        if event.reason == "heartbeat lost":
+        # An offline carrier does not hear it; it starts over when it is back.
+        if event.reason == "heartbeat lost" and self.carriers[event.carrier].online:
             return self._error(event.t_ns, event.carrier, "dropped by its workstation")
         return ()
 

@@ -79,6 +79,7 @@ class Workstations(Component):
             s.id: StationState(slots=[None] * len(s.queue_points)) for s in self.specs.values()
         }
         self._where: dict[str, str] = {}  # carrier -> workstation it is registered at
+        self._allocated: dict[str, str] = {}  # carrier -> workstation it was sent to
         self._started = False
 
     # -- folding -------------------------------------------------------------
@@ -90,9 +91,15 @@ class Workstations(Component):
             assert isinstance(event, StateChanged)
             station.state = event.new
 
+    @applies(WorkstationAssigned)
+    def _allocate(self, event: Event) -> None:
+        assert isinstance(event, WorkstationAssigned)
+        self._allocated[event.carrier] = event.workstation
+
     @applies(QueueAssigned)
     def _queued(self, event: Event) -> None:
         assert isinstance(event, QueueAssigned)
+        self._allocated.pop(event.carrier, None)
         station = self.stations[event.workstation]
         station.slots[event.slot] = event.carrier
         station.last_seen[event.carrier] = event.t_ns
@@ -152,17 +159,21 @@ class Workstations(Component):
             return ()
         return (self._to(event.t_ns, event.agent, "READY_FOR_ROBOT"),)
 
-    @reacts(WorkstationAssigned)
+    @reacts(StateChanged)
     def _register_carrier(self, event: Event) -> Emitted:
-        assert isinstance(event, WorkstationAssigned)
-        spec, station = self.specs[event.workstation], self.stations[event.workstation]
+        """A carrier in REGISTER_WORK gets the lowest free queue point (report 3.3.1)."""
+        assert isinstance(event, StateChanged)
+        ws = self._allocated.get(event.source)
+        if ws is None or event.new != "REGISTER_WORK":
+            return ()
+        spec, station = self.specs[ws], self.stations[ws]
         slot = station.slots.index(None)  # the allocator only sends carriers there is room for
         pose = spec.queue_points[slot]
         return (
             QueueAssigned(
                 t_ns=event.t_ns,
                 source=spec.id,
-                carrier=event.carrier,
+                carrier=event.source,
                 workstation=spec.id,
                 slot=slot,
                 x=pose.x,
@@ -202,7 +213,7 @@ class Workstations(Component):
         return self._drop(event.t_ns, where, event.carrier, "task aborted")
 
     def tick(self, t_ns: int) -> Emitted:
-        """Register at start-up, call carriers in, finish processing, drop silent carriers."""
+        """Register, beat each second, call carriers in, finish processing, drop silent carriers."""
         out: list[Event] = []
         if not self._started:
             self._started = True
@@ -210,7 +221,10 @@ class Workstations(Component):
                 out.append(
                     RegistrationRequested(t_ns=t_ns, source=spec.id, agent=spec.id, kind=spec.type)
                 )
+        beat = t_ns % 1_000_000_000 == 0
         for ws, station in self.stations.items():
+            if beat and station.state != "STARTUP":
+                out.append(Heartbeat(t_ns=t_ns, source=ws))
             for carrier in sorted(station.last_seen):
                 if t_ns - station.last_seen[carrier] > HEARTBEAT_TIMEOUT_NS:
                     out.extend(self._drop(t_ns, ws, carrier, "heartbeat lost"))

@@ -1,17 +1,18 @@
 """The run loop: owns the run clock, the order of delivery and the log.
 
 Each control period the loop delivers the inputs due, then calls every
-component's `tick` in the fixed component order; every event emitted is
-logged, folded into every component that applies its type, then offered to
-every component that reacts to it, breadth first. Nothing else orders events,
-so a run is a function of its components, inputs and seed.
+component's `tick` in the fixed component order. Every event emitted is
+logged and folded into every component that applies its type at once, then
+offered to every component that reacts to it, breadth first. Nothing else
+orders events, so a run is a function of its components, inputs and seed,
+and the state behind every decision is the fold of the log up to it.
 """
 
 from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from spice.errors import SpiceError
@@ -62,24 +63,37 @@ class Loop:
         self.stopped = False
 
     def emit(self, events: Iterable[Event]) -> None:
-        """Log, fold and react to events, and to everything they cause, breadth first."""
-        queue: deque[Event] = deque(events)
-        appliers, reactors, sink = self._appliers, self._reactors, self._sink
+        """Log and fold events at once, then let components react, breadth first.
+
+        Every event is logged and folded into every component the moment it
+        is emitted, so the state any decision sees is exactly the fold of the
+        log written so far (what a replay rebuilds); reactions run afterwards
+        in emission order, and their events are treated the same way.
+        """
+        pending: deque[Event] = deque()
+        self._record(events, pending)
+        reactors = self._reactors
         handled = 0
-        while queue:
-            event = queue.popleft()
-            sink(event)
-            kind = type(event)
-            for apply in appliers.get(kind, ()):
-                apply(event)
-            for react in reactors.get(kind, ()):
-                queue.extend(react(event))
+        while pending:
+            event = pending.popleft()
+            for react in reactors.get(type(event), ()):
+                emitted = react(event)
+                if emitted:
+                    self._record(emitted, pending)
             handled += 1
             if handled > _CASCADE_LIMIT:
                 raise CascadeError(
                     f"more than {_CASCADE_LIMIT} events in one period at t_ns={self.now_ns}, "
-                    f"last {kind.__name__}; components are answering each other without end"
+                    f"last {type(event).__name__}; components are answering each other without end"
                 )
+
+    def _record(self, events: Iterable[Event], pending: deque[Event]) -> None:
+        appliers, sink = self._appliers, self._sink
+        for event in events:
+            sink(event)
+            for apply in appliers.get(type(event), ()):
+                apply(event)
+            pending.append(event)
 
     def step(self, inputs: Iterable[Event] = ()) -> None:
         """One control period at `now_ns`: inputs first, then each component's tick."""
@@ -110,7 +124,3 @@ class Loop:
             if progress is not None:
                 progress(self.now_ns)
             self.now_ns += self.period_ns
-
-    def times(self, until_ns: int) -> Iterator[int]:
-        """The period start times from now until `until_ns` (exclusive)."""
-        return iter(range(self.now_ns, until_ns, self.period_ns))

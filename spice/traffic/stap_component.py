@@ -17,6 +17,7 @@ rebuilds exactly the planner the run had.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from spice.events import (
@@ -32,13 +33,13 @@ from spice.events import (
 )
 from spice.runtime.component import Component, Emitted, applies, reacts
 from spice.traffic.errors import GoalTakenError
-from spice.traffic.grid import Grid
+from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
 from spice.traffic.reservations import Token
 from spice.traffic.stap import plan
 from spice.traffic.stap_layout import StapLayout
 
-__all__ = ["GOAL_TOLERANCE", "STEP_TOLERANCE", "StapTraffic"]
+__all__ = ["GOAL_TOLERANCE", "STEP_TOLERANCE", "StapTraffic", "plans_of"]
 
 #: Report 4.4.5: carriers count as at their point within 0.25 m.
 STEP_TOLERANCE = 0.25
@@ -70,7 +71,6 @@ class StapTraffic(Component):
         self.pending: dict[str, _Request] = {}
         self.reached: set[str] = set()
         self.xy: dict[str, tuple[float, float]] = {}
-        self._where: dict[str, str] = {}  # carrier -> workstation it was last sent to
         self._dirty = False
 
     # -- folding -------------------------------------------------------------
@@ -154,16 +154,27 @@ class StapTraffic(Component):
         layout, carrier = self.layout, goal.carrier
         if goal.purpose in ("processing", "exit"):
             ws = self._station_at(goal)
-            self._where[carrier] = ws
             station = layout.stations[ws]
             if goal.purpose == "processing":
                 return _Request(goal, station.processing, layout.enter[ws])
             return _Request(goal, station.exit, layout.leave[ws])
         here = self.token.position(carrier, self.step)
-        grid = layout.from_start if here == layout.start else layout.base
+        grid = self._grid_from(here)
         if goal.purpose == "park":
-            return _Request(goal, self._parking_cell(carrier, here), grid)
+            return _Request(goal, self._parking_cell(carrier, here, grid), grid)
         return _Request(goal, layout.cell_of(goal.x, goal.y), grid)
+
+    def _grid_from(self, here: Cell) -> Grid:
+        """The grid of an ordinary plan from `here`: out of a lane or the start if it is there."""
+        layout = self.layout
+        if here == layout.start:
+            return layout.from_start
+        for ws, station in sorted(layout.stations.items()):
+            if here in station.lane:
+                # Out through the exit once processed, back through the entry before.
+                k = station.lane.index(station.processing)
+                return layout.leave[ws] if station.lane.index(here) >= k else layout.enter[ws]
+        return layout.base
 
     def _station_at(self, goal: GoalSet) -> str:
         cell = self.layout.cell_of(goal.x, goal.y)
@@ -172,16 +183,16 @@ class StapTraffic(Component):
                 return ws
         raise AssertionError(f"goal {goal} is at no workstation")
 
-    def _parking_cell(self, carrier: str, here: Cell) -> Cell:
+    def _parking_cell(self, carrier: str, here: Cell, grid: Grid) -> Cell:
         """The nearest free parking cell: here if it is one, else by distance, then cell."""
         if here in self.layout.parking:
             return here
-        distances = self.layout.base.distances(here) if self.layout.base.is_free(here) else None
+        distances = grid.distances(here)
         best: tuple[int, Cell] | None = None
         for cell in self.layout.parking:
             if self.token.occupant(cell, self.step) is not None or self._goal_taken(carrier, cell):
                 continue
-            d = distances[self.layout.base.index(cell)] if distances is not None else 0
+            d = distances[grid.index(cell)] if grid.is_free(cell) else UNREACHABLE
             if best is None or (d, cell) < best:
                 best = (d, cell)
         return here if best is None else best[1]
@@ -241,3 +252,16 @@ class StapTraffic(Component):
         x, y = self.xy[carrier]
         cx, cy = self.layout.centre(cell)
         return math.hypot(x - cx, y - cy) <= tolerance
+
+
+def plans_of(layout: StapLayout, events: Iterable[Event]) -> list[Plan]:
+    """The STAP plans a log's `PlanEmitted` events gave, as grid plans for the validator."""
+    return [
+        Plan(
+            agent=e.carrier,
+            t0=e.start_step,
+            cells=tuple(layout.cell_of(w.x, w.y) for w in e.waypoints),
+        )
+        for e in events
+        if isinstance(e, PlanEmitted) and e.planner == "stap"
+    ]

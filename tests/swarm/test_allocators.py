@@ -1,0 +1,103 @@
+"""Task allocation every 10 s in a fixed cycle; workstation allocation by two strategies."""
+
+from __future__ import annotations
+
+import pytest
+
+from spice.events import (
+    QueueReleased,
+    Registered,
+    StateChanged,
+    TaskAssigned,
+    WorkstationAssigned,
+    WorkstationRequested,
+    WorkstationUnavailable,
+)
+from spice.production.products import VARIANTS
+from spice.swarm import TaskAllocator, WorkstationAllocator
+from spice.swarm.allocators import Station
+from tests.harness import Harness
+
+_S = 1_000_000_000
+
+
+def ready(h: Harness, carrier: str, t: int = 0) -> None:
+    h.emit(
+        Registered(t_ns=t, source="swarm_manager", agent=carrier, kind="carrier"),
+        StateChanged(t_ns=t, source=carrier, old="STARTUP", new="READY_FOR_TASK"),
+    )
+
+
+def test_tasks_cycle_the_four_variants_every_ten_seconds() -> None:
+    h = Harness([TaskAllocator()])
+    for c in ("polybot02", "polybot01"):
+        ready(h, c)
+    h.run_until(1)
+    first = h.of(TaskAssigned)
+    assert [(e.carrier, e.task_id) for e in first] == [("polybot01", 0), ("polybot02", 1)]
+    for c in ("polybot01", "polybot02"):
+        h.emit(StateChanged(t_ns=5 * _S, source=c, old="FIND_WORKSTATION", new="READY_FOR_TASK"))
+    h.run_until(10 * _S)
+    assert len(h.of(TaskAssigned)) == 2  # nothing between the 10 s ticks
+    h.run_until(10 * _S + 1)
+    tasks = h.of(TaskAssigned)
+    assert [e.variant for e in tasks] == list(VARIANTS)
+    assert tasks[-1].stages == (("lid",), ("drill", "fuses"), ("back_cover",))
+
+
+STATIONS = [
+    Station("near_lid", "lid", 1.0, 0.0, 5.0, 3),
+    Station("far_lid", "lid", 4.0, 0.0, 5.0, 3),
+    Station("fuses_cell", "fuses", 2.0, 0.0, 5.0, 3),
+]
+
+
+def allocator(strategy: str) -> tuple[Harness, WorkstationAllocator]:
+    a = WorkstationAllocator(STATIONS, strategy)
+    h = Harness([a])
+    for s in STATIONS:
+        h.emit(Registered(t_ns=0, source="swarm_manager", agent=s.id, kind=s.type))
+    return h, a
+
+
+def request(h: Harness, carrier: str, types: tuple[str, ...] = ("lid",)) -> object:
+    return h.emit(
+        WorkstationRequested(
+            t_ns=0, source=carrier, carrier=carrier, task_id=0, types=types, x=0.0, y=0.0
+        )
+    )[0]
+
+
+def test_nearest_takes_the_closest_workstation_of_the_types() -> None:
+    h, _ = allocator("nearest")
+    answer = request(h, "c1", ("lid", "fuses"))
+    assert isinstance(answer, WorkstationAssigned) and answer.workstation == "near_lid"
+    assert answer.score == pytest.approx(1.0)
+
+
+def test_shortest_wait_counts_the_queue() -> None:
+    h, _ = allocator("shortest-wait")
+    picks = [request(h, f"c{i}") for i in range(3)]
+    # near_lid costs 2.5 s of travel plus 5 s per carrier already there, far_lid 10 s:
+    # near_lid takes two carriers (2.5 s, 7.5 s) before far_lid wins (10 s < 12.5 s).
+    assert [p.workstation for p in picks] == ["near_lid", "near_lid", "far_lid"]  # type: ignore[attr-defined]
+
+
+def test_a_full_workstation_is_not_chosen_and_frees_on_release() -> None:
+    h, a = allocator("nearest")
+    picks = [request(h, f"c{i}") for i in range(7)]
+    names = [getattr(p, "workstation", None) for p in picks]
+    assert names == ["near_lid"] * 3 + ["far_lid"] * 3 + [None]
+    assert isinstance(picks[-1], WorkstationUnavailable)
+    h.emit(
+        QueueReleased(
+            t_ns=1, source="near_lid", carrier="c0", workstation="near_lid", slot=0, reason="exited"
+        )
+    )
+    assert request(h, "c6").workstation == "near_lid"  # type: ignore[attr-defined]
+    assert a.load == {"far_lid": 3, "fuses_cell": 0, "near_lid": 3}
+
+
+def test_an_unknown_strategy_is_refused() -> None:
+    with pytest.raises(ValueError, match="shortest-wait"):
+        WorkstationAllocator(STATIONS, "random")
