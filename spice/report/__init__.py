@@ -1,0 +1,35 @@
+"""Figures of runs: floor plots of traces, plans and states, drawn from the log alone.
+
+`plot_run` returns a matplotlib `Figure` on the Agg canvas (no pyplot state);
+`save_plot` writes it as PNG, SVG or PDF by the file's extension.
+`read_traces` and `read_snapshot` are what the plot reads from the log:
+each carrier's poses over a span, and the floor at one instant.
+"""
+
+from spice.report._runview import CarrierAt, Snapshot, Trace, read_snapshot, read_traces
+from spice.report.floorplot import (
+    FIGSIZE,
+    FORMATS,
+    carrier_colours,
+    draw_snapshot,
+    draw_traces,
+    plot_format,
+    plot_run,
+    save_plot,
+)
+
+__all__ = [
+    "FIGSIZE",
+    "FORMATS",
+    "CarrierAt",
+    "Snapshot",
+    "Trace",
+    "carrier_colours",
+    "draw_snapshot",
+    "draw_traces",
+    "plot_format",
+    "plot_run",
+    "read_snapshot",
+    "read_traces",
+    "save_plot",
+]
