@@ -7,11 +7,11 @@ the task and returns to READY_FOR_TASK.
 
 Choices the report leaves open, made here:
 
-- A carrier that has just exited and has nowhere to go (its task is done, or
-  no workstation has room) moves off the exit to a parking cell (`park`), so
-  it never blocks the next carrier's exit: the report's token-passing planner
-  could deadlock on an agent resting on another's goal and names a holding
-  area as the remedy.
+- A carrier with nowhere to go (its task is done, or no workstation has
+  room) moves to a parking cell (`park`), so it never blocks the next
+  carrier's exit or the start pose: the report's token-passing planner could
+  deadlock on an agent resting on another's goal and names a holding area
+  as the remedy.
 - A goal not reached within `NAVIGATION_TIMEOUT_NS` sends the carrier to
   ERROR, as does the workstation dropping it (its heartbeat was lost).
 - A rejected registration is retried after the swarm manager's 10 s timeout.
@@ -57,7 +57,6 @@ __all__ = ["NAVIGATION_TIMEOUT_NS", "READY_DISTANCE", "CarrierState", "Carriers"
 _S = 1_000_000_000
 NAVIGATION_TIMEOUT_NS = 120 * _S
 REGISTRATION_RETRY_NS = 10 * _S
-REQUEST_RETRY_NS = 1 * _S
 #: A queued carrier tells its workstation it is ready within this distance of its point.
 READY_DISTANCE = 1.0
 
@@ -154,11 +153,6 @@ class Carriers(Component):
         assert isinstance(event, WorkstationRequested)
         self.carriers[event.carrier].retry_at_ns = None
 
-    @applies(WorkstationUnavailable)
-    def _unavailable(self, event: Event) -> None:
-        assert isinstance(event, WorkstationUnavailable)
-        self.carriers[event.carrier].retry_at_ns = event.t_ns + REQUEST_RETRY_NS
-
     @applies(WorkstationAssigned)
     def _assigned(self, event: Event) -> None:
         assert isinstance(event, WorkstationAssigned)
@@ -217,7 +211,10 @@ class Carriers(Component):
         c = self.carriers.get(event.agent)
         if c is None or c.state != "STARTUP":
             return ()
-        return (self._to(event.t_ns, event.agent, "READY_FOR_TASK"),)
+        # Off the shared start pose while it waits for a task, so the next
+        # carrier can be switched on.
+        park = self._goal_set(event.t_ns, event.agent, Pose2D(c.x, c.y, math.nan), "park")
+        return (self._to(event.t_ns, event.agent, "READY_FOR_TASK"), park)
 
     @reacts(TaskAssigned)
     def _start_task(self, event: Event) -> Emitted:
@@ -231,8 +228,7 @@ class Carriers(Component):
     def _clear_exit(self, event: Event) -> Emitted:
         assert isinstance(event, WorkstationUnavailable)
         c = self.carriers[event.carrier]
-        at_exit = c.product is not None and bool(c.product.done)
-        if c.goal is None and not c.parked and c.state == "FIND_WORKSTATION" and at_exit:
+        if c.goal is None and not c.parked and c.state == "FIND_WORKSTATION":
             return (self._goal_set(event.t_ns, event.carrier, Pose2D(c.x, c.y, math.nan), "park"),)
         return ()
 
@@ -332,11 +328,9 @@ class Carriers(Component):
                 continue
             if beat and c.registered:
                 out.append(Heartbeat(t_ns=t_ns, source=cid))
-            if c.retry_at_ns is not None and t_ns >= c.retry_at_ns:
-                if c.state == "STARTUP":
-                    out.append(self._registration(t_ns, cid))
-                elif c.state == "FIND_WORKSTATION":
-                    out.append(self._request(t_ns, cid))
+            retry = c.retry_at_ns is not None and t_ns >= c.retry_at_ns
+            if retry and c.state == "STARTUP":
+                out.append(self._registration(t_ns, cid))
             if self._ready_in_queue(c):
                 assert c.workstation is not None
                 out.append(

@@ -7,6 +7,10 @@ every carrier is at least `CLEAR_DISTANCE` from the start pose, so two
 carriers are never put on one spot. The ten minutes of the protocol are
 timed from the moment the last carrier was switched on.
 
+A floor too full to clear the start pose would never let every carrier
+on; after `JOIN_LIMIT_NS` the protocol's clock starts with the carriers
+that made it (the rest stay off, and the run's end says how many).
+
 The carriers it switches on are the run's inputs: a re-planned run keeps
 them as recorded instead of deciding them again.
 """
@@ -19,9 +23,10 @@ from spice.events import CarrierJoined, Event, Pose, StateChanged
 from spice.floor import Pose2D
 from spice.runtime.component import Component, Emitted, applies
 
-__all__ = ["CLEAR_DISTANCE", "Operator"]
+__all__ = ["CLEAR_DISTANCE", "JOIN_LIMIT_NS", "Operator"]
 
 CLEAR_DISTANCE = 1.0
+JOIN_LIMIT_NS = 600_000_000_000
 
 
 class Operator(Component):
@@ -41,9 +46,12 @@ class Operator(Component):
     @property
     def end_ns(self) -> int:
         """When the run ends: the protocol's duration after the last carrier joined."""
-        if self.all_joined_ns is None:
-            return 1 << 62
-        return self.all_joined_ns + self.duration_ns
+        start = JOIN_LIMIT_NS if self.all_joined_ns is None else self.all_joined_ns
+        return start + self.duration_ns
+
+    def summary(self) -> str:
+        """How many carriers were switched on, for the run's end."""
+        return f"{len(self.joined)} of {len(self.to_join)} carriers switched on"
 
     @applies(CarrierJoined)
     def _joined(self, event: Event) -> None:
@@ -67,7 +75,7 @@ class Operator(Component):
 
     def tick(self, t_ns: int) -> Emitted:
         """Switch the next carrier on when the start pose is clear."""
-        if len(self.joined) == len(self.to_join):
+        if len(self.joined) == len(self.to_join) or t_ns >= JOIN_LIMIT_NS:
             return ()
         if self.joined and self.states[self.joined[-1]] == "STARTUP":
             return ()

@@ -15,8 +15,9 @@ some types. Two strategies:
 
 Either only considers registered, live workstations with a free queue point
 (a workstation holds a carrier's point from registration until it exits,
-report 4.5.2); with none, the carrier is told to ask again. Ties go to the
-smaller id.
+report 4.5.2). With none, the carrier is told so and its request waits: the
+allocator answers waiting requests first come, first served as soon as a
+queue point frees, instead of being polled. Ties go to the smaller id.
 """
 
 from __future__ import annotations
@@ -127,6 +128,9 @@ class WorkstationAllocator(Component):
         self.stations = {s.id: s for s in sorted(stations, key=lambda s: s.id)}
         self.live: set[str] = set()
         self.load: dict[str, int] = {s: 0 for s in self.stations}
+        self.requests: dict[str, WorkstationRequested] = {}
+        self.waiting: list[str] = []
+        """Carriers told no workstation had room, in the order they asked."""
 
     @applies(Registered)
     def _registered(self, event: Event) -> None:
@@ -139,10 +143,33 @@ class WorkstationAllocator(Component):
         assert isinstance(event, AgentLost)
         self.live.discard(event.agent)
 
+    @applies(WorkstationRequested)
+    def _asked(self, event: Event) -> None:
+        assert isinstance(event, WorkstationRequested)
+        self.requests[event.carrier] = event
+
+    @applies(WorkstationUnavailable)
+    def _wait(self, event: Event) -> None:
+        assert isinstance(event, WorkstationUnavailable)
+        if event.carrier not in self.waiting:
+            self.waiting.append(event.carrier)
+
     @applies(WorkstationAssigned)
     def _assigned(self, event: Event) -> None:
         assert isinstance(event, WorkstationAssigned)
         self.load[event.workstation] += 1
+        self.requests.pop(event.carrier, None)
+        if event.carrier in self.waiting:
+            self.waiting.remove(event.carrier)
+
+    @applies(StateChanged)
+    def _gave_up(self, event: Event) -> None:
+        assert isinstance(event, StateChanged)
+        # A waiting carrier that errs or restarts no longer wants its answer.
+        if event.source in self.requests and event.new != "FIND_WORKSTATION":
+            del self.requests[event.source]
+            if event.source in self.waiting:
+                self.waiting.remove(event.source)
 
     @applies(QueueReleased)
     def _released(self, event: Event) -> None:
@@ -152,6 +179,32 @@ class WorkstationAllocator(Component):
     @reacts(WorkstationRequested)
     def _choose(self, event: Event) -> Emitted:
         assert isinstance(event, WorkstationRequested)
+        assigned = self._assign(event)
+        if assigned is not None:
+            return (assigned,)
+        return (
+            WorkstationUnavailable(
+                t_ns=event.t_ns, source=self.name, carrier=event.carrier, types=event.types
+            ),
+        )
+
+    @reacts(QueueReleased, Registered, WorkstationAssigned)
+    def _serve_waiting(self, event: Event) -> Emitted:
+        """Room may have freed: answer the first waiting request that now fits.
+
+        One answer per reaction, so the next is chosen with this one's load
+        counted; the `WorkstationAssigned` it causes serves the next.
+        """
+        for carrier in self.waiting:
+            request = self.requests[carrier]
+            assigned = self._assign(request, event.t_ns)
+            if assigned is not None:
+                return (assigned,)
+        return ()
+
+    def _assign(
+        self, event: WorkstationRequested, t_ns: int | None = None
+    ) -> WorkstationAssigned | None:
         best: tuple[float, str] | None = None
         for station in self.stations.values():
             if (
@@ -163,22 +216,16 @@ class WorkstationAllocator(Component):
                 if best is None or score < best[0]:
                     best = (score, station.id)
         if best is None:
-            return (
-                WorkstationUnavailable(
-                    t_ns=event.t_ns, source=self.name, carrier=event.carrier, types=event.types
-                ),
-            )
+            return None
         score, chosen = best
-        return (
-            WorkstationAssigned(
-                t_ns=event.t_ns,
-                source=self.name,
-                carrier=event.carrier,
-                workstation=chosen,
-                step=self.stations[chosen].type,
-                strategy=self.strategy,
-                score=score,
-            ),
+        return WorkstationAssigned(
+            t_ns=event.t_ns if t_ns is None else t_ns,
+            source=self.name,
+            carrier=event.carrier,
+            workstation=chosen,
+            step=self.stations[chosen].type,
+            strategy=self.strategy,
+            score=score,
         )
 
     def _score(self, station: Station, x: float, y: float) -> float:

@@ -51,8 +51,6 @@ GOAL_TOLERANCE = 0.15
 @dataclass(slots=True)
 class _Request:
     goal: GoalSet
-    cell: Cell
-    grid: Grid
     failed: bool = False
 
 
@@ -71,7 +69,6 @@ class StapTraffic(Component):
         self.pending: dict[str, _Request] = {}
         self.reached: set[str] = set()
         self.xy: dict[str, tuple[float, float]] = {}
-        self._dirty = False
 
     # -- folding -------------------------------------------------------------
 
@@ -81,7 +78,6 @@ class StapTraffic(Component):
         self.token.join(event.carrier, self.layout.cell_of(event.x, event.y))
         self.xy[event.carrier] = (event.x, event.y)
         self.reached.add(event.carrier)
-        self._dirty = True
 
     @applies(Pose)
     def _pose(self, event: Event) -> None:
@@ -91,7 +87,7 @@ class StapTraffic(Component):
     @applies(GoalSet)
     def _goal(self, event: Event) -> None:
         assert isinstance(event, GoalSet)
-        self.pending[event.carrier] = self._request(event)
+        self.pending[event.carrier] = _Request(event)
         self.purpose[event.carrier] = event.purpose
         self.reached.discard(event.carrier)
 
@@ -103,7 +99,6 @@ class StapTraffic(Component):
         self.token.commit(committed)
         self.plans[event.carrier] = committed
         self.pending.pop(event.carrier, None)
-        self._dirty = True
 
     @applies(PlanFailed)
     def _failed(self, event: Event) -> None:
@@ -115,7 +110,6 @@ class StapTraffic(Component):
         assert isinstance(event, StepAdvanced)
         self.step = event.step
         self.token.advance(event.step)
-        self._dirty = True
 
     @applies(GoalReached)
     def _reached(self, event: Event) -> None:
@@ -130,11 +124,24 @@ class StapTraffic(Component):
         assert isinstance(event, GoalSet)
         return self._try(event.carrier, event.t_ns)
 
-    def tick(self, t_ns: int) -> Emitted:
-        """Advance the step, report arrivals, retry waiting requests."""
+    @reacts(StepAdvanced, PlanEmitted, CarrierJoined)
+    def _retry(self, event: Event) -> Emitted:
+        """The token changed: try the waiting requests again, one plan at a time.
+
+        Each plan must see the ones before it committed, so a success ends
+        the round; the `PlanEmitted` it causes starts the next one.
+        """
         out: list[Event] = []
-        if self._all_on_their_cells():
-            out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
+        for carrier in sorted(self.pending):
+            tried = self._try(carrier, event.t_ns)
+            out.extend(tried)
+            if tried and isinstance(tried[0], PlanEmitted):
+                break
+        return out
+
+    def tick(self, t_ns: int) -> Emitted:
+        """Advance the step when every moving carrier is on its cell; report arrivals."""
+        out: list[Event] = []
         for carrier in sorted(self.plans):
             p = self.plans[carrier]
             if self.step >= p.t_end and carrier not in self.reached and self._near(carrier, p.goal):
@@ -142,27 +149,25 @@ class StapTraffic(Component):
                 out.append(
                     GoalReached(t_ns=t_ns, source=self.name, carrier=carrier, purpose=purpose)
                 )
-        if self._dirty:
-            self._dirty = False
-            for carrier in sorted(self.pending):
-                out.extend(self._try(carrier, t_ns))
+        if self._all_on_their_cells():
+            out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
         return out
 
     # -- helpers -------------------------------------------------------------
 
-    def _request(self, goal: GoalSet) -> _Request:
-        layout, carrier = self.layout, goal.carrier
+    def _aim(self, goal: GoalSet, here: Cell) -> tuple[Cell, Grid]:
+        """The goal cell and the grid to plan on, from where the carrier is now."""
+        layout = self.layout
         if goal.purpose in ("processing", "exit"):
             ws = self._station_at(goal)
             station = layout.stations[ws]
             if goal.purpose == "processing":
-                return _Request(goal, station.processing, layout.enter[ws])
-            return _Request(goal, station.exit, layout.leave[ws])
-        here = self.token.position(carrier, self.step)
+                return station.processing, layout.enter[ws]
+            return station.exit, layout.leave[ws]
         grid = self._grid_from(here)
         if goal.purpose == "park":
-            return _Request(goal, self._parking_cell(carrier, here, grid), grid)
-        return _Request(goal, layout.cell_of(goal.x, goal.y), grid)
+            return self._parking_cell(goal.carrier, here, grid), grid
+        return layout.cell_of(goal.x, goal.y), grid
 
     def _grid_from(self, here: Cell) -> Grid:
         """The grid of an ordinary plan from `here`: out of a lane or the start if it is there."""
@@ -209,19 +214,20 @@ class StapTraffic(Component):
         if request is None:
             return []
         start = self.token.position(carrier, self.step)
-        try:
-            found = plan(
-                self.token,
-                carrier,
-                start,
-                request.cell,
-                self.step,
-                spacing=self.spacing,
-                grid=request.grid,
-            )
-            reason = "no conflict-free path within the horizon"
-        except GoalTakenError:
-            found, reason = None, "the goal cell is taken"
+        cell, grid = self._aim(request.goal, start)
+        found: Plan | None = None
+        if not grid.is_free(start):
+            # Still on its way along the last plan, or on the start cell: the
+            # next try comes when it has moved.
+            reason = "the carrier is where this plan cannot start"
+        else:
+            try:
+                found = plan(
+                    self.token, carrier, start, cell, self.step, spacing=self.spacing, grid=grid
+                )
+                reason = "no conflict-free path within the horizon"
+            except GoalTakenError:
+                reason = "the goal cell is taken"
         if found is None:
             if request.failed:
                 return []

@@ -20,8 +20,9 @@ positions, to be valid"). The rules used here:
 - The shared start cell is closed to every plan but the one leaving it, so a
   new carrier can always be switched on there once the last has left.
 - Parking cells, where a carrier with nothing to do waits, are the free
-  cells that are no entry, exit, queue or start cell and not next to an
-  entry or exit.
+  cells that are no entry, exit, queue or start cell, not next to an entry
+  or exit, and more than 1 m from the start (the operator needs that clear
+  to switch on the next carrier).
 """
 
 from __future__ import annotations
@@ -211,7 +212,7 @@ def _lane_walls(station: StationCells, shape: tuple[int, ...]) -> list[tuple[Cel
 
 
 def _parking(blocked: np.ndarray, lanes: dict[str, StationCells], start: Cell) -> tuple[Cell, ...]:
-    special = {start}
+    special = {(start[0] + dr, start[1] + dc) for dr in range(-2, 3) for dc in range(-2, 3)}
     for station in lanes.values():
         special |= {station.entry, station.exit, *station.queue}
         for row, col in (station.entry, station.exit):

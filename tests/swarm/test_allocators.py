@@ -83,19 +83,36 @@ def test_shortest_wait_counts_the_queue() -> None:
     assert [p.workstation for p in picks] == ["near_lid", "near_lid", "far_lid"]  # type: ignore[attr-defined]
 
 
-def test_a_full_workstation_is_not_chosen_and_frees_on_release() -> None:
+def test_a_full_workstation_is_not_chosen_and_waiting_requests_are_served_in_order() -> None:
     h, a = allocator("nearest")
-    picks = [request(h, f"c{i}") for i in range(7)]
+    picks = [request(h, f"c{i}") for i in range(8)]
     names = [getattr(p, "workstation", None) for p in picks]
-    assert names == ["near_lid"] * 3 + ["far_lid"] * 3 + [None]
+    assert names == ["near_lid"] * 3 + ["far_lid"] * 3 + [None, None]
     assert isinstance(picks[-1], WorkstationUnavailable)
-    h.emit(
+    assert a.waiting == ["c6", "c7"]
+    freed = h.emit(
         QueueReleased(
             t_ns=1, source="near_lid", carrier="c0", workstation="near_lid", slot=0, reason="exited"
         )
     )
-    assert request(h, "c6").workstation == "near_lid"  # type: ignore[attr-defined]
+    served = [e for e in freed if isinstance(e, WorkstationAssigned)]
+    assert [(e.carrier, e.workstation) for e in served] == [("c6", "near_lid")]
+    assert a.waiting == ["c7"]
     assert a.load == {"far_lid": 3, "fuses_cell": 0, "near_lid": 3}
+
+
+def test_a_waiting_carrier_that_gives_up_is_forgotten() -> None:
+    h, a = allocator("nearest")
+    for i in range(7):
+        request(h, f"c{i}")
+    h.emit(StateChanged(t_ns=1, source="c6", old="FIND_WORKSTATION", new="ERROR"))
+    assert a.waiting == []
+    h.emit(
+        QueueReleased(
+            t_ns=2, source="near_lid", carrier="c0", workstation="near_lid", slot=0, reason="exited"
+        )
+    )
+    assert a.load["near_lid"] == 2
 
 
 def test_an_unknown_strategy_is_refused() -> None:

@@ -1,0 +1,67 @@
+"""`spice run`: simulate a scenario and record the run to one MCAP log."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from spice.runtime.simulation import QUEUES, STRATEGIES, RunConfig, simulate
+from spice.swarm import ALLOCATORS
+
+__all__ = ["register"]
+
+
+def register(commands: Any) -> None:
+    """Add the `run` subcommand."""
+    parser = commands.add_parser("run", help="simulate a scenario and record its log")
+    parser.add_argument(
+        "--floor",
+        "--scenario",
+        dest="scenario",
+        default="lab",
+        help="a shipped scenario (lab) or a scenario TOML file",
+    )
+    parser.add_argument("--strategy", default="stap", help=f"one of {', '.join(STRATEGIES)}")
+    parser.add_argument("--queues", default="static", help=f"one of {', '.join(QUEUES)}")
+    parser.add_argument("--allocator", default="nearest", help=f"one of {', '.join(ALLOCATORS)}")
+    parser.add_argument("--carriers", type=int, help="number of carriers (default: the scenario's)")
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=600.0,
+        metavar="S",
+        help="seconds of run time after the last carrier was switched on (default 600)",
+    )
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--pace",
+        choices=("fast", "realtime"),
+        default="fast",
+        help="fast: as fast as possible; realtime: paced to the wall clock",
+    )
+    parser.add_argument("-o", "--output", required=True, help="the log to write (.mcap)")
+    parser.add_argument("--force", action="store_true", help="replace the log if it exists")
+    parser.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    config = RunConfig(
+        scenario=args.scenario,
+        strategy=args.strategy,
+        queues=args.queues,
+        allocator=args.allocator,
+        carriers=args.carriers,
+        duration_s=args.duration,
+        seed=args.seed,
+    )
+    config.check()
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    result = simulate(config, out, overwrite=args.force, realtime=args.pace == "realtime")
+    run_s = result.end_ns / 1e9
+    print(
+        f"wrote {result.events} events to {out}: {run_s:.1f} s of run time "
+        f"in {result.wall_s:.2f} s ({run_s / max(result.wall_s, 1e-9):.0f}x real time)"
+    )
+    return 0

@@ -1,0 +1,231 @@
+"""Assemble the live system for a scenario and run it, recording one MCAP log.
+
+The components, in the order they tick and receive events: the operator
+(switches carriers on), the swarm manager, the task allocator, the
+workstation allocator, the workstations, the carriers, the traffic planner
+and the simulator. Each control period (100 ms) the decisions of the earlier
+ones are visible to the later ones; the simulator moves the carriers last.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+import msgspec
+import numpy as np
+
+from spice import __version__
+from spice.errors import UsageError
+from spice.events import Event, RunEnded, RunStarted, Version
+from spice.floor import FREE
+from spice.log import LogWriter
+from spice.production.carrier import Carriers, StationPoses
+from spice.production.workstation import StationSpec, Workstations
+from spice.runtime.component import Component
+from spice.runtime.loop import Loop, Pace
+from spice.runtime.operator import Operator
+from spice.scenario import Scenario, load_scenario
+from spice.sim.simulator import Simulator, World
+from spice.swarm import ALLOCATORS, SwarmManager, TaskAllocator, WorkstationAllocator
+from spice.swarm.allocators import Station
+from spice.traffic.stap_component import StapTraffic
+from spice.traffic.stap_layout import stap_layout
+
+__all__ = ["QUEUES", "STRATEGIES", "RunConfig", "RunResult", "build", "simulate"]
+
+_S = 1_000_000_000
+STRATEGIES = ("stap",)
+QUEUES = ("static",)
+#: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
+INPUT_SOURCES = ("operator", "faults")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that decides a simulated run; the same config gives the same log."""
+
+    scenario: str = "lab"
+    strategy: str = "stap"
+    queues: str = "static"
+    allocator: str = "nearest"
+    carriers: int | None = None
+    duration_s: float = 600.0
+    seed: int = 1
+    period_ms: int = 100
+
+    def check(self) -> None:
+        """Raise UsageError for values no run can have."""
+        if self.strategy not in STRATEGIES:
+            raise UsageError(
+                f"--strategy {self.strategy!r}: expected one of {', '.join(STRATEGIES)} "
+                "(fpsp-sq and fpsp-dq come with the FPSP planner)"
+            )
+        if self.queues not in QUEUES:
+            raise UsageError(f"--queues {self.queues!r}: expected one of {', '.join(QUEUES)}")
+        if self.allocator not in ALLOCATORS:
+            raise UsageError(
+                f"--allocator {self.allocator!r}: expected one of {', '.join(ALLOCATORS)}"
+            )
+        if self.carriers is not None and self.carriers < 1:
+            raise UsageError(f"--carriers {self.carriers}: expected at least 1 carrier")
+        if not self.duration_s > 0:
+            raise UsageError(f"--duration {self.duration_s}: expected a positive number of seconds")
+        if self.seed < 0:
+            raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
+        if not 10 <= self.period_ms <= 1000:
+            raise UsageError(f"period {self.period_ms} ms: expected 10 to 1000 ms")
+
+    def canonical(self) -> str:
+        """The config as canonical JSON (sorted keys, compact)."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True, separators=(",", ":"))
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished run wrote."""
+
+    path: Path
+    events: int
+    end_ns: int
+    wall_s: float
+
+
+def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Operator]:
+    """The components of a run, in tick order, and its operator (which sets the end)."""
+    if config.carriers is not None:
+        scenario = dataclasses.replace(
+            scenario, carriers=dataclasses.replace(scenario.carriers, count=config.carriers)
+        )
+    period_ns = config.period_ms * 1_000_000
+    carriers = scenario.carriers.ids
+    geometry = {ws.id: ws.geometry() for ws in scenario.workstations}
+    omap = scenario.floor_map()
+    world = World(
+        blocked=np.asarray(omap.data) != FREE,
+        resolution=omap.resolution,
+        origin=(omap.origin[0], omap.origin[1]),
+    )
+    operator = Operator(carriers, scenario.start, round(config.duration_s * _S))
+    components: list[Component] = [
+        operator,
+        SwarmManager(),
+        TaskAllocator(),
+        WorkstationAllocator(
+            [
+                Station(
+                    ws.id, ws.type, ws.x, ws.y, ws.processing_s, len(geometry[ws.id].queue_points)
+                )
+                for ws in scenario.workstations
+            ],
+            config.allocator,
+        ),
+        Workstations(
+            [
+                StationSpec(
+                    ws.id, ws.type, round(ws.processing_s * _S), geometry[ws.id].queue_points
+                )
+                for ws in scenario.workstations
+            ]
+        ),
+        Carriers({ws: StationPoses(g.processing, g.exit) for ws, g in geometry.items()}),
+        StapTraffic(stap_layout(scenario)),
+        Simulator(world, carriers, seed=config.seed, period_ns=period_ns),
+    ]
+    return components, operator
+
+
+def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStarted:
+    """The first event of a run: its full configuration."""
+    return RunStarted(
+        t_ns=0,
+        source="runtime",
+        run_id=f"{scenario.name}-{config.strategy}-{carriers}-s{config.seed}",
+        scenario=scenario.name,
+        floor=str(scenario.floor),
+        strategy=config.strategy,
+        queues=config.queues,
+        allocator=config.allocator,
+        carriers=carriers,
+        seed=config.seed,
+        duration_ns=round(config.duration_s * _S),
+        config=config.canonical(),
+        versions=_versions(),
+    )
+
+
+def simulate(
+    config: RunConfig,
+    out: str | os.PathLike[str],
+    *,
+    overwrite: bool = False,
+    realtime: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> RunResult:
+    """Run the live system on the config's scenario and write its log to `out`."""
+    config.check()
+    scenario = load_scenario(config.scenario)
+    components, operator = build(config, scenario)
+    carriers = config.carriers or scenario.carriers.count
+    header = run_header(config, scenario, carriers)
+    metadata = {
+        "run_id": header.run_id,
+        "scenario": scenario.name,
+        "strategy": config.strategy,
+        "queues": config.queues,
+        "allocator": config.allocator,
+        "carriers": str(carriers),
+        "seed": str(config.seed),
+        "duration_s": repr(config.duration_s),
+        "inputs": ",".join(INPUT_SOURCES),
+        "config": config.canonical(),
+        "spice_version": __version__,
+        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),  # wall clock
+    }
+    started = time.perf_counter()
+    count = 0
+    with LogWriter(
+        out, overwrite=overwrite, metadata=metadata, flush_wall_s=0.1 if realtime else None
+    ) as log:
+
+        def sink(event: Event) -> None:
+            nonlocal count
+            log.write(event)
+            count += 1
+
+        loop = Loop(components, sink, period_ns=config.period_ms * 1_000_000, pace=Pace(realtime))
+        loop.emit([header])
+        report = None if progress is None else lambda t: progress(t, operator.end_ns)
+        loop.run(lambda: operator.end_ns, progress=report)
+        loop.emit(
+            [
+                RunEnded(
+                    t_ns=loop.now_ns,
+                    source="runtime",
+                    reason="completed",
+                    detail=operator.summary(),
+                )
+            ]
+        )
+        wall = time.perf_counter() - started
+        log.add_metadata("spice.run.end", {"wall_s": f"{wall:012.3f}"})  # wall clock, fixed width
+    return RunResult(Path(out), count, loop.now_ns, wall)
+
+
+def _versions() -> tuple[Version, ...]:
+    import mcap
+
+    return (
+        Version(name="spice", version=__version__),
+        Version(name="python", version=platform.python_version()),
+        Version(name="numpy", version=np.__version__),
+        Version(name="msgspec", version=msgspec.__version__),
+        Version(name="mcap", version=getattr(mcap, "__version__", "unknown")),
+    )

@@ -1,0 +1,71 @@
+"""Workstation and carrier state machines together, on the real lab scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from spice.events import (
+    AgentLost,
+    FaultInjected,
+    QueueReleased,
+    StateChanged,
+    TaskAborted,
+)
+from spice.log import read_events
+from spice.runtime.simulation import RunConfig, build, simulate
+from spice.scenario import load_scenario
+from tests.harness import Harness
+
+_S = 1_000_000_000
+
+WORKSTATION_CYCLE = ["READY_FOR_ROBOT", "ROBOT_ENTERING", "PROCESSING", "ROBOT_EXITING"]
+CARRIER_STATES = {
+    "STARTUP",
+    "READY_FOR_TASK",
+    "FIND_WORKSTATION",
+    "REGISTER_WORK",
+    "ENQUEUED",
+    "ENTER_WORKSTATION",
+    "PROCESSING",
+    "EXIT_WORKSTATION",
+    "ERROR",
+}
+
+
+def test_state_machines_follow_their_transitions(tmp_path: Path) -> None:
+    simulate(RunConfig(carriers=4, duration_s=240), tmp_path / "run.mcap")
+    changes = [e for e in read_events(tmp_path / "run.mcap") if isinstance(e, StateChanged)]
+    last: dict[str, str] = {}
+    for e in changes:
+        assert last.get(e.source, "STARTUP") == e.old, e  # every change starts where it was
+        last[e.source] = e.new
+        if e.source.endswith("_cell"):
+            if e.old != "STARTUP":
+                i = WORKSTATION_CYCLE.index(e.old)
+                assert e.new == WORKSTATION_CYCLE[(i + 1) % 4] or e.new == "READY_FOR_ROBOT"
+        else:
+            assert e.new in CARRIER_STATES
+
+
+def test_a_carrier_whose_heartbeat_stops_is_dropped_and_its_queue_point_freed() -> None:
+    components, operator = build(RunConfig(carriers=2, duration_s=120), load_scenario("lab"))
+    h = Harness(components)
+    h.loop.run(lambda: 15 * _S)
+    queued = [e for e in h.log if type(e).__name__ == "QueueAssigned"]
+    assert queued, "a carrier should be queued after 15 s"
+    victim = queued[0].carrier  # type: ignore[attr-defined]
+    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="disconnect"))
+    h.loop.run(lambda: 40 * _S)
+    released = [e for e in h.of(QueueReleased) if e.carrier == victim]  # type: ignore[attr-defined]
+    assert released and released[0].reason == "heartbeat lost"  # type: ignore[attr-defined]
+    lost = [e for e in h.of(AgentLost) if e.agent == victim]  # type: ignore[attr-defined]
+    assert lost, "the swarm manager declares it unknown after 10 s"
+    assert not [e for e in h.of(TaskAborted) if e.carrier == victim]  # type: ignore[attr-defined]
+    # Back online, its state manager restarts: the task is dropped and it registers anew.
+    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="reconnect"))
+    aborted = [e for e in h.of(TaskAborted) if e.carrier == victim]  # type: ignore[attr-defined]
+    assert aborted and aborted[0].reason == "restarted"  # type: ignore[attr-defined]
+    h.loop.run(lambda: 60 * _S)
+    states = [e.new for e in h.of(StateChanged) if e.source == victim]  # type: ignore[attr-defined]
+    assert "READY_FOR_TASK" in states[states.index("STARTUP") :]
+    assert operator.end_ns > 40 * _S
