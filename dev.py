@@ -52,10 +52,16 @@ def run(*argv: str) -> int:
 
 
 def demo() -> int:
-    """Simulate the lab scenario, then summarise and plot the run."""
-    (ROOT / "runs").mkdir(exist_ok=True)
-    log = "runs/demo.mcap"
-    return run("spice", "demo", "-o", log) or run("spice", "info", log)
+    """Simulate the report's lab test (STAP, 5 carriers, 10 minutes), then its metrics and plot."""
+    log, png = "runs/stap-5.mcap", "runs/stap-5.png"
+    args = ["--floor", "lab", "--strategy", "stap", "--carriers", "5", "--duration", "600"]
+    return (
+        run("spice", "run", *args, "--seed", "1", "-o", log, "--force")
+        or run("spice", "metrics", log)
+        or run("spice", "plot", log, "-o", png)
+        or print(f"plot of the run: {png}")
+        or 0
+    )
 
 
 def test() -> int:

@@ -19,14 +19,14 @@ Command = Callable[[argparse.Namespace], int]
 
 
 def _parser() -> argparse.ArgumentParser:
-    from spice.cli import _demo, _events, _info, _metrics, _plot, _run
+    from spice.cli import _events, _info, _metrics, _plot, _run
 
     parser = argparse.ArgumentParser(
         prog="spice", description="Swarm production research: runs, logs, replay and reports."
     )
     parser.add_argument("--version", action="version", version=f"spice {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (_demo, _run, _info, _events, _metrics, _plot):
+    for module in (_run, _metrics, _plot, _info, _events):
         module.register(commands)
     return parser
 
