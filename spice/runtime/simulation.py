@@ -112,6 +112,7 @@ def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Opera
         blocked=np.asarray(omap.data) != FREE,
         resolution=omap.resolution,
         origin=(omap.origin[0], omap.origin[1]),
+        footprints=tuple((ws, np.asarray(g.footprint)) for ws, g in sorted(geometry.items())),
     )
     operator = Operator(carriers, scenario.start, round(config.duration_s * _S))
     components: list[Component] = [

@@ -6,7 +6,9 @@ its *localised* pose (the true pose plus localisation noise), the drive moves
 it with actuation slip, and a move into a wall or into another carrier is
 refused as `spice.sim.contacts.resolve` says. The resulting true poses are
 the simulator's decisions, logged at the control rate (10 Hz, like the real
-`/tf`), and every new contact is an event.
+`/tf`), and every new contact with a wall or another carrier is an event.
+Workstation gantries stop every carrier but the one they called in; they
+make no contact events, since the report's workstations were virtual.
 
 All noise is drawn by (seed, carrier index, tick) from counter-based streams
 (`spice.sim.noise`), and every piece of state is set from the events
@@ -24,6 +26,8 @@ import numpy as np
 import numpy.typing as npt
 
 from spice.events import (
+    CarrierArrived,
+    CarrierCalled,
     CarrierJoined,
     Contact,
     Event,
@@ -32,12 +36,14 @@ from spice.events import (
     GoalSet,
     PlanEmitted,
     Pose,
+    StateChanged,
     StepAdvanced,
 )
 from spice.runtime.component import Component, Emitted, applies
 from spice.sim.contacts import (
     can_escape,
     carrier_pairs_in_contact,
+    disc_hits_polygon,
     relative_speed,
     resolve,
 )
@@ -53,18 +59,25 @@ __all__ = ["LOCALISATION_SIGMA", "SLIP_SIGMA", "Simulator", "World"]
 LOCALISATION_SIGMA = (0.02, 0.02, 0.01)
 #: Actuation slip per tick: relative error of v, additive error of omega (rad/s).
 SLIP_SIGMA = (0.02, 0.01)
-#: A carrier closer than this to a wall or another carrier (beyond touching) touches it.
+#: A contact ends when the carrier is this far clear of the wall or other carrier.
 _WALL_MARGIN = 0.01
+#: Carriers this close beyond touching are in contact (sliding keeps them at the edge).
 _TOUCH_MARGIN = 0.01
 
 
 @dataclass(frozen=True)
 class World:
-    """The static world the carriers move in: walls of the fine map."""
+    """The static world the carriers move in: walls of the fine map and workstation gantries.
+
+    A gantry's 1 m footprint is solid to every carrier but the one it called
+    in, from the call until that carrier is clear of it after its exit.
+    """
 
     blocked: npt.NDArray[np.bool_]
     resolution: float
     origin: tuple[float, float]
+    footprints: tuple[tuple[str, npt.NDArray[np.float64]], ...] = ()
+    """(workstation id, 4 x 2 corners), sorted by id."""
 
 
 class Simulator(Component):
@@ -83,12 +96,12 @@ class Simulator(Component):
     ) -> None:
         self.world = world
         self.limits = limits
+        self.dt = period_ns / 1e9
         # Precomputed disc-versus-walls tables: the check runs twice per carrier and tick.
         self._walls = StaticWorld(world.blocked, world.resolution, world.origin, limits.radius)
         self._near = StaticWorld(
-            world.blocked, world.resolution, world.origin, limits.radius + _WALL_MARGIN
+            world.blocked, world.resolution, world.origin, limits.radius + self._clearance()
         )
-        self.dt = period_ns / 1e9
         self.period_ns = period_ns
         self.index = {c: i for i, c in enumerate(carriers)}
         self._loc = {
@@ -104,6 +117,15 @@ class Simulator(Component):
         self.goal_theta: dict[str, float | None] = {}
         self.step = 0
         self.offline: set[str] = set()
+        self.inside: dict[str, str] = {}
+        """Carrier -> the workstation whose gantry it may be in (called in, not yet clear)."""
+        self._leaving: set[str] = set()
+        self.touching: set[tuple[str, str]] = set()
+        """Contacts in progress, (carrier, other carrier or `wall` or workstation), from the log."""
+        self._gantries = [
+            (ws, float(c[:, 0].mean()), float(c[:, 1].mean()), c.tolist())
+            for ws, c in world.footprints
+        ]
 
     # -- folding -------------------------------------------------------------
 
@@ -115,7 +137,57 @@ class Simulator(Component):
     @applies(Pose)
     def _pose(self, event: Event) -> None:
         assert isinstance(event, Pose)
-        self.bodies[event.carrier] = BodyState(event.x, event.y, event.theta, event.v, event.omega)
+        cid = event.carrier
+        self.bodies[cid] = BodyState(event.x, event.y, event.theta, event.v, event.omega)
+        if cid in self._leaving and self._gantry_hit(cid, event.x, event.y, 0.0, own=True) is None:
+            self._leaving.discard(cid)
+            del self.inside[cid]
+        if self.touching:
+            self._separate(cid)
+
+    @applies(Contact)
+    def _touch(self, event: Event) -> None:
+        assert isinstance(event, Contact)
+        self.touching.add((event.a, event.b))
+
+    def _clearance(self) -> float:
+        return self.limits.v_max * self.dt + _WALL_MARGIN
+
+    def _separate(self, cid: str) -> None:
+        """Forget the contacts of a carrier that has moved clear of them.
+
+        Clear means by more than one drive step at full speed: a carrier held
+        back short of a wall or another carrier is still in contact with it.
+        """
+        margin = self._clearance()
+        limit = (2 * self.limits.radius + margin) ** 2
+        for a, b in sorted(self.touching):
+            if cid not in (a, b):
+                continue
+            body = self.bodies[a]
+            if b in self.bodies:
+                other = self.bodies[b]
+                clear = (body.x - other.x) ** 2 + (body.y - other.y) ** 2 >= limit
+            else:
+                clear = self._static_hit(a, body.x, body.y, margin) != b
+            if clear:
+                self.touching.discard((a, b))
+
+    @applies(CarrierCalled)
+    def _called(self, event: Event) -> None:
+        assert isinstance(event, CarrierCalled)
+        self.inside[event.carrier] = event.workstation
+        self._leaving.discard(event.carrier)
+
+    @applies(CarrierArrived, StateChanged)
+    def _leave(self, event: Event) -> None:
+        # Out of the gantry once clear of it: after its exit, or when it erred inside.
+        if isinstance(event, CarrierArrived) and event.at == "exit":
+            self._leaving.add(event.carrier)
+        elif (
+            isinstance(event, StateChanged) and event.new == "ERROR" and event.source in self.inside
+        ):
+            self._leaving.add(event.source)
 
     @applies(PlanEmitted)
     def _plan(self, event: Event) -> None:
@@ -164,12 +236,18 @@ class Simulator(Component):
         radius = self.limits.radius
         for k, cid in enumerate(ids):
             others = start_xy[:k] + start_xy[k + 1 :]
-            slid = self._along_walls(before[k], _slide(before[k], proposed[k], others, radius))
-            wall = self._hits_wall(slid)
-            outcome = resolve(before[k], slid, others, radius, wall)
-            moved.append(outcome.state)
-            if wall and not self._near_wall(before[k]):
-                out.append(self._wall_contact(t_ns, cid, before[k]))
+            slid = _slide(before[k], proposed[k], others, radius)
+            # A contact with the static world is the drive pushing into it, even
+            # where the carrier then slides along it.
+            hit = self._static_hit(cid, slid.x, slid.y)
+            if hit is not None:
+                slid = self._along_walls(cid, before[k], slid)
+                # Gantries stop carriers but were virtual in the report's tests:
+                # only walls (and carriers) make contacts.
+                if hit == "wall" and (cid, hit) not in self.touching:
+                    out.append(self._static_contact(t_ns, cid, hit, before[k]))
+            blocked = hit is not None and self._static_hit(cid, slid.x, slid.y) is not None
+            moved.append(resolve(before[k], slid, others, radius, blocked).state)
         out.extend(self._carrier_contacts(t_ns, ids, before, proposed, moved))
         poses = [
             Pose(
@@ -209,35 +287,49 @@ class Simulator(Component):
         x, y = points[max(i, 0)]
         return x, y, None
 
-    def _along_walls(self, prev: BodyState, proposed: BodyState) -> BodyState:
+    def _along_walls(self, cid: str, prev: BodyState, proposed: BodyState) -> BodyState:
         """A move into a wall keeps its part along the wall (x or y alone), if that is free.
 
         The maps are ragged: a carrier off its cell centre scrapes a wall and
         slides along it, as a real one would, instead of sticking to it.
         """
-        if not self._hits_wall(proposed):
+        if self._static_hit(cid, proposed.x, proposed.y) is None:
             return proposed
         dx, dy = proposed.x - prev.x, proposed.y - prev.y
         tries = ((dx, 0.0), (0.0, dy)) if abs(dx) >= abs(dy) else ((0.0, dy), (dx, 0.0))
         for mx, my in tries:
-            if (mx or my) and not self._walls.hits(prev.x + mx, prev.y + my):
+            if (mx or my) and self._static_hit(cid, prev.x + mx, prev.y + my) is None:
                 return BodyState(
                     prev.x + mx, prev.y + my, proposed.theta, proposed.v, proposed.omega
                 )
         return proposed
 
-    def _hits_wall(self, body: BodyState) -> bool:
-        return self._walls.hits(body.x, body.y)
+    def _static_hit(self, cid: str, x: float, y: float, margin: float = 0.0) -> str | None:
+        """`wall`, a workstation id whose gantry is solid to this carrier, or None."""
+        if (self._near if margin else self._walls).hits(x, y):
+            return "wall"
+        return self._gantry_hit(cid, x, y, margin)
 
-    def _near_wall(self, body: BodyState) -> bool:
-        return self._near.hits(body.x, body.y)
+    def _gantry_hit(
+        self, cid: str, x: float, y: float, margin: float, own: bool = False
+    ) -> str | None:
+        """The gantry a disc at (x, y) touches: others' only, or only its own with `own`."""
+        r = self.limits.radius + margin
+        reach = (0.5 * math.sqrt(2.0) + r) ** 2  # a gantry's corner radius plus the disc
+        mine = self.inside.get(cid)
+        for ws, cx, cy, corners in self._gantries:
+            if (ws == mine) != own or (x - cx) ** 2 + (y - cy) ** 2 > reach:
+                continue
+            if disc_hits_polygon(x, y, r, corners):
+                return ws
+        return None
 
-    def _wall_contact(self, t_ns: int, cid: str, body: BodyState) -> Contact:
+    def _static_contact(self, t_ns: int, cid: str, what: str, body: BodyState) -> Contact:
         return Contact(
             t_ns=t_ns,
             source=self.name,
             a=cid,
-            b="wall",
+            b=what,
             relative_speed=abs(body.v),
             a_can_escape=True,
             b_can_escape=False,
@@ -251,15 +343,15 @@ class Simulator(Component):
         proposed: list[BodyState],
         moved: list[BodyState],
     ) -> list[Event]:
-        """A Contact for each pair touching after this period that did not before it."""
+        """A Contact for each pair touching after this period that was not touching already."""
         radius = self.limits.radius
         # Sliding keeps touching carriers at the contact distance, so touching
-        # is "within a centimetre of it".
+        # is "within half a centimetre of it".
         reach = radius + _TOUCH_MARGIN / 2
         now = carrier_pairs_in_contact([b.x for b in moved], [b.y for b in moved], reach)
         if not now:
             return []
-        was = set(carrier_pairs_in_contact([b.x for b in before], [b.y for b in before], reach))
+        was = {p for p in now if (ids[p[0]], ids[p[1]]) in self.touching}
         out: list[Event] = []
         for i, j in now:
             if (i, j) in was:

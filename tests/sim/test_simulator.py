@@ -1,0 +1,78 @@
+"""The simulator component: gantries are solid to carriers not called in; contacts are events."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spice.events import CarrierCalled, CarrierJoined, Contact, GoalSet, PlanEmitted, Pose, Waypoint
+from spice.floor import workstation_geometry
+from spice.sim.contacts import disc_hits_polygon
+from spice.sim.simulator import Simulator, World
+from tests.harness import Harness
+
+_S = 1_000_000_000
+
+
+def open_floor() -> tuple[World, np.ndarray]:
+    blocked = np.zeros((100, 100), dtype=bool)  # 5 m x 5 m at 0.05 m, no walls
+    blocked[0, :] = blocked[-1, :] = blocked[:, 0] = blocked[:, -1] = True
+    gantry = np.asarray(workstation_geometry(2.5, 2.5, 0.0).footprint)
+    return World(blocked, 0.05, (0.0, 0.0), (("ws", gantry),)), gantry
+
+
+def drive_into_the_gantry(called: bool) -> tuple[Harness, np.ndarray]:
+    world, gantry = open_floor()
+    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000)])
+    h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=1.0, y=2.5, theta=0.0))
+    if called:
+        h.emit(CarrierCalled(t_ns=0, source="ws", carrier="c1", workstation="ws"))
+    h.emit(
+        GoalSet(t_ns=0, source="c1", carrier="c1", x=2.5, y=2.5, theta=0.0, purpose="processing")
+    )
+    h.emit(
+        PlanEmitted(
+            t_ns=0,
+            source="stap",
+            carrier="c1",
+            planner="stap",
+            start_step=0,
+            waypoints=(Waypoint(x=2.5, y=2.5),),
+        )
+    )
+    h.run_until(20 * _S)
+    return h, gantry
+
+
+def test_a_gantry_stops_a_carrier_it_did_not_call() -> None:
+    h, gantry = drive_into_the_gantry(called=False)
+    poses = h.of(Pose)
+    assert poses and not any(disc_hits_polygon(p.x, p.y, 0.22, gantry) for p in poses)  # type: ignore[attr-defined]
+    assert h.of(Contact) == []  # the report's gantries were virtual: no collision with them
+
+
+def test_the_called_carrier_drives_in() -> None:
+    h, _ = drive_into_the_gantry(called=True)
+    last = h.of(Pose)[-1]
+    assert abs(last.x - 2.5) < 0.1 and abs(last.y - 2.5) < 0.1  # type: ignore[attr-defined]
+    assert h.of(Contact) == []
+
+
+def test_a_wall_contact_is_one_event_until_the_carrier_is_clear() -> None:
+    world, _ = open_floor()
+    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000)])
+    h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=1.0, y=1.0, theta=np.pi))
+    h.emit(GoalSet(t_ns=0, source="c1", carrier="c1", x=0.0, y=1.0, theta=0.0, purpose="park"))
+    h.emit(
+        PlanEmitted(
+            t_ns=0,
+            source="stap",
+            carrier="c1",
+            planner="stap",
+            start_step=0,
+            waypoints=(Waypoint(x=0.0, y=1.0),),
+        )
+    )
+    h.run_until(10 * _S)
+    walls = [c for c in h.of(Contact) if c.b == "wall"]  # type: ignore[attr-defined]
+    assert len(walls) == 1 and walls[0].a == "c1"  # type: ignore[attr-defined]
+    assert min(p.x for p in h.of(Pose)) >= 0.05 + 0.22 - 1e-9  # type: ignore[attr-defined]
