@@ -19,14 +19,40 @@ Command = Callable[[argparse.Namespace], int]
 
 
 def _parser() -> argparse.ArgumentParser:
-    from spice.cli import _events, _info, _metrics, _plot, _run
+    from spice.cli import (
+        _diff,
+        _events,
+        _export,
+        _info,
+        _ingest,
+        _metrics,
+        _plot,
+        _replan,
+        _replay,
+        _run,
+        _sql,
+        _state,
+    )
 
     parser = argparse.ArgumentParser(
         prog="spice", description="Swarm production research: runs, logs, replay and reports."
     )
     parser.add_argument("--version", action="version", version=f"spice {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (_run, _metrics, _plot, _info, _events):
+    for module in (
+        _run,
+        _metrics,
+        _state,
+        _replay,
+        _replan,
+        _diff,
+        _plot,
+        _info,
+        _events,
+        _ingest,
+        _sql,
+        _export,
+    ):
         module.register(commands)
     return parser
 

@@ -215,7 +215,7 @@ class LogWriter:
     @property
     def message_count(self) -> int:
         """Events written so far, in finished chunks or pending."""
-        return sum(self._counts)
+        return sum(self._counts) + len(self._pending_t)
 
     def __enter__(self) -> LogWriter:
         return self

@@ -91,6 +91,11 @@ class Workstations(Component):
             assert isinstance(event, StateChanged)
             station.state = event.new
 
+    @applies(RegistrationRequested)
+    def _asked(self, event: Event) -> None:
+        if event.source in self.specs:
+            self._started = True
+
     @applies(WorkstationAssigned)
     def _allocate(self, event: Event) -> None:
         assert isinstance(event, WorkstationAssigned)
@@ -216,7 +221,6 @@ class Workstations(Component):
         """Register, beat each second, call carriers in, finish processing, drop silent carriers."""
         out: list[Event] = []
         if not self._started:
-            self._started = True
             for spec in self.specs.values():
                 out.append(
                     RegistrationRequested(t_ns=t_ns, source=spec.id, agent=spec.id, kind=spec.type)

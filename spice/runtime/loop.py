@@ -62,6 +62,11 @@ class Loop:
                 self._reactors.setdefault(t, []).extend(reactors)
         self.stopped = False
 
+    @property
+    def appliers(self) -> dict[type[Event], list[Callable[[Event], None]]]:
+        """Every component's `apply` handlers by event type, in component order."""
+        return self._appliers
+
     def emit(self, events: Iterable[Event]) -> None:
         """Log and fold events at once, then let components react, breadth first.
 

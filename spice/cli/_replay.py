@@ -1,0 +1,39 @@
+"""`spice replay RUN.mcap`: re-derive every decision of a run from its inputs and check it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+from spice.runtime.replay import Divergence, load_recording, replay
+
+__all__ = ["register"]
+
+
+def register(commands: Any) -> None:
+    """Add the `replay` subcommand."""
+    parser = commands.add_parser("replay", help="check a run's decisions by replaying its inputs")
+    parser.add_argument("log", help="an MCAP run log")
+    parser.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    started = time.perf_counter()
+    recording = load_recording(args.log)
+    try:
+        result = replay(recording)
+    except Divergence as err:
+        print(f"spice: {args.log}: diverges at {err}", file=sys.stderr)
+        return 1
+    wall = time.perf_counter() - started
+    print(
+        f"{args.log}: {result.events} events checked ({result.decisions} decisions) in {wall:.2f} s"
+    )
+    print(f"decision digest {result.digest}")
+    if not result.complete:
+        print(
+            f"note: the log ends before the run did ({recording.end_reason}); checked up to its end"
+        )
+    return 0

@@ -1,0 +1,46 @@
+"""`spice state RUN.mcap --at T`: the whole system state at a time, by folding the log."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from spice.errors import UsageError
+from spice.runtime.replay import load_recording
+from spice.runtime.state import system_state
+
+__all__ = ["register"]
+
+
+def register(commands: Any) -> None:
+    """Add the `state` subcommand."""
+    parser = commands.add_parser("state", help="the system state at a time of a run")
+    parser.add_argument("log", help="an MCAP run log")
+    parser.add_argument("--at", type=float, required=True, metavar="T", help="run time, seconds")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    recording = load_recording(args.log)
+    end = recording.events[-1].t_ns / 1e9
+    if not 0 <= args.at <= end:
+        raise UsageError(f"--at {args.at}: expected a time between 0 and {end:.1f} s")
+    state = system_state(recording, round(args.at * 1e9))
+    if args.json:
+        print(json.dumps(state, indent=2))
+        return 0
+    print(f"{state['run_id']} at {state['t_s']:.1f} s (STAP step {state['stap_step']})")
+    for cid, c in state["carriers"].items():
+        pose = c["pose"]
+        where = (
+            "off" if pose is None else f"({pose['x']:.2f}, {pose['y']:.2f}, {pose['theta']:+.2f})"
+        )
+        task = "-" if c["task"] is None else f"{c['task']['variant']} done {c['task']['done']}"
+        plan = "" if c["plan"] is None else f", plan of {len(c['plan']['waypoints'])} cells"
+        print(f"  {cid}  {c['state']:<18} {where:<22} {task}{plan}")
+    for ws, s in state["workstations"].items():
+        queue = ", ".join(q["carrier"] or "free" for q in s["queue"])
+        print(f"  {ws:<16} {s['state']:<16} inside {s['carrier'] or '-':<10} queue [{queue}]")
+    return 0

@@ -1,0 +1,103 @@
+"""Counterfactual runs: keep a recorded run's inputs, swap a strategy (`spice replan`).
+
+Everything external stays as recorded: the floor, the workstations, the
+carriers and the times they were switched on, the faults, the noise seed (so
+the order stream, task k being variant k mod 4, is the same). With a fork
+time the recorded history up to it is kept verbatim and the swapped system,
+with that history folded in, goes on from there; without one the swapped
+system runs from the start. The new log's metadata names its parent, the
+parent's decision digest, the fork time and what was swapped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import msgspec
+
+from spice.errors import UsageError
+from spice.events import Event, RunEnded
+from spice.log import LogWriter
+from spice.runtime.replay import Recording, continue_as, decision_digest, system
+from spice.runtime.simulation import INPUT_SOURCES, RunResult, run_header
+from spice.scenario import load_scenario
+
+__all__ = ["replan"]
+
+
+def replan(
+    recording: Recording,
+    out: str | os.PathLike[str],
+    *,
+    swap: dict[str, str],
+    from_s: float | None = None,
+    overwrite: bool = False,
+) -> RunResult:
+    """Write the counterfactual of `recording` with the `swap`ped settings to `out`."""
+    unknown = set(swap) - {"strategy", "queues", "allocator"}
+    if unknown:
+        raise UsageError(
+            f"cannot swap {', '.join(sorted(unknown))}; swap strategy, queues or allocator"
+        )
+    parent = recording.config
+    config = dataclasses.replace(parent, **swap)  # type: ignore[arg-type]
+    config.check()
+    ended = next((e for e in recording.events if isinstance(e, RunEnded)), None)
+    end_ns = (ended or recording.events[-1]).t_ns
+    fork_ns = 0 if from_s is None else round(from_s * 1e9)
+    if not 0 <= fork_ns <= end_ns:
+        raise UsageError(f"--from {from_s}: expected a time between 0 and {end_ns / 1e9:.1f} s")
+    scenario = load_scenario(config.scenario)
+    header = run_header(config, scenario, recording.header.carriers)
+    header = msgspec.structs.replace(
+        header, run_id=_child_id(recording.header.run_id, swap, from_s)
+    )
+    history: list[Event] = [header] + [e for e in recording.events[1:] if e.t_ns < fork_ns]
+    inputs = [
+        e for e in recording.events[1:] if recording.is_input(e) and not isinstance(e, RunEnded)
+    ]
+    metadata = {
+        "run_id": header.run_id,
+        "scenario": scenario.name,
+        "strategy": config.strategy,
+        "queues": config.queues,
+        "allocator": config.allocator,
+        "carriers": str(header.carriers),
+        "seed": str(config.seed),
+        "duration_s": repr(config.duration_s),
+        "inputs": ",".join(INPUT_SOURCES),
+        "config": config.canonical(),
+        "parent_run": recording.header.run_id,
+        "parent_digest": decision_digest(recording),
+        "parent_file": str(recording.path),
+        "swapped": json.dumps(swap, sort_keys=True),
+        "created_at": datetime.now(UTC).isoformat(timespec="seconds"),  # wall clock
+    }
+    if from_s is not None:
+        metadata |= {"fork_ns": str(fork_ns), "parent_config": parent.canonical()}
+    started = time.perf_counter()
+    with LogWriter(out, overwrite=overwrite, metadata=metadata, flush_wall_s=None) as log:
+        if from_s is None:
+            loop = system(config, inputs, log.write)
+            loop.emit([header])
+        else:
+            log.write_all(history)
+            loop = continue_as(config, history, inputs, log.write)
+        loop.run(lambda: end_ns)
+        loop.emit(
+            [RunEnded(t_ns=loop.now_ns, source="runtime", reason="completed", detail="replan")]
+        )
+        wall = time.perf_counter() - started
+        log.add_metadata("spice.run.end", {"wall_s": f"{wall:012.3f}"})  # wall clock, fixed width
+        count = log.message_count
+    return RunResult(Path(out), count, loop.now_ns, wall)
+
+
+def _child_id(parent: str, swap: dict[str, str], from_s: float | None) -> str:
+    what = "-".join(f"{k}={v}" for k, v in sorted(swap.items())) or "same"
+    return f"{parent}+{what}" + ("" if from_s is None else f"@{from_s:g}s")

@@ -1,0 +1,253 @@
+"""Replay a recorded run, fold it to any time, and fork it.
+
+A run's log is its inputs (the events of the sources its metadata names as
+inputs: the operator's joins, faults) and its decisions (everything else).
+Because every component is a deterministic reducer whose state is the fold of
+the log so far, the same components fed the same inputs must emit the same
+decisions, in the same order, bit for bit:
+
+- `replay` feeds the inputs through freshly built components and checks every
+  event they emit against the recorded one, stopping at the first divergence;
+- `fold` applies the recorded events up to a time to the components, giving
+  the whole system state at that time (`spice state`);
+- `fork` folds up to a time, then lets components built from another config
+  (a swapped allocator, or strategy) continue from there (`spice replan`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import msgspec
+
+from spice.errors import LogError, SpiceError
+from spice.events import Event, RunEnded, RunStarted
+from spice.log import LogReader
+from spice.runtime.component import Component, Emitted
+from spice.runtime.loop import Loop
+from spice.runtime.simulation import RunConfig, build
+from spice.scenario import load_scenario
+
+__all__ = ["Divergence", "Recording", "ReplayResult", "fold", "load_recording", "replay"]
+
+
+class Divergence(SpiceError):
+    """A re-derived event differs from the recorded one."""
+
+    def __init__(self, index: int, recorded: Event | None, derived: Event | None) -> None:
+        self.index = index
+        self.recorded = recorded
+        self.derived = derived
+        some = recorded or derived
+        assert some is not None
+        what = f"{type(some).__name__} from {some.source!r} on {some.topic}"
+        super().__init__(
+            f"event {index} at t={some.t_ns / 1e9:.3f} s ({what}): "
+            f"recorded {_show(recorded)}, re-derived {_show(derived)}"
+        )
+
+
+def _show(event: Event | None) -> str:
+    if event is None:
+        return "nothing (the log ends)"
+    return msgspec.json.encode(event).decode()
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A run's log read back: its config, inputs and every event in order."""
+
+    path: Path
+    config: RunConfig
+    inputs: frozenset[str]
+    events: tuple[Event, ...]
+    metadata: dict[str, dict[str, str]]
+    clean: bool
+    end_reason: str
+
+    @property
+    def header(self) -> RunStarted:
+        """The run's first event."""
+        first = self.events[0]
+        assert isinstance(first, RunStarted)
+        return first
+
+    def fork(self) -> tuple[int, RunConfig | None]:
+        """Where this run was forked from its parent, and the parent's config (or None)."""
+        run = self.metadata.get("spice.run", {})
+        if "fork_ns" not in run:
+            return 0, None
+        return int(run["fork_ns"]), RunConfig(**json.loads(run["parent_config"]))
+
+    def is_input(self, event: Event) -> bool:
+        """Whether the event came from outside the system in this run."""
+        return event.source in self.inputs or isinstance(event, RunStarted | RunEnded)
+
+
+def load_recording(path: str | os.PathLike[str]) -> Recording:
+    """Read a run's log and the config it was made with; LogError if it cannot be replayed."""
+    with LogReader(path) as log:
+        events = tuple(log.events())
+        metadata = log.metadata()
+        report = log.report
+    if report.unknown or report.unreadable:
+        counts = {**report.unknown, **report.unreadable}
+        raise LogError(f"{path}: events that cannot be checked: {counts}")
+    if not events or not isinstance(events[0], RunStarted):
+        raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
+    try:
+        config = RunConfig(**json.loads(events[0].config))
+    except (TypeError, ValueError) as err:
+        raise LogError(f"{path}: RunStarted.config is not a run configuration: {err}") from err
+    run = metadata.get("spice.run", {})
+    inputs = frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
+    return Recording(Path(path), config, inputs, events, metadata, report.clean, report.end_reason)
+
+
+class InputFeed(Component):
+    """In the operator's place: the recorded inputs at their times, first in each period."""
+
+    name = "operator"
+
+    def __init__(self, inputs: Sequence[Event]) -> None:
+        self._by_time: dict[int, list[Event]] = {}
+        for event in inputs:
+            self._by_time.setdefault(event.t_ns, []).append(event)
+
+    def tick(self, t_ns: int) -> Emitted:
+        """The inputs recorded at this period's start."""
+        return self._by_time.pop(t_ns, ())
+
+
+@dataclass
+class ReplayResult:
+    """What a replay checked."""
+
+    events: int
+    decisions: int
+    digest: str
+    complete: bool
+    """False when the log ended before the run did (a crashed run, checked up to its end)."""
+
+
+class _End(Exception):
+    """The recorded events are exhausted: stop the loop."""
+
+
+@dataclass
+class _Checker:
+    recorded: Sequence[Event]
+    is_input: Callable[[Event], bool]
+    index: int = 0
+    decisions: int = 0
+    digest: Any = field(default_factory=hashlib.sha256)
+
+    def __call__(self, event: Event) -> None:
+        if self.index >= len(self.recorded):
+            raise _End
+        expected = self.recorded[self.index]
+        if event != expected or type(event) is not type(expected):
+            raise Divergence(self.index, expected, event)
+        if not self.is_input(event):
+            self.decisions += 1
+            self.digest.update(event.topic.encode())
+            self.digest.update(msgspec.json.encode(event))
+        self.index += 1
+
+
+def decision_digest(recording: Recording) -> str:
+    """SHA-256 over a run's decision events (topic and JSON of each, in order)."""
+    digest = hashlib.sha256()
+    for event in recording.events:
+        if not recording.is_input(event):
+            digest.update(event.topic.encode())
+            digest.update(msgspec.json.encode(event))
+    return digest.hexdigest()
+
+
+def replay(recording: Recording) -> ReplayResult:
+    """Re-derive every decision of a recorded run from its inputs; Divergence at the first mismatch.
+
+    A forked run (`spice replan --from T`) is replayed as it was made: its
+    parent's configuration up to the fork, its own from there on.
+    """
+    fork_ns, parent = recording.fork()
+    check = _Checker(recording.events, recording.is_input)
+    ended = next((e for e in recording.events if isinstance(e, RunEnded)), None)
+    last = recording.events[-1].t_ns
+    end = last + 1 if ended is None else ended.t_ns
+    inputs = [
+        e for e in recording.events[1:] if recording.is_input(e) and not isinstance(e, RunEnded)
+    ]
+    try:
+        loop = system(parent or recording.config, inputs, check)
+        loop.emit([recording.header])
+        if parent is not None:
+            loop.run(lambda: min(fork_ns, end))
+            loop = continue_as(recording.config, recording.events[: check.index], inputs, check)
+        loop.run(lambda: end)
+        if ended is not None:
+            loop.emit([ended])
+    except _End:
+        pass
+    if check.index < len(recording.events):
+        raise Divergence(check.index, recording.events[check.index], None)
+    return ReplayResult(check.index, check.decisions, check.digest.hexdigest(), ended is not None)
+
+
+def system(config: RunConfig, inputs: Sequence[Event], sink: Callable[[Event], None]) -> Loop:
+    """A loop over the components of `config` fed the recorded inputs instead of an operator."""
+    components, _ = build(config, load_scenario(config.scenario))
+    components[0] = InputFeed(inputs)
+    return Loop(components, sink, period_ns=config.period_ms * 1_000_000)
+
+
+def continue_as(
+    config: RunConfig,
+    history: Sequence[Event],
+    inputs: Sequence[Event],
+    sink: Callable[[Event], None],
+) -> Loop:
+    """Components of `config` with `history` folded in, positioned to go on after it.
+
+    The recorded inputs after the history are fed at their times.
+    """
+    after = history[-1].t_ns if history else 0
+    loop = system(config, [e for e in inputs if e.t_ns > after], sink)
+    for event in history:
+        for apply in loop.appliers.get(type(event), ()):
+            apply(event)
+    period = loop.period_ns
+    loop.now_ns = (after // period + 1) * period
+    return loop
+
+
+def fold(recording: Recording, until_ns: int) -> tuple[list[Component], Loop]:
+    """The run's components with every recorded event before `until_ns` applied.
+
+    The loop is positioned at the first period at or after `until_ns`, ready
+    to continue.
+    """
+    config = recording.config
+    components, _ = build(config, load_scenario(config.scenario))
+    loop = Loop(components, lambda e: None, period_ns=config.period_ms * 1_000_000)
+    appliers = loop.appliers
+    for event in _before(recording.events, until_ns):
+        for apply in appliers.get(type(event), ()):
+            apply(event)
+    period = loop.period_ns
+    loop.now_ns = -(-until_ns // period) * period
+    return components, loop
+
+
+def _before(events: Sequence[Event], until_ns: int) -> Iterator[Event]:
+    for event in events:
+        if event.t_ns >= until_ns:
+            return
+        yield event

@@ -1,0 +1,70 @@
+"""The whole system state at a time, from folding a run's log (`spice state`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from spice.production.carrier import Carriers
+from spice.production.workstation import Workstations
+from spice.runtime.component import Component
+from spice.runtime.replay import Recording, fold
+from spice.sim.simulator import Simulator
+from spice.traffic.stap_component import StapTraffic
+
+__all__ = ["system_state"]
+
+
+def _one(components: list[Component], kind: type[Any]) -> Any:
+    return next(c for c in components if isinstance(c, kind))
+
+
+def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
+    """Carriers (pose, state, task, plan), workstations (state, queue points) at `at_ns`."""
+    components, _ = fold(recording, at_ns + 1)
+    carriers: Carriers = _one(components, Carriers)
+    stations: Workstations = _one(components, Workstations)
+    traffic: StapTraffic = _one(components, StapTraffic)
+    sim: Simulator = _one(components, Simulator)
+    out_carriers = {}
+    for cid in sorted(carriers.carriers):
+        c = carriers.carriers[cid]
+        body = sim.bodies.get(cid)
+        plan = traffic.plans.get(cid)
+        out_carriers[cid] = {
+            "state": c.state,
+            "pose": None if body is None else {"x": body.x, "y": body.y, "theta": body.theta},
+            "task": None
+            if c.product is None
+            else {"id": c.task_id, "variant": c.product.variant, "done": list(c.product.done)},
+            "workstation": c.workstation,
+            "goal": c.goal,
+            "plan": None
+            if plan is None
+            else {
+                "planner": "stap",
+                "from_step": traffic.step,
+                "waypoints": [
+                    list(traffic.layout.centre(plan.cell_at(t)))
+                    for t in range(min(max(traffic.step, plan.t0), plan.t_end), plan.t_end + 1)
+                ],
+            },
+        }
+    out_stations = {}
+    for ws in sorted(stations.stations):
+        s = stations.stations[ws]
+        spec = stations.specs[ws]
+        out_stations[ws] = {
+            "state": s.state,
+            "carrier": s.current,
+            "queue": [
+                {"slot": i, "carrier": who, "x": p.x, "y": p.y, "theta": p.theta}
+                for i, (who, p) in enumerate(zip(s.slots, spec.queue_points, strict=True))
+            ],
+        }
+    return {
+        "run_id": recording.header.run_id,
+        "t_s": at_ns / 1e9,
+        "stap_step": traffic.step,
+        "carriers": out_carriers,
+        "workstations": out_stations,
+    }
