@@ -46,7 +46,8 @@ def main() -> None:
             state_s = time.perf_counter() - started
             print(
                 f"{n:>8} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
-                f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} {state_s:>8.2f}"
+                f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
+                f"{state_s:>8.2f}"
             )
 
 
