@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from spice.errors import UsageError
+from spice.log import LogReader
 from spice.runtime.replay import load_recording
 from spice.runtime.state import system_state
 
@@ -23,11 +24,14 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    recording = load_recording(args.log)
-    end = recording.events[-1].t_ns / 1e9
+    with LogReader(args.log) as log:
+        span = log.time_range()
+    end = 0.0 if span is None else span[1] / 1e9
     if not 0 <= args.at <= end:
         raise UsageError(f"--at {args.at}: expected a time between 0 and {end:.1f} s")
-    state = system_state(recording, round(args.at * 1e9))
+    at_ns = round(args.at * 1e9)
+    # Only the chunks up to T are read and decoded: seeking costs what came before.
+    state = system_state(load_recording(args.log, until_ns=at_ns + 1), at_ns)
     if args.json:
         print(json.dumps(state, indent=2))
         return 0

@@ -90,10 +90,13 @@ class Recording:
         return event.source in self.inputs or isinstance(event, RunStarted | RunEnded)
 
 
-def load_recording(path: str | os.PathLike[str]) -> Recording:
-    """Read a run's log and the config it was made with; LogError if it cannot be replayed."""
+def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) -> Recording:
+    """Read a run's log (its events before `until_ns`, or all) and the config it was made with.
+
+    LogError if it cannot be replayed.
+    """
     with LogReader(path) as log:
-        events = tuple(log.events())
+        events = tuple(log.events(end_ns=until_ns))
         metadata = log.metadata()
         report = log.report
     if report.unknown or report.unreadable:
