@@ -1,0 +1,172 @@
+"""One run log as columns: its `runs` row and one DataFrame per event table.
+
+The events are read once, in log order, and sorted into one bucket per type;
+each bucket becomes a DataFrame with one column per field (numpy arrays for
+numbers, Python strings, JSON text for lists and structs), so DuckDB loads a
+run with one columnar scan per table.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from datetime import datetime
+from operator import attrgetter
+from pathlib import Path
+from typing import Any
+
+import msgspec
+import numpy as np
+import pandas as pd  # type: ignore[import-untyped]  # no stubs installed
+
+from spice.analysis.schema import Column, EventTable, event_tables
+from spice.errors import LogError
+from spice.events import Event, RunStarted
+from spice.log import LogReader
+
+__all__ = ["RunData", "read_run"]
+
+#: The metadata record of a run (written by `spice.runtime.simulation`).
+RUN_METADATA = "spice.run"
+
+_DTYPES = {"int": np.int64, "float": np.float64, "bool": np.bool_}
+_encode = msgspec.json.Encoder().encode
+
+
+@dataclass
+class RunData:
+    """What ingest stores of one run log."""
+
+    run_id: str
+    row: dict[str, Any]
+    """The `runs` columns read from the file (not file, digest, bytes, ingested_at)."""
+    frames: dict[str, pd.DataFrame] = field(default_factory=dict)
+    """Table name -> `seq` and the event columns, for the tables the run has events in."""
+
+
+def read_run(path: str | os.PathLike[str]) -> RunData:
+    """Read a run log (closed or truncated) into its `runs` row and its event columns."""
+    with LogReader(path) as log:
+        buckets: dict[type[Event], tuple[list[int], list[Event]]] = {}
+        started: RunStarted | None = None
+        seq = -1
+        for seq, event in enumerate(log.events()):
+            bucket = buckets.get(type(event))
+            if bucket is None:
+                bucket = buckets[type(event)] = ([], [])
+            bucket[0].append(seq)
+            bucket[1].append(event)
+            if started is None and isinstance(event, RunStarted):
+                started = event
+        meta = log.metadata().get(RUN_METADATA, {})
+        span = log.time_range() or (0, 0)
+        report = log.report
+        row = _run_row(Path(path), meta, started)
+        row.update(
+            clean=report.clean,
+            end_reason=report.end_reason,
+            first_ns=span[0],
+            last_ns=span[1],
+            events=seq + 1,
+            unknown=sum(report.unknown.values()),
+            unreadable=sum(report.unreadable.values()),
+        )
+    frames = {}
+    for table in event_tables():
+        bucket = buckets.get(table.event_type)
+        if bucket is not None:
+            frames[table.name] = _frame(table, *bucket)
+    return RunData(row["run_id"], row, frames)
+
+
+def _frame(table: EventTable, seqs: list[int], events: list[Event]) -> pd.DataFrame:
+    data: dict[str, Any] = {"seq": np.array(seqs, dtype=np.int64)}
+    for column in table.columns:
+        data[column.name] = _values(column, list(map(attrgetter(column.field), events)))
+    return pd.DataFrame(data, copy=False)
+
+
+def _values(column: Column, values: list[Any]) -> Any:
+    dtype = _DTYPES.get(column.kind)
+    if dtype is not None:
+        try:
+            return np.array(values, dtype=dtype)
+        except OverflowError as err:  # an int beyond BIGINT: say which column
+            raise LogError(f"{column.name}: a value does not fit in 64 bits: {err}") from err
+    if column.kind == "json":
+        return np.array([None if v is None else _encode(v).decode() for v in values], object)
+    return np.array(values, dtype=object)
+
+
+def _run_row(path: Path, meta: dict[str, str], started: RunStarted | None) -> dict[str, Any]:
+    """The run's facts: the `spice.run` metadata first, else its `RunStarted`."""
+    run_id = meta.get("run_id") or (started.run_id if started is not None else "")
+    if not run_id:
+        raise LogError(
+            f"{path}: no run id: the file has neither a {RUN_METADATA!r} metadata record "
+            "nor a /run/started event"
+        )
+
+    def text(key: str) -> str | None:
+        value = meta.get(key)
+        if value is None and started is not None:
+            value = getattr(started, key, None)
+        return None if value is None else str(value)
+
+    duration = _number(path, meta, "duration_s", float)
+    if duration is None and started is not None:
+        duration = started.duration_ns / 1e9
+    inputs = meta.get("inputs")
+    return {
+        "run_id": run_id,
+        "scenario": text("scenario"),
+        "floor": text("floor"),
+        "strategy": text("strategy"),
+        "queues": text("queues"),
+        "allocator": text("allocator"),
+        "carriers": _number(path, meta, "carriers", int, started),
+        "seed": _number(path, meta, "seed", int, started),
+        "duration_s": duration,
+        "parent_run": meta.get("parent_run") or None,
+        "fork_ns": _number(path, meta, "fork_ns", int),
+        "imported_from": meta.get("imported_from") or None,
+        "inputs": None if inputs is None else [s for s in inputs.split(",") if s],
+        "config": _json_text(text("config")),
+        "created_at": _timestamp(meta.get("created_at")),
+    }
+
+
+def _number(
+    path: Path, meta: dict[str, str], key: str, kind: type[Any], started: RunStarted | None = None
+) -> Any:
+    value = meta.get(key)
+    if value is None:
+        return getattr(started, key, None)
+    try:
+        number = kind(value)
+    except ValueError:
+        number = math.nan
+    if isinstance(number, float) and not math.isfinite(number):
+        raise LogError(f"{path}: metadata {key}={value!r} is not a finite number")
+    return number
+
+
+def _json_text(value: str | None) -> str | None:
+    """The config as JSON text; a config that is not JSON is kept as a JSON string."""
+    if value is None:
+        return None
+    try:
+        msgspec.json.decode(value)
+    except msgspec.DecodeError:
+        return _encode(value).decode()
+    return value
+
+
+def _timestamp(value: str | None) -> datetime | None:
+    if not value:
+        return None
+    try:
+        return datetime.fromisoformat(value)
+    except ValueError:
+        return None  # a wall-clock note, not worth refusing a run for
