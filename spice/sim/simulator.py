@@ -48,6 +48,7 @@ from spice.sim.contacts import (
     resolve,
 )
 from spice.sim.controller import track
+from spice.sim.follow import FOLLOWER, blocked_ahead, follow
 from spice.sim.kinematics import POLYBOT, BodyState, Limits, step
 from spice.sim.noise import NoiseSource, stream_id
 from spice.sim.world import StaticWorld
@@ -115,6 +116,9 @@ class Simulator(Component):
         self.bodies: dict[str, BodyState] = {}
         self.paths: dict[str, tuple[int, tuple[tuple[float, float], ...]]] = {}
         self.goal_theta: dict[str, float | None] = {}
+        self.following: dict[str, bool] = {}
+        self.progress: dict[str, int] = {}
+        """Index of the path point a path-following carrier has reached (from its poses)."""
         self.step = 0
         self.offline: set[str] = set()
         self.inside: dict[str, str] = {}
@@ -144,6 +148,16 @@ class Simulator(Component):
             del self.inside[cid]
         if self.touching:
             self._separate(cid)
+        if self.following.get(cid):
+            self.progress[cid] = self._progress(cid, event.x, event.y)
+
+    def _progress(self, cid: str, x: float, y: float) -> int:
+        """The follower's progress after a pose: past every point within the look-ahead."""
+        points = self.paths[cid][1]
+        i, last, reach = self.progress.get(cid, 0), len(points) - 1, FOLLOWER.lookahead
+        while i < last and math.hypot(points[i][0] - x, points[i][1] - y) < reach:
+            i += 1
+        return i
 
     @applies(Contact)
     def _touch(self, event: Event) -> None:
@@ -194,6 +208,9 @@ class Simulator(Component):
         assert isinstance(event, PlanEmitted)
         points = tuple((w.x, w.y) for w in event.waypoints)
         self.paths[event.carrier] = (event.start_step, points)
+        # STAP plans are stepped cell by cell; any other planner's are paths to follow.
+        self.following[event.carrier] = event.planner != "stap"
+        self.progress[event.carrier] = 0
 
     @applies(StepAdvanced)
     def _step(self, event: Event) -> None:
@@ -211,6 +228,7 @@ class Simulator(Component):
         start, points = self.paths.pop(event.carrier, (0, ()))
         if points:  # hold the goal: keep steering onto it and its heading
             self.paths[event.carrier] = (start, points[-1:])
+            self.progress[event.carrier] = 0
 
     @applies(FaultInjected)
     def _fault(self, event: Event) -> None:
@@ -268,7 +286,15 @@ class Simulator(Component):
         """Where the carrier's drive would take it this period, before contacts."""
         v_cmd = omega_cmd = 0.0
         target = None if cid in self.offline else self._target(cid)
-        if target is not None:
+        if target is not None and self.following.get(cid):
+            nx, ny, nt = self._loc[cid].draw(tick)
+            x, y, theta = body.x + nx, body.y + ny, body.theta + nt
+            others = [(b.x, b.y) for c, b in sorted(self.bodies.items()) if c != cid]
+            if not blocked_ahead(x, y, theta, others):
+                path = self.paths[cid][1]
+                goal = self.goal_theta.get(cid)
+                v_cmd, omega_cmd, _ = follow(x, y, theta, path, self.progress.get(cid, 0), goal)
+        elif target is not None:
             gx, gy, gtheta = target
             nx, ny, nt = self._loc[cid].draw(tick)
             v_cmd, omega_cmd = track(body.x + nx, body.y + ny, body.theta + nt, gx, gy, gtheta)

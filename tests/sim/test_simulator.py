@@ -76,3 +76,23 @@ def test_a_wall_contact_is_one_event_until_the_carrier_is_clear() -> None:
     walls = [c for c in h.of(Contact) if c.b == "wall"]  # type: ignore[attr-defined]
     assert len(walls) == 1 and walls[0].a == "c1"  # type: ignore[attr-defined]
     assert min(p.x for p in h.of(Pose)) >= 0.05 + 0.22 - 1e-9  # type: ignore[attr-defined]
+
+
+def test_a_spatial_plan_is_followed_and_a_carrier_ahead_stops_it() -> None:
+    world, _ = open_floor()
+    h = Harness([Simulator(world, ["c1", "c2"], seed=1, period_ns=100_000_000)])
+    h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=0.5, y=1.0, theta=0.0))
+    h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c2", x=3.0, y=1.0, theta=0.0))
+    path = tuple(Waypoint(x=0.5 + 0.05 * i, y=1.0) for i in range(71))  # to (4.0, 1.0)
+    h.emit(GoalSet(t_ns=0, source="c1", carrier="c1", x=4.0, y=1.0, theta=0.0, purpose="queue"))
+    h.emit(
+        PlanEmitted(
+            t_ns=0, source="fpsp", carrier="c1", planner="fpsp", start_step=0, waypoints=path
+        )
+    )
+    h.run_until(15 * _S)
+    c1 = [p for p in h.of(Pose) if p.carrier == "c1"]  # type: ignore[attr-defined]
+    assert max(p.x for p in c1) < 3.0 - 0.44  # stopped behind c2, never touching it
+    assert max(p.x for p in c1) > 2.0  # but it drove
+    assert all(abs(p.y - 1.0) < 0.05 for p in c1)
+    assert h.of(Contact) == []
