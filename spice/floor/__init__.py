@@ -9,6 +9,12 @@ layout against a map.
 """
 
 from spice.floor._frame import Pose2D, RasterFrame
+from spice.floor.costmap import (
+    APRON_COST,
+    LETHAL,
+    Costmap,
+    build_costmap,
+)
 from spice.floor.grid import (
     CARRIER_RADIUS,
     PLANNER_CELL,
@@ -32,9 +38,11 @@ from spice.floor.workstation_geometry import (
 )
 
 __all__ = [
+    "APRON_COST",
     "CARRIER_RADIUS",
     "FREE",
     "GANTRY_LENGTH",
+    "LETHAL",
     "MIN_QUEUE_GAP",
     "OCCUPIED",
     "PLANNER_CELL",
@@ -42,6 +50,7 @@ __all__ = [
     "QUEUE_POINTS",
     "QUEUE_SPACING",
     "UNKNOWN",
+    "Costmap",
     "LayoutProblem",
     "OccupancyMap",
     "PlannerGrid",
@@ -49,6 +58,7 @@ __all__ = [
     "QueueSide",
     "RasterFrame",
     "WorkstationGeometry",
+    "build_costmap",
     "footprint_clearance",
     "free_space_polygon",
     "grid_from_map",
