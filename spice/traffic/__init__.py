@@ -6,6 +6,25 @@ the static map, `Token` the shared reservations, `plan` the planner and
 """
 
 from spice.traffic.errors import GoalTakenError, TrafficError
+from spice.traffic.fpsp import (
+    SCHEMES,
+    FpspPlanner,
+    FpspResult,
+    Outcome,
+    Scheme,
+    plan_path,
+    priority_order,
+    promote,
+)
+from spice.traffic.fpsp_check import path_is_clear
+from spice.traffic.fpsp_mask import (
+    PLAN_RADIUS,
+    ROBOT_DISK_RADIUS,
+    Path,
+    Point,
+    prioritised_mask,
+    straight_line,
+)
 from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
 from spice.traffic.reservations import Token
@@ -14,15 +33,30 @@ from spice.traffic.validate import Conflict, ConflictKind, conflicts
 
 __all__ = [
     "HORIZON_FACTOR",
+    "PLAN_RADIUS",
+    "ROBOT_DISK_RADIUS",
+    "SCHEMES",
     "UNREACHABLE",
     "Cell",
     "Conflict",
     "ConflictKind",
+    "FpspPlanner",
+    "FpspResult",
     "GoalTakenError",
     "Grid",
+    "Outcome",
+    "Path",
     "Plan",
+    "Point",
+    "Scheme",
     "Token",
     "TrafficError",
     "conflicts",
+    "path_is_clear",
     "plan",
+    "plan_path",
+    "prioritised_mask",
+    "priority_order",
+    "promote",
+    "straight_line",
 ]

@@ -1,0 +1,104 @@
+"""Cheapest paths on a `CostGraph` with cells closed by the dynamic mask (report 4.4.4).
+
+The report's FPSP ran Nav2's A* on the prioritised costmap. In pure Python
+an A* over the lab's 10,000 nodes takes about 10 ms a plan, too slow for a
+5-carrier run planned on events (`bench/fpsp_planning.py` measures the
+options). `cheapest_path` does, in order:
+
+1. Static shortcut. The goal's static distance field (`CostGraph.field`,
+   scipy's Dijkstra, cached per goal) gives the cheapest path ignoring the
+   other carriers by pointer chasing. The dynamic mask only closes cells,
+   so if that path avoids every closed cell it is also the cheapest under
+   the mask. Most plans end here, in about 0.15 ms.
+2. Reachability. If the start and goal lie in different 8-connected
+   regions of the open cells (`scipy.ndimage.label`, 0.1 ms), there is no
+   path: the common "blocked by a higher-priority plan" case, the one the
+   wait condition retries.
+3. scipy's Dijkstra from the start over the open cells (about 1 ms; it has
+   no early stop, so it settles every reachable cell). An A* with the
+   static field as its exact-where-unblocked heuristic was measured too: in
+   Python its detours cost more than the C Dijkstra, even when it hands
+   over after a budget of expansions.
+
+Every step is deterministic, and the answer depends only on the arguments
+(the field cache memoises a pure function).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
+from scipy.sparse.csgraph import dijkstra
+
+from spice.traffic.fpsp_graph import CostGraph, Field
+
+__all__ = ["cheapest_path", "connected", "dijkstra_path", "static_path"]
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def cheapest_path(
+    graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]
+) -> list[int] | None:
+    """A cheapest path of nodes from `start` to `goal` through `open_` nodes, or None.
+
+    `open_` is a bool per node and must include `start` and `goal`; the
+    three steps are in the module docstring.
+    """
+    field = graph.field(goal)
+    shortcut = static_path(graph, field, start)
+    if shortcut is not None and bool(open_[shortcut].all()):
+        return shortcut
+    if not connected(graph, start, goal, open_):
+        return None
+    return dijkstra_path(graph, start, goal, open_)
+
+
+def static_path(graph: CostGraph, field: Field, start: int) -> list[int] | None:
+    """The cheapest static path from `start` to the field's goal, or None if there is none.
+
+    An impassable (exempt) start is not in the field: the path leaves it by
+    the neighbour with the cheapest way on.
+    """
+    goal = field.goal
+    if start == goal:
+        return [start]
+    node = int(field.next_hop[start])
+    if node < 0:
+        lo, hi = graph.indptr[start], graph.indptr[start + 1]
+        ways = [graph.weights[k] + field.distance[graph.neighbours[k]] for k in range(lo, hi)]
+        if not ways or min(ways) == float("inf"):
+            return None
+        node = graph.neighbours[lo + ways.index(min(ways))]
+    path = [start]
+    hops = field.next_hop
+    while node != goal:
+        path.append(node)
+        node = int(hops[node])
+    path.append(goal)
+    return path
+
+
+def connected(graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]) -> bool:
+    """Whether `start` and `goal` are in one 8-connected region of the `open_` nodes."""
+    raster = np.zeros(graph.height * graph.width, dtype=bool)
+    raster[graph.cell_of[open_]] = True
+    labels, _ = ndimage.label(raster.reshape(graph.height, graph.width), structure=_EIGHT)
+    flat = labels.ravel()
+    a, b = flat[graph.cell_of[start]], flat[graph.cell_of[goal]]
+    return bool(a != 0 and a == b)
+
+
+def dijkstra_path(
+    graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]
+) -> list[int] | None:
+    """The cheapest path by scipy's Dijkstra from `start` over the `open_` nodes (a benchmark)."""
+    _, predecessors = dijkstra(graph.masked(open_), indices=start, return_predecessors=True)
+    if goal != start and predecessors[goal] < 0:
+        return None
+    path = [goal]
+    while path[-1] != start:
+        path.append(int(predecessors[path[-1]]))
+    path.reverse()
+    return path
