@@ -1,9 +1,10 @@
-"""One run log as columns: its `runs` row and one DataFrame per event table.
+"""One run log as columns: its `runs` row and the column arrays of each event table.
 
 The events are read once, in log order, and sorted into one bucket per type;
-each bucket becomes a DataFrame with one column per field (numpy arrays for
-numbers, Python strings, JSON text for lists and structs), so DuckDB loads a
-run with one columnar scan per table.
+each bucket becomes one numpy array per field (numbers, Python strings, JSON
+text for lists and structs). `stack` joins the columns of several runs into
+one DataFrame per table, so DuckDB loads a batch of runs with one columnar
+scan per table.
 """
 
 from __future__ import annotations
@@ -19,16 +20,20 @@ from typing import Any
 import msgspec
 import numpy as np
 import pandas as pd  # type: ignore[import-untyped]  # no stubs installed
+from numpy.typing import NDArray
 
 from spice.analysis.schema import Column, EventTable, event_tables
 from spice.errors import LogError
 from spice.events import Event, RunStarted
 from spice.log import LogReader
 
-__all__ = ["RunData", "read_run"]
+__all__ = ["Columns", "RunData", "read_run", "stack"]
 
 #: The metadata record of a run (written by `spice.runtime.simulation`).
 RUN_METADATA = "spice.run"
+
+#: One table's columns of one run: `seq` and one numpy array per event column.
+Columns = dict[str, NDArray[Any]]
 
 _DTYPES = {"int": np.int64, "float": np.float64, "bool": np.bool_}
 _encode = msgspec.json.Encoder().encode
@@ -41,8 +46,8 @@ class RunData:
     run_id: str
     row: dict[str, Any]
     """The `runs` columns read from the file (not file, digest, bytes, ingested_at)."""
-    frames: dict[str, pd.DataFrame] = field(default_factory=dict)
-    """Table name -> `seq` and the event columns, for the tables the run has events in."""
+    columns: dict[str, Columns] = field(default_factory=dict)
+    """Table name -> its columns, for the tables the run has events in."""
 
 
 def read_run(path: str | os.PathLike[str]) -> RunData:
@@ -72,22 +77,33 @@ def read_run(path: str | os.PathLike[str]) -> RunData:
             unknown=sum(report.unknown.values()),
             unreadable=sum(report.unreadable.values()),
         )
-    frames = {}
+    columns = {}
     for table in event_tables():
         bucket = buckets.get(table.event_type)
         if bucket is not None:
-            frames[table.name] = _frame(table, *bucket)
-    return RunData(row["run_id"], row, frames)
+            columns[table.name] = _columns(table, *bucket)
+    return RunData(row["run_id"], row, columns)
 
 
-def _frame(table: EventTable, seqs: list[int], events: list[Event]) -> pd.DataFrame:
-    data: dict[str, Any] = {"seq": np.array(seqs, dtype=np.int64)}
-    for column in table.columns:
-        data[column.name] = _values(column, list(map(attrgetter(column.field), events)))
+def stack(runs: list[RunData], table: str) -> pd.DataFrame | None:
+    """One DataFrame of a table's rows of several runs, with their `run_id`; None if no rows."""
+    parts = [(run.run_id, run.columns[table]) for run in runs if table in run.columns]
+    if not parts:
+        return None
+    data = {"run_id": np.concatenate([np.full(len(c["seq"]), r, object) for r, c in parts])}
+    for name in parts[0][1]:
+        data[name] = np.concatenate([c[name] for _, c in parts])
     return pd.DataFrame(data, copy=False)
 
 
-def _values(column: Column, values: list[Any]) -> Any:
+def _columns(table: EventTable, seqs: list[int], events: list[Event]) -> Columns:
+    data: Columns = {"seq": np.array(seqs, dtype=np.int64)}
+    for column in table.columns:
+        data[column.name] = _values(column, list(map(attrgetter(column.field), events)))
+    return data
+
+
+def _values(column: Column, values: list[Any]) -> NDArray[Any]:
     dtype = _DTYPES.get(column.kind)
     if dtype is not None:
         try:

@@ -9,10 +9,11 @@ covers the whole file, wall-clock metadata included: a rerun of the same
 config is a changed file and replaces the earlier rows, which hold the same
 decisions.
 
-Each run is written in one transaction (delete its old rows, insert the new
+A run is replaced in one transaction (delete its old rows, insert the new
 ones), so a crash or a failure leaves the database with the old run or the
 new one, never a mix. Rows go in with one columnar scan of a pandas
-DataFrame per event table, never row by row.
+DataFrame per event table for a batch of runs, never row by row
+(`spice.analysis._write`).
 
 A file whose run id is already in the database from another file that still
 exists is refused (two files cannot both be one run); if the other file is
@@ -26,21 +27,19 @@ import os
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
 
 import duckdb
 from tqdm import tqdm
 
-from spice.analysis._runfile import RunData, read_run
+from spice.analysis._runfile import read_run
+from spice.analysis._write import Pending, write_runs
 from spice.analysis.database import (
     DatabaseError,
     connect_for_ingest,
     create_schema,
     duckdb_message,
 )
-from spice.analysis.schema import RUNS_COLUMNS, EventTable, event_tables
 from spice.errors import LogError
 
 __all__ = ["IngestReport", "collect_logs", "file_digest", "ingest", "ingest_into"]
@@ -124,23 +123,37 @@ def ingest_into(
         raise DatabaseError(f"cannot create the tables: {duckdb_message(err)}") from err
     known = _Known(con)
     report = IngestReport()
+    batch: list[Pending] = []
     bar: Iterator[Path] = tqdm(
         files, desc="ingest", unit="file", file=sys.stderr, disable=not progress, leave=False
     )
     for path in bar:
         try:
-            _ingest_file(con, path, known, report)
-        except LogError as err:
-            report.failed.append((path, _without_path(str(err), path)))
-        except duckdb.Error as err:
-            report.failed.append((path, duckdb_message(err)))
+            pending = _plan(con, path, known, report)
+        except (LogError, duckdb.Error) as err:
+            report.failed.append((path, _reason(err, path)))
+            continue
+        if pending is not None:
+            batch.append(pending)
+            if sum(p.run.row["events"] for p in batch) >= BATCH_EVENTS:
+                _flush(con, batch, known, report)
+                batch = []
+    _flush(con, batch, known, report)
     return report
 
 
+#: Events per write: about a dozen ten-minute runs of 5 carriers.
+BATCH_EVENTS = 500_000
+
+
 class _Known:
-    """The runs already in the database: by file, by digest and by run id."""
+    """The runs in the database, by file, digest and run id, including those being written."""
 
     def __init__(self, con: duckdb.DuckDBPyConnection) -> None:
+        self.reload(con)
+
+    def reload(self, con: duckdb.DuckDBPyConnection) -> None:
+        """Read what is in the database now."""
         rows = con.execute("SELECT run_id, file, digest FROM runs").fetchall()
         self.file_of: dict[str, str] = {run: file for run, file, _ in rows}
         self.run_at: dict[str, str] = {file: run for run, file, _ in rows}
@@ -155,9 +168,10 @@ class _Known:
         self.file_of[run_id], self.run_at[file], self.digests[digest] = file, run_id, digest
 
 
-def _ingest_file(
+def _plan(
     con: duckdb.DuckDBPyConnection, path: Path, known: _Known, report: IngestReport
-) -> None:
+) -> Pending | None:
+    """What to do with one file: nothing (unchanged), or a run to write; LogError if refused."""
     digest, size = file_digest(path)
     file = str(path)
     same = known.digests.get(digest)
@@ -168,7 +182,7 @@ def _ingest_file(
             known.forget(same)
             known.add(same, file, digest)
         report.unchanged += 1
-        return
+        return None
     run = read_run(path)
     other = known.file_of.get(run.run_id)
     if other is not None and other != file and Path(other).exists():
@@ -176,63 +190,44 @@ def _ingest_file(
             f"run id {run.run_id} is already in the database from {other}; "
             "a run id names one file: remove or move one of them"
         )
-    stale = {r for r in (known.run_at.get(file), other and run.run_id) if r}
-    _write(con, run, stale, {"file": file, "digest": digest, "bytes": size})
-    for r in stale:
-        known.forget(r)
+    stale = set()
+    previous = known.run_at.get(file)  # the run this file held before it changed
+    if previous is not None:
+        stale.add(previous)
+    if other is not None:  # the run, from this file or from one that is gone
+        stale.add(run.run_id)
+    for old_run in stale:
+        known.forget(old_run)
     known.add(run.run_id, file, digest)
-    (report.replaced if stale else report.added).append(run.run_id)
-    report.events += run.row["events"]
+    facts = {"file": file, "digest": digest, "bytes": size}
+    return Pending(run, frozenset(stale), facts)
 
 
-def _write(
-    con: duckdb.DuckDBPyConnection, run: RunData, stale: set[str], facts: dict[str, Any]
+def _flush(
+    con: duckdb.DuckDBPyConnection, batch: list[Pending], known: _Known, report: IngestReport
 ) -> None:
-    """Replace the rows of the `stale` runs by `run`'s, in one transaction."""
-    row = {**run.row, **facts, "ingested_at": datetime.now(UTC)}
-    names = [name for name, _ in RUNS_COLUMNS]
-    con.begin()
+    """Write a batch; if it fails, each of its runs alone, so only a bad run fails."""
+    if not batch:
+        return
     try:
-        for old in stale:
-            for table in event_tables():
-                con.execute(f'DELETE FROM "{table.name}" WHERE run_id = ?', [old])
-            con.execute("DELETE FROM runs WHERE run_id = ?", [old])
-        con.execute(
-            f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' for _ in names)})",
-            [row[name] for name in names],
-        )
-        for table in event_tables():
-            frame = run.frames.get(table.name)
-            if frame is not None:
-                con.register("_spice_stage", frame)
-                con.execute(_insert_sql(table), [run.run_id])
-                con.unregister("_spice_stage")
-        con.commit()
-    except BaseException:
-        con.rollback()
-        raise
+        write_runs(con, batch)
+        done = batch
+    except duckdb.Error:
+        done = []
+        for pending in batch:
+            try:
+                write_runs(con, [pending])
+                done.append(pending)
+            except duckdb.Error as err:
+                report.failed.append((Path(pending.facts["file"]), duckdb_message(err)))
+        known.reload(con)  # the batch was judged as if all of it would be written
+    for pending in done:
+        (report.replaced if pending.stale else report.added).append(pending.run.run_id)
+        report.events += pending.run.row["events"]
 
 
-def _insert_sql(table: EventTable) -> str:
-    """INSERT ... SELECT from the staged DataFrame, casting JSON text to its column type."""
-    targets = ["run_id", "seq"]
-    values = ["?", "seq"]
-    for c in table.columns:
-        targets.append(f'"{c.name}"')
-        if c.kind == "json":
-            cast = "" if c.sql_type == "JSON" else f"::{c.sql_type}"
-            values.append(f'"{c.name}"::JSON{cast}')
-        elif c.kind == "nullable":
-            values.append(f'"{c.name}"::{c.sql_type}')
-        else:
-            values.append(f'"{c.name}"')
-    return (
-        f'INSERT INTO "{table.name}" ({", ".join(targets)}) '
-        f"SELECT {', '.join(values)} FROM _spice_stage"
-    )
-
-
-def _without_path(message: str, path: Path) -> str:
-    """A LogError's message without the file name it starts with (the caller names the file)."""
+def _reason(err: Exception, path: Path) -> str:
+    """A failure's message without the file name it may start with (the caller names it)."""
+    message = duckdb_message(err) if isinstance(err, duckdb.Error) else str(err)
     prefix = f"{path}: "
     return message[len(prefix) :] if message.startswith(prefix) else message

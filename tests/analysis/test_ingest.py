@@ -10,7 +10,7 @@ import duckdb
 import msgspec
 import pytest
 
-from spice.analysis import ingest as ingest_module
+from spice.analysis import _write
 from spice.analysis.ingest import ingest
 from spice.analysis.schema import _table, event_tables, table_name
 from spice.events import CATALOG, PlanEmitted, RunStarted
@@ -176,12 +176,12 @@ def test_a_failed_replacement_keeps_the_old_rows(
     ingest([run], db)
     before = counts(db)
     short_run(run, duration=30.0)
-    real = ingest_module._insert_sql
+    real = _write._insert_sql
 
     def broken(table: Any) -> str:  # the last table of the run fails to insert
         return real(table) + (" WHERE no_such_column" if table.name == "run_ended" else "")
 
-    monkeypatch.setattr(ingest_module, "_insert_sql", broken)
+    monkeypatch.setattr(_write, "_insert_sql", broken)
     report = ingest([run], db)
     assert report.replaced == [] and len(report.failed) == 1
     assert "no_such_column" in report.failed[0][1]
@@ -244,3 +244,24 @@ def test_a_copy_under_another_name_is_the_same_run(
 ) -> None:
     copy = Path(shutil.copy(fixtures.simulated[0], tmp_path / "copy.mcap"))
     assert ingest([copy], db_copy).unchanged == 1
+
+
+def test_a_run_that_fails_to_write_fails_alone(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    good = short_run(tmp_path / "a.mcap", seed=1)
+    bad = short_run(tmp_path / "b.mcap", seed=2)
+    real = _write.stack
+
+    def stack(runs: list[Any], table: str) -> Any:
+        if table == "fleet_pose" and any(run.run_id.endswith("s2") for run in runs):
+            raise duckdb.ConversionException("cannot convert this run")
+        return real(runs, table)
+
+    monkeypatch.setattr(_write, "stack", stack)
+    report = ingest([good, bad], tmp_path / "runs.duckdb")  # one batch, then each alone
+    assert report.added == ["lab-stap-3-s1"]
+    assert report.failed == [(bad, "cannot convert this run")]
+    assert query(tmp_path / "runs.duckdb", "SELECT DISTINCT run_id FROM fleet_pose") == [
+        ("lab-stap-3-s1",)
+    ]
