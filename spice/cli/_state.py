@@ -35,7 +35,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(state, indent=2))
         return 0
-    print(f"{state['run_id']} at {state['t_s']:.1f} s (STAP step {state['stap_step']})")
+    step = "" if state["stap_step"] is None else f" (STAP step {state['stap_step']})"
+    print(f"{state['run_id']} at {state['t_s']:.1f} s{step}")
     for cid, c in state["carriers"].items():
         pose = c["pose"]
         where = (

@@ -11,7 +11,13 @@ A floor too full to clear the start pose would never let every carrier
 on; after `JOIN_LIMIT_NS` the protocol's clock starts with the carriers
 that made it (the rest stay off, and the run's end says how many).
 
-The carriers it switches on are the run's inputs: a re-planned run keeps
+With `rescue` set (the FPSP strategies), the operator also does what the
+testers did by hand (report 5.2.2): a carrier that has a goal but has not
+moved 5 cm in `STUCK_NS` (a deadlock, a carrier pinned against a gantry) is
+lifted to the nearest free spot of `rescue`, and the lift is logged as an
+intervention (`FaultInjected` kind `moved_clear`, then the new `Pose`).
+
+The carriers it switches on, and its interventions, are the run's inputs: a re-planned run keeps
 them as recorded instead of deciding them again.
 """
 
@@ -19,14 +25,24 @@ from __future__ import annotations
 
 import math
 
-from spice.events import CarrierJoined, Event, Pose, StateChanged
+from spice.events import (
+    CarrierJoined,
+    Event,
+    FaultInjected,
+    GoalReached,
+    GoalSet,
+    Pose,
+    StateChanged,
+)
 from spice.floor import Pose2D
 from spice.runtime.component import Component, Emitted, applies
 
-__all__ = ["CLEAR_DISTANCE", "JOIN_LIMIT_NS", "Operator"]
+__all__ = ["CLEAR_DISTANCE", "JOIN_LIMIT_NS", "STUCK_NS", "Operator"]
 
 CLEAR_DISTANCE = 1.0
 JOIN_LIMIT_NS = 600_000_000_000
+STUCK_NS = 20_000_000_000
+_MOVED = 0.05
 
 
 class Operator(Component):
@@ -34,8 +50,18 @@ class Operator(Component):
 
     name = "operator"
 
-    def __init__(self, carriers: tuple[str, ...], start: Pose2D, duration_ns: int) -> None:
+    def __init__(
+        self,
+        carriers: tuple[str, ...],
+        start: Pose2D,
+        duration_ns: int,
+        rescue: tuple[tuple[float, float], ...] = (),
+    ) -> None:
         self.to_join = carriers
+        self.rescue = rescue
+        self.goal: dict[str, bool] = {}
+        self.still_since: dict[str, tuple[int, float, float]] = {}
+        """Carrier -> (since when, x, y) it has stayed within 5 cm of (x, y)."""
         self.start = start
         self.duration_ns = duration_ns
         self.joined: list[str] = []
@@ -65,7 +91,22 @@ class Operator(Component):
     @applies(Pose)
     def _pose(self, event: Event) -> None:
         assert isinstance(event, Pose)
-        self.xy[event.carrier] = (event.x, event.y)
+        cid = event.carrier
+        self.xy[cid] = (event.x, event.y)
+        since = self.still_since.get(cid)
+        if since is None or math.hypot(event.x - since[1], event.y - since[2]) > _MOVED:
+            self.still_since[cid] = (event.t_ns, event.x, event.y)
+
+    @applies(GoalSet)
+    def _goal(self, event: Event) -> None:
+        assert isinstance(event, GoalSet)
+        self.goal[event.carrier] = True
+        self.still_since.pop(event.carrier, None)
+
+    @applies(GoalReached)
+    def _reached(self, event: Event) -> None:
+        assert isinstance(event, GoalReached)
+        self.goal[event.carrier] = False
 
     @applies(StateChanged)
     def _state(self, event: Event) -> None:
@@ -74,7 +115,32 @@ class Operator(Component):
             self.states[event.source] = event.new
 
     def tick(self, t_ns: int) -> Emitted:
-        """Switch the next carrier on when the start pose is clear."""
+        """Lift a stuck carrier clear; switch the next carrier on when the start pose is clear."""
+        if self.rescue:
+            for cid in sorted(self.still_since):
+                since = self.still_since[cid][0]
+                if self.goal.get(cid) and t_ns - since >= STUCK_NS:
+                    return self._lift(t_ns, cid)
+        return self._join(t_ns)
+
+    def _lift(self, t_ns: int, cid: str) -> Emitted:
+        x, y = self.xy[cid]
+        others = [xy for c, xy in self.xy.items() if c != cid]
+        free = [
+            s
+            for s in self.rescue
+            if all(math.hypot(s[0] - ox, s[1] - oy) > 0.8 for ox, oy in others)
+        ]
+        if not free:
+            return ()
+        spot = min(free, key=lambda s: (math.hypot(s[0] - x, s[1] - y), s))
+        note = f"stuck {STUCK_NS // 1_000_000_000} s at ({x:.2f}, {y:.2f}); moved clear"
+        return (
+            FaultInjected(t_ns=t_ns, source=self.name, target=cid, kind="moved_clear", detail=note),
+            Pose(t_ns=t_ns, source=self.name, carrier=cid, x=spot[0], y=spot[1], theta=0.0),
+        )
+
+    def _join(self, t_ns: int) -> Emitted:
         if len(self.joined) == len(self.to_join) or t_ns >= JOIN_LIMIT_NS:
             return ()
         if self.joined and self.states[self.joined[-1]] == "STARTUP":

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 import msgspec
 import numpy as np
@@ -26,6 +27,7 @@ from spice import __version__
 from spice.errors import UsageError
 from spice.events import Event, RunEnded, RunStarted, Version
 from spice.floor import FREE
+from spice.floor.costmap import build_costmap
 from spice.log import LogWriter
 from spice.production.carrier import Carriers, StationPoses
 from spice.production.workstation import StationSpec, Workstations
@@ -36,13 +38,16 @@ from spice.scenario import Scenario, load_scenario
 from spice.sim.simulator import Simulator, World
 from spice.swarm import ALLOCATORS, SwarmManager, TaskAllocator, WorkstationAllocator
 from spice.swarm.allocators import Station
+from spice.traffic.fpsp import FpspPlanner
+from spice.traffic.fpsp_component import FpspTraffic
+from spice.traffic.fpsp_component import StationPoses as FpspStation
 from spice.traffic.stap_component import StapTraffic
 from spice.traffic.stap_layout import stap_layout
 
 __all__ = ["QUEUES", "STRATEGIES", "RunConfig", "RunResult", "build", "simulate"]
 
 _S = 1_000_000_000
-STRATEGIES = ("stap",)
+STRATEGIES = ("stap", "fpsp-sq")
 QUEUES = ("static",)
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
 INPUT_SOURCES = ("operator", "faults")
@@ -66,7 +71,7 @@ class RunConfig:
         if self.strategy not in STRATEGIES:
             raise UsageError(
                 f"--strategy {self.strategy!r}: expected one of {', '.join(STRATEGIES)} "
-                "(fpsp-sq and fpsp-dq come with the FPSP planner)"
+                "(fpsp-dq comes with the dynamic queue points)"
             )
         if self.queues not in QUEUES:
             raise UsageError(f"--queues {self.queues!r}: expected one of {', '.join(QUEUES)}")
@@ -114,7 +119,11 @@ def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Opera
         origin=(omap.origin[0], omap.origin[1]),
         footprints=tuple((ws, np.asarray(g.footprint)) for ws, g in sorted(geometry.items())),
     )
-    operator = Operator(carriers, scenario.start, round(config.duration_s * _S))
+    layout = stap_layout(scenario)
+    parking = tuple(layout.centre(c) for c in layout.parking)
+    # The testers rescued stuck carriers by hand in the FPSP runs (report 5.2.2).
+    rescue = parking if config.strategy.startswith("fpsp") else ()
+    operator = Operator(carriers, scenario.start, round(config.duration_s * _S), rescue)
     components: list[Component] = [
         operator,
         SwarmManager(),
@@ -137,10 +146,24 @@ def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Opera
             ]
         ),
         Carriers({ws: StationPoses(g.processing, g.exit) for ws, g in geometry.items()}),
-        StapTraffic(stap_layout(scenario)),
+        _traffic(config, scenario, omap, geometry),
         Simulator(world, carriers, seed=config.seed, period_ns=period_ns),
     ]
     return components, operator
+
+
+def _traffic(
+    config: RunConfig, scenario: Scenario, omap: Any, geometry: dict[str, Any]
+) -> Component:
+    """The traffic planner of the run's strategy."""
+    layout = stap_layout(scenario)
+    if config.strategy == "stap":
+        return StapTraffic(layout)
+    planner = FpspPlanner(build_costmap(omap, geometry.values()))
+    stations = {
+        ws: FpspStation(g.entry, g.processing, g.exit) for ws, g in sorted(geometry.items())
+    }
+    return FpspTraffic(planner, stations, tuple(layout.centre(c) for c in layout.parking))
 
 
 def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStarted:

@@ -9,12 +9,13 @@ from spice.production.workstation import Workstations
 from spice.runtime.component import Component
 from spice.runtime.replay import Recording, fold
 from spice.sim.simulator import Simulator
+from spice.traffic.fpsp_component import FpspTraffic
 from spice.traffic.stap_component import StapTraffic
 
 __all__ = ["system_state"]
 
 
-def _one(components: list[Component], kind: type[Any]) -> Any:
+def _one(components: list[Component], kind: Any) -> Any:
     return next(c for c in components if isinstance(c, kind))
 
 
@@ -23,13 +24,12 @@ def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
     components, _ = fold(recording, at_ns + 1)
     carriers: Carriers = _one(components, Carriers)
     stations: Workstations = _one(components, Workstations)
-    traffic: StapTraffic = _one(components, StapTraffic)
+    traffic = _one(components, StapTraffic | FpspTraffic)
     sim: Simulator = _one(components, Simulator)
     out_carriers = {}
     for cid in sorted(carriers.carriers):
         c = carriers.carriers[cid]
         body = sim.bodies.get(cid)
-        plan = traffic.plans.get(cid)
         out_carriers[cid] = {
             "state": c.state,
             "pose": None if body is None else {"x": body.x, "y": body.y, "theta": body.theta},
@@ -38,16 +38,7 @@ def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
             else {"id": c.task_id, "variant": c.product.variant, "done": list(c.product.done)},
             "workstation": c.workstation,
             "goal": c.goal,
-            "plan": None
-            if plan is None
-            else {
-                "planner": "stap",
-                "from_step": traffic.step,
-                "waypoints": [
-                    list(traffic.layout.centre(plan.cell_at(t)))
-                    for t in range(min(max(traffic.step, plan.t0), plan.t_end), plan.t_end + 1)
-                ],
-            },
+            "plan": _plan(traffic, cid),
         }
     out_stations = {}
     for ws in sorted(stations.stations):
@@ -64,7 +55,26 @@ def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
     return {
         "run_id": recording.header.run_id,
         "t_s": at_ns / 1e9,
-        "stap_step": traffic.step,
+        "stap_step": getattr(traffic, "step", None),
         "carriers": out_carriers,
         "workstations": out_stations,
+    }
+
+
+def _plan(traffic: StapTraffic | FpspTraffic, cid: str) -> dict[str, Any] | None:
+    """The carrier's plan from now on: STAP cells from the current step, or the path left."""
+    if isinstance(traffic, FpspTraffic):
+        if cid not in traffic.paths:
+            return None
+        return {"planner": "fpsp", "waypoints": [list(p) for p in traffic.remaining(cid)]}
+    plan = traffic.plans.get(cid)
+    if plan is None:
+        return None
+    first = min(max(traffic.step, plan.t0), plan.t_end)
+    return {
+        "planner": "stap",
+        "from_step": traffic.step,
+        "waypoints": [
+            list(traffic.layout.centre(plan.cell_at(t))) for t in range(first, plan.t_end + 1)
+        ],
     }

@@ -1,0 +1,270 @@
+"""FPSP in the live system: prioritised spatial plans, the wait condition, straight lines.
+
+Report 3.4 and 4.4.4. A goal request is planned at once on the costmap with
+the remaining paths of the higher-priority carriers lethal around them and
+every other carrier a lethal disk. Into a workstation the plan is the FPSP
+path to its entry, then the straight line to the processing pose; out of it,
+the straight line to the exit. When no prioritised path exists but one
+ignoring the other carriers does, the carrier waits in place (the report's
+wait condition) and the request is tried again; so are plans whose path a
+carrier or a higher-priority plan has come to block.
+
+Replanning is on events, checked once a second (Nav2's planner ran at 1 Hz):
+waiting and failed requests are tried again, and a moving carrier whose
+remaining path now passes within the lethal radii of another carrier or a
+higher plan is planned again. A carrier has reached its goal within
+`GOAL_TOLERANCE` of it. Priority: carrier ids ascending (`fixed`, the report's
+choice), or one of the dynamic schemes of `spice.traffic.fpsp`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from spice.events import (
+    CarrierJoined,
+    Event,
+    FaultInjected,
+    GoalReached,
+    GoalSet,
+    PlanEmitted,
+    PlanFailed,
+    Pose,
+    Waypoint,
+)
+from spice.floor import Pose2D
+from spice.runtime.component import Component, Emitted, applies, reacts
+from spice.traffic.fpsp import FpspPlanner, Scheme, priority_order, promote
+from spice.traffic.fpsp_mask import Path, straight_line
+
+__all__ = ["GOAL_TOLERANCE", "REPLAN_PERIOD_NS", "FpspTraffic", "StationPoses"]
+
+GOAL_TOLERANCE = 0.15
+#: How far past its exit pose a carrier leaving a workstation drives (its radius and a bit).
+EXIT_CLEARANCE = 0.3
+REPLAN_PERIOD_NS = 1_000_000_000
+
+
+@dataclass(frozen=True, slots=True)
+class StationPoses:
+    """A workstation's entry, processing and exit poses."""
+
+    entry: Pose2D
+    processing: Pose2D
+    exit: Pose2D
+
+
+class FpspTraffic(Component):
+    """The fixed-priority spatial planner; source id `fpsp`."""
+
+    name = "fpsp"
+
+    def __init__(
+        self,
+        planner: FpspPlanner,
+        stations: Mapping[str, StationPoses],
+        parking: tuple[tuple[float, float], ...],
+        scheme: Scheme = "fixed",
+    ) -> None:
+        self.planner = planner
+        self.stations = dict(sorted(stations.items()))
+        self.parking = parking
+        self.scheme = scheme
+        self.xy: dict[str, tuple[float, float]] = {}
+        self.goals: dict[str, GoalSet] = {}
+        self.paths: dict[str, Path] = {}
+        self.waiting: dict[str, str] = {}  # carrier -> why its request waits
+        self.reached: set[str] = set()
+        self.promoted: tuple[str, ...] = ()
+
+    # -- folding -------------------------------------------------------------
+
+    @applies(CarrierJoined)
+    def _joined(self, event: Event) -> None:
+        assert isinstance(event, CarrierJoined)
+        self.xy[event.carrier] = (event.x, event.y)
+
+    @applies(Pose)
+    def _pose(self, event: Event) -> None:
+        assert isinstance(event, Pose)
+        self.xy[event.carrier] = (event.x, event.y)
+
+    @applies(GoalSet)
+    def _goal(self, event: Event) -> None:
+        assert isinstance(event, GoalSet)
+        self.goals[event.carrier] = event
+        self.paths.pop(event.carrier, None)
+        self.waiting[event.carrier] = "new goal"
+        self.reached.discard(event.carrier)
+
+    @applies(PlanEmitted)
+    def _plan(self, event: Event) -> None:
+        assert isinstance(event, PlanEmitted)
+        self.paths[event.carrier] = tuple((w.x, w.y) for w in event.waypoints)
+        self.waiting.pop(event.carrier, None)
+
+    @applies(PlanFailed)
+    def _failed(self, event: Event) -> None:
+        assert isinstance(event, PlanFailed)
+        self.waiting[event.carrier] = event.reason
+        self.paths.pop(event.carrier, None)
+        if self.scheme == "promote-on-fail":
+            self.promoted = promote(self.promoted, event.carrier)
+
+    @applies(FaultInjected)
+    def _lifted(self, event: Event) -> None:
+        assert isinstance(event, FaultInjected)
+        if event.kind == "moved_clear" and event.target in self.goals:
+            self.paths.pop(event.target, None)
+            self.waiting[event.target] = "moved clear"
+
+    @applies(GoalReached)
+    def _reached(self, event: Event) -> None:
+        assert isinstance(event, GoalReached)
+        self.reached.add(event.carrier)
+        self.paths.pop(event.carrier, None)
+
+    # -- reacting ------------------------------------------------------------
+
+    @reacts(GoalSet)
+    def _plan_now(self, event: Event) -> Emitted:
+        assert isinstance(event, GoalSet)
+        return self._try(event.carrier, event.t_ns)
+
+    def tick(self, t_ns: int) -> Emitted:
+        """Arrivals every period; once a second, retries and replans of blocked paths."""
+        out: list[Event] = []
+        for carrier in sorted(self.paths):
+            goal = self.paths[carrier][-1]
+            x, y = self.xy[carrier]
+            if (
+                carrier not in self.reached
+                and math.hypot(x - goal[0], y - goal[1]) <= GOAL_TOLERANCE
+            ):
+                purpose = self.goals[carrier].purpose
+                out.append(
+                    GoalReached(t_ns=t_ns, source=self.name, carrier=carrier, purpose=purpose)
+                )
+        if t_ns % REPLAN_PERIOD_NS:
+            return out
+        for carrier in self._order():
+            if carrier in self.waiting or (carrier in self.paths and self._blocked(carrier)):
+                tried = self._try(carrier, t_ns)
+                out.extend(tried)
+                if tried and isinstance(tried[0], PlanEmitted):
+                    break  # one new plan per period: the next is made seeing this one
+        return out
+
+    # -- helpers -------------------------------------------------------------
+
+    def _order(self) -> tuple[str, ...]:
+        left = {c: _length(p) for c, p in self.paths.items()}
+        return priority_order(self.scheme, sorted(self.goals), left, self.promoted)
+
+    def _higher(self, carrier: str) -> dict[str, Path]:
+        order = self._order()
+        rank = order.index(carrier) if carrier in order else len(order)
+        return {c: self._remaining(c) for c in order[:rank] if c in self.paths}
+
+    def remaining(self, carrier: str) -> Path:
+        """The carrier's path from the point nearest to where it is."""
+        return self._remaining(carrier)
+
+    def _remaining(self, carrier: str) -> Path:
+        path, (x, y) = self.paths[carrier], self.xy[carrier]
+        nearest = min(range(len(path)), key=lambda i: (path[i][0] - x) ** 2 + (path[i][1] - y) ** 2)
+        return path[nearest:]
+
+    def _blocked(self, carrier: str) -> bool:
+        """Whether another carrier now stands on this carrier's remaining path."""
+        ahead = self._remaining(carrier)[1:]
+        limit = self.planner.robot_radius + 0.22
+        for other, (ox, oy) in sorted(self.xy.items()):
+            if other == carrier:
+                continue
+            if any((px - ox) ** 2 + (py - oy) ** 2 < limit * limit for px, py in ahead):
+                return True
+        return False
+
+    def _try(self, carrier: str, t_ns: int) -> list[Event]:
+        goal = self.goals.get(carrier)
+        if goal is None or carrier not in self.xy:
+            return []
+        path, reason = self._path_for(carrier, goal)
+        if path is None:
+            if self.waiting.get(carrier) == reason:
+                return []  # still waiting for the same reason: nothing new to say
+            return [
+                PlanFailed(
+                    t_ns=t_ns, source=self.name, carrier=carrier, planner="fpsp", reason=reason
+                )
+            ]
+        planner = "straight" if goal.purpose == "exit" else "fpsp"
+        waypoints = tuple(Waypoint(x=x, y=y) for x, y in path)
+        return [
+            PlanEmitted(
+                t_ns=t_ns,
+                source=self.name,
+                carrier=carrier,
+                planner=planner,
+                start_step=0,
+                waypoints=waypoints,
+            )
+        ]
+
+    def _path_for(self, carrier: str, goal: GoalSet) -> tuple[Path | None, str]:
+        here = self.xy[carrier]
+        if goal.purpose == "exit":
+            # On through the exit until clear of the gantry: a carrier stopping
+            # on the exit pose stands on the lethal footprint's edge, where no
+            # plan can start (the report's "stuck in workstation").
+            station = self._station(goal)
+            ex, ey, h = station.exit.x, station.exit.y, station.exit.theta
+            out = (ex + EXIT_CLEARANCE * math.cos(h), ey + EXIT_CLEARANCE * math.sin(h))
+            return straight_line(here, out), ""
+        target = (goal.x, goal.y)
+        tail: Path = ()
+        if goal.purpose == "processing":
+            station = self._station(goal)
+            target = (station.entry.x, station.entry.y)
+            tail = straight_line(target, (station.processing.x, station.processing.y))[1:]
+        elif goal.purpose == "park":
+            target = self._parking_spot(carrier)
+        robots = {c: xy for c, xy in self.xy.items() if c != carrier}
+        result = self.planner.plan(
+            carrier, here, target, plans_of_higher=self._higher(carrier), robots=robots
+        )
+        if result.outcome == "path":
+            return result.path + tail, ""
+        return None, "wait" if result.outcome == "wait" else "no path"
+
+    def _station(self, goal: GoalSet) -> StationPoses:
+        best = min(
+            self.stations.items(),
+            key=lambda kv: (
+                math.hypot(kv[1].processing.x - goal.x, kv[1].processing.y - goal.y),
+                kv[0],
+            ),
+        )
+        return best[1]
+
+    def _parking_spot(self, carrier: str) -> tuple[float, float]:
+        """The nearest parking spot no other carrier stands on or is headed to."""
+        x, y = self.xy[carrier]
+        taken = [xy for c, xy in self.xy.items() if c != carrier]
+        taken += [p[-1] for c, p in self.paths.items() if c != carrier and p]
+        free = [
+            spot
+            for spot in self.parking
+            if all((spot[0] - tx) ** 2 + (spot[1] - ty) ** 2 >= 0.5**2 for tx, ty in taken)
+        ]
+        if not free:
+            return (x, y)
+        return min(free, key=lambda s: ((s[0] - x) ** 2 + (s[1] - y) ** 2, s))
+
+
+def _length(path: Path) -> float:
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(path))
