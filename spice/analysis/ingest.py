@@ -42,7 +42,7 @@ from spice.analysis.database import (
 )
 from spice.errors import LogError
 
-__all__ = ["IngestReport", "collect_logs", "file_digest", "ingest", "ingest_into"]
+__all__ = ["IngestReport", "collect_logs", "file_digest", "ingest_into", "ingest_runs"]
 
 
 @dataclass
@@ -96,7 +96,7 @@ def file_digest(path: Path) -> tuple[str, int]:
         raise LogError(f"{path}: cannot read: {err.strerror}") from err
 
 
-def ingest(
+def ingest_runs(
     paths: Iterable[str | os.PathLike[str]], db: str | os.PathLike[str], *, progress: bool = False
 ) -> IngestReport:
     """Ingest the run logs at `paths` (files or folders) into the database file `db`."""

@@ -45,10 +45,10 @@ def report_failures(report: IngestReport) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.analysis.ingest import ingest  # duckdb and pandas only for this command
+    from spice.analysis.ingest import ingest_runs  # duckdb and pandas only for this command
 
     started = time.perf_counter()
-    report = ingest(args.runs, args.db, progress=not args.no_progress)
+    report = ingest_runs(args.runs, args.db, progress=not args.no_progress)
     report_failures(report)
     print(
         f"{args.db}: {len(report.added)} runs added, {len(report.replaced)} replaced, "

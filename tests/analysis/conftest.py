@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from spice.analysis.ingest import ingest
+from spice.analysis.ingest import ingest_runs
 from spice.events import CarrierCalled, Contact, Event, StateChanged
 from spice.log import LogWriter
 from spice.runtime.simulation import RunConfig, simulate
@@ -79,7 +79,7 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
     simulate(RunConfig(carriers=3, duration_s=200.0, seed=9), full)
     crashed = truncate(full, runs / "crashed.mcap", 0.6)
     db = folder / "runs.duckdb"
-    report = ingest([runs], db)
+    report = ingest_runs([runs], db)
     assert not report.failed, report.failed
     return Fixtures(folder, tuple(simulated), hand_made, crashed, db)
 

@@ -11,7 +11,7 @@ import msgspec
 import pytest
 
 from spice.analysis import _write
-from spice.analysis.ingest import ingest
+from spice.analysis.ingest import ingest_runs
 from spice.analysis.schema import _table, event_tables, table_name
 from spice.events import CATALOG, PlanEmitted, RunStarted
 from spice.log import LogReader, read_events
@@ -145,7 +145,7 @@ def test_a_crashed_run_ingests_its_readable_part(fixtures: Fixtures) -> None:
 
 def test_a_second_ingest_skips_every_run(fixtures: Fixtures, db_copy: Path) -> None:
     before = counts(db_copy)
-    report = ingest([fixtures.folder / "runs"], db_copy)
+    report = ingest_runs([fixtures.folder / "runs"], db_copy)
     assert (report.added, report.replaced, report.failed) == ([], [], [])
     assert report.unchanged == len(fixtures.logs)
     assert counts(db_copy) == before
@@ -154,10 +154,10 @@ def test_a_second_ingest_skips_every_run(fixtures: Fixtures, db_copy: Path) -> N
 def test_a_changed_file_replaces_its_rows(tmp_path: Path) -> None:
     db = tmp_path / "runs.duckdb"
     run = short_run(tmp_path / "run.mcap", duration=20.0)
-    first = ingest([run], db)
+    first = ingest_runs([run], db)
     assert len(first.added) == 1
     short_run(run, duration=30.0)  # the same run id, other bytes
-    report = ingest([tmp_path], db)
+    report = ingest_runs([tmp_path], db)
     assert report.replaced == first.added and report.added == []
     with LogReader(run) as log:
         assert query(db, "SELECT count(*) FROM fleet_pose")[0][0] == log.topics()["/fleet/pose"]
@@ -165,7 +165,7 @@ def test_a_changed_file_replaces_its_rows(tmp_path: Path) -> None:
     for table in event_tables():  # no run has an event twice
         dup = f"SELECT count(*) FROM {table.name} GROUP BY run_id, seq HAVING count(*) > 1"
         assert query(db, dup) == []
-    assert ingest([run], db).unchanged == 1
+    assert ingest_runs([run], db).unchanged == 1
 
 
 def test_a_failed_replacement_keeps_the_old_rows(
@@ -173,7 +173,7 @@ def test_a_failed_replacement_keeps_the_old_rows(
 ) -> None:
     db = tmp_path / "runs.duckdb"
     run = short_run(tmp_path / "run.mcap", duration=20.0)
-    ingest([run], db)
+    ingest_runs([run], db)
     before = counts(db)
     short_run(run, duration=30.0)
     real = _write._insert_sql
@@ -182,7 +182,7 @@ def test_a_failed_replacement_keeps_the_old_rows(
         return real(table) + (" WHERE no_such_column" if table.name == "run_ended" else "")
 
     monkeypatch.setattr(_write, "_insert_sql", broken)
-    report = ingest([run], db)
+    report = ingest_runs([run], db)
     assert report.replaced == [] and len(report.failed) == 1
     assert "no_such_column" in report.failed[0][1]
     assert counts(db) == before
@@ -194,7 +194,7 @@ def test_a_second_file_with_the_same_run_id_is_refused(
     twin = tmp_path / "twin.mcap"
     data = bytearray(fixtures.simulated[0].read_bytes())
     twin.write_bytes(bytes(data) + b"\0")  # other bytes, the same run
-    report = ingest([twin], db_copy)
+    report = ingest_runs([twin], db_copy)
     assert report.ok == 0
     assert "already in the database from" in report.failed[0][1]
 
@@ -202,9 +202,9 @@ def test_a_second_file_with_the_same_run_id_is_refused(
 def test_a_moved_file_is_followed(tmp_path: Path) -> None:
     db = tmp_path / "runs.duckdb"
     run = short_run(tmp_path / "a.mcap")
-    ingest([run], db)
+    ingest_runs([run], db)
     moved = run.rename(tmp_path / "b.mcap")
-    report = ingest([moved], db)
+    report = ingest_runs([moved], db)
     assert report.unchanged == 1
     assert query(db, "SELECT file FROM runs") == [(str(moved.resolve()),)]
 
@@ -243,7 +243,7 @@ def test_a_copy_under_another_name_is_the_same_run(
     fixtures: Fixtures, db_copy: Path, tmp_path: Path
 ) -> None:
     copy = Path(shutil.copy(fixtures.simulated[0], tmp_path / "copy.mcap"))
-    assert ingest([copy], db_copy).unchanged == 1
+    assert ingest_runs([copy], db_copy).unchanged == 1
 
 
 def test_a_run_that_fails_to_write_fails_alone(
@@ -259,7 +259,7 @@ def test_a_run_that_fails_to_write_fails_alone(
         return real(runs, table)
 
     monkeypatch.setattr(_write, "stack", stack)
-    report = ingest([good, bad], tmp_path / "runs.duckdb")  # one batch, then each alone
+    report = ingest_runs([good, bad], tmp_path / "runs.duckdb")  # one batch, then each alone
     assert report.added == ["lab-stap-3-s1"]
     assert report.failed == [(bad, "cannot convert this run")]
     assert query(tmp_path / "runs.duckdb", "SELECT DISTINCT run_id FROM fleet_pose") == [
