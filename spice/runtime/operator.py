@@ -24,6 +24,7 @@ them as recorded instead of deciding them again.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from spice.events import (
     CarrierJoined,
@@ -56,8 +57,15 @@ class Operator(Component):
         start: Pose2D,
         duration_ns: int,
         rescue: tuple[tuple[float, float], ...] = (),
+        recorded: Sequence[Event] | None = None,
     ) -> None:
         self.to_join = carriers
+        self._recorded: dict[int, list[Event]] | None = None
+        if recorded is not None:
+            # A counterfactual: switch carriers on (and inject faults) as recorded.
+            self._recorded = {}
+            for event in recorded:
+                self._recorded.setdefault(event.t_ns, []).append(event)
         self.rescue = rescue
         self.goal: dict[str, bool] = {}
         self.still_since: dict[str, tuple[int, float, float]] = {}
@@ -141,6 +149,8 @@ class Operator(Component):
         )
 
     def _join(self, t_ns: int) -> Emitted:
+        if self._recorded is not None:
+            return self._recorded.pop(t_ns, ())
         if len(self.joined) == len(self.to_join) or t_ns >= JOIN_LIMIT_NS:
             return ()
         if self.joined and self.states[self.joined[-1]] == "STARTUP":

@@ -83,11 +83,11 @@ def replan(
     started = time.perf_counter()
     with LogWriter(out, overwrite=overwrite, metadata=metadata, flush_wall_s=None) as log:
         if from_s is None:
-            loop = system(config, inputs, log.write)
+            loop = system(config, inputs, log.write, counterfactual=True)
             loop.emit([header])
         else:
             log.write_all(history)
-            loop = continue_as(config, history, inputs, log.write)
+            loop = continue_as(config, history, inputs, log.write, counterfactual=True)
         loop.run(lambda: end_ns)
         loop.emit(
             [RunEnded(t_ns=loop.now_ns, source="runtime", reason="completed", detail="replan")]

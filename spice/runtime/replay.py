@@ -27,10 +27,11 @@ from typing import Any
 import msgspec
 
 from spice.errors import LogError, SpiceError
-from spice.events import Event, RunEnded, RunStarted
+from spice.events import Event, FaultInjected, Pose, RunEnded, RunStarted
 from spice.log import LogReader
 from spice.runtime.component import Component, Emitted
 from spice.runtime.loop import Loop
+from spice.runtime.operator import Operator
 from spice.runtime.simulation import RunConfig, build
 from spice.scenario import load_scenario
 
@@ -204,11 +205,35 @@ def replay(recording: Recording) -> ReplayResult:
     return ReplayResult(check.index, check.decisions, check.digest.hexdigest(), ended is not None)
 
 
-def system(config: RunConfig, inputs: Sequence[Event], sink: Callable[[Event], None]) -> Loop:
-    """A loop over the components of `config` fed the recorded inputs instead of an operator."""
-    components, _ = build(config, load_scenario(config.scenario))
-    components[0] = InputFeed(inputs)
+def system(
+    config: RunConfig,
+    inputs: Sequence[Event],
+    sink: Callable[[Event], None],
+    *,
+    counterfactual: bool = False,
+) -> Loop:
+    """A loop over the components of `config` fed the recorded inputs instead of an operator.
+
+    In a replay every recorded input is fed back. In a `counterfactual` the
+    external inputs are (the carriers' joins and the faults), but not the
+    operator's rescues of the parent run: the new run's operator decides its
+    own, as the testers would have.
+    """
+    components, operator = build(config, load_scenario(config.scenario))
+    if counterfactual:
+        external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
+        components[0] = Operator(
+            operator.to_join, operator.start, operator.duration_ns, operator.rescue, external
+        )
+    else:
+        components[0] = InputFeed(inputs)
     return Loop(components, sink, period_ns=config.period_ms * 1_000_000)
+
+
+def _is_rescue(event: Event) -> bool:
+    return isinstance(event, Pose) or (
+        isinstance(event, FaultInjected) and event.kind == "moved_clear"
+    )
 
 
 def continue_as(
@@ -216,13 +241,17 @@ def continue_as(
     history: Sequence[Event],
     inputs: Sequence[Event],
     sink: Callable[[Event], None],
+    *,
+    counterfactual: bool = False,
 ) -> Loop:
     """Components of `config` with `history` folded in, positioned to go on after it.
 
     The recorded inputs after the history are fed at their times.
     """
     after = history[-1].t_ns if history else 0
-    loop = system(config, [e for e in inputs if e.t_ns > after], sink)
+    loop = system(
+        config, [e for e in inputs if e.t_ns > after], sink, counterfactual=counterfactual
+    )
     for event in history:
         for apply in loop.appliers.get(type(event), ()):
             apply(event)

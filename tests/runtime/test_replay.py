@@ -140,3 +140,20 @@ def test_state_at_a_time_is_the_fold_of_the_log(
 def test_state_outside_the_run_is_one_line(run: Path) -> None:
     result = spice("state", str(run), "--at", "100000")
     assert result.returncode == 2 and "--at 100000" in result.stderr
+
+
+def test_replan_of_a_stap_run_with_fpsp_keeps_orders_and_joins(run: Path, tmp_path: Path) -> None:
+    other = tmp_path / "fpsp.mcap"
+    assert main(["replan", str(run), "--strategy", "fpsp-sq", "-o", str(other)]) == 0
+    a, b = read_events(run), read_events(other)
+    assert [e for e in a if isinstance(e, CarrierJoined)] == [
+        e for e in b if isinstance(e, CarrierJoined)
+    ]
+    orders_a = [(e.task_id, e.variant) for e in a if isinstance(e, TaskAssigned)]
+    orders_b = [(e.task_id, e.variant) for e in b if isinstance(e, TaskAssigned)]
+    n = min(len(orders_a), len(orders_b))
+    assert n > 10 and orders_a[:n] == orders_b[:n]
+    planners = {e.planner for e in b if type(e).__name__ == "PlanEmitted"}  # type: ignore[attr-defined]
+    assert planners == {"fpsp", "straight"}
+    assert decision_digest(load_recording(other)) != decision_digest(load_recording(run))
+    assert replay(load_recording(other)).complete
