@@ -39,7 +39,9 @@ def sql_metrics(db: Path, query: str) -> dict[str, dict[str, Any]]:
 def run_ids(db: Path) -> dict[str, Path]:
     con = duckdb.connect(str(db), read_only=True)
     try:
-        return {run: Path(file) for run, file in con.execute("SELECT run_id, file FROM runs").fetchall()}
+        return {
+            run: Path(file) for run, file in con.execute("SELECT run_id, file FROM runs").fetchall()
+        }
     finally:
         con.close()
 
