@@ -104,11 +104,19 @@ def write_csv(result: Result, out: IO[str]) -> None:
 
 
 def write_json(result: Result, out: IO[str]) -> None:
-    """The result as one JSON array of objects, one per row; NaN and infinities are null."""
+    """The result as one JSON array of objects, one per row; NaN and infinities are null.
+
+    JSON columns (DuckDB hands them over as text) are embedded as JSON, not as strings.
+    """
+    raw = [i for i, t in enumerate(result.types) if t == "JSON"]
     out.write("[")
     for n, row in enumerate(result.rows):
+        values = list(row)
+        for i in raw:
+            if isinstance(values[i], str):
+                values[i] = msgspec.Raw(values[i].encode())
         out.write(",\n " if n else "\n ")
-        out.write(_encode_json(dict(zip(result.columns, row, strict=True))).decode())
+        out.write(_encode_json(dict(zip(result.columns, values, strict=True))).decode())
     out.write("\n]\n" if result.rows else "]\n")
 
 

@@ -60,10 +60,9 @@ def test_csv_and_json_files_have_every_row(fixtures: Fixtures, tmp_path: Path) -
 
 
 def test_json_to_stdout(fixtures: Fixtures) -> None:
-    result = spice(
-        "sql", str(fixtures.db), "SELECT 1.5 AS x, NULL AS y, [1, 2] AS z", "--format", "json"
-    )
-    assert json.loads(result.stdout) == [{"x": 1.5, "y": None, "z": [1, 2]}]
+    sql = """SELECT 1.5 AS x, NULL AS y, [1, 2] AS z, '{"a": [1]}'::JSON AS j"""
+    result = spice("sql", str(fixtures.db), sql, "--format", "json")
+    assert json.loads(result.stdout) == [{"x": 1.5, "y": None, "z": [1, 2], "j": {"a": [1]}}]
 
 
 def test_parquet_keeps_the_column_types(fixtures: Fixtures, tmp_path: Path) -> None:
