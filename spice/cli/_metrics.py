@@ -7,8 +7,10 @@ import json
 import sys
 from typing import Any
 
+import numpy as np
+
 from spice.analysis import Metrics, metrics_of_reader
-from spice.errors import UsageError
+from spice.errors import SpiceError, UsageError
 from spice.log import LogReader
 
 __all__ = ["register"]
@@ -52,10 +54,19 @@ def _run(args: argparse.Namespace) -> int:
     with LogReader(args.log) as log:
         metrics = metrics_of_reader(log, last or None)
         report = log.report
+        taxonomy = _taxonomy(log, metrics)
     if args.json:
-        print(json.dumps(metrics.to_json(), indent=2))
+        out = metrics.to_json()
+        if taxonomy is not None:
+            out["errors_by_category"] = taxonomy
+        print(json.dumps(out, indent=2))
     else:
         _print_table(metrics)
+        if taxonomy is not None:
+            width = max(len(c) for c in taxonomy)
+            print("errors by category (report 5.2.2)")
+            for category, count in taxonomy.items():
+                print(f"  {category:<{width}}  {count}")
     if not report.clean:
         print(
             f"spice: {args.log}: the file was not closed cleanly: "
@@ -84,3 +95,24 @@ def _print_table(metrics: Metrics) -> None:
         print("occupancy per workstation")
         for ws, pct in metrics.per_workstation.items():
             print(f"{'  ' + ws:<{width}}  {pct:.2f} %")
+
+
+def _taxonomy(log: LogReader, metrics: Metrics) -> dict[str, int] | None:
+    """The error categories of report 5.2.2 in the metrics window; None without a scenario."""
+    from spice.analysis.taxonomy import TOPICS, classify_errors
+    from spice.events import RunStarted
+    from spice.scenario import load_scenario
+
+    header = next(iter(log.events(["/run/started"])), None)
+    if not isinstance(header, RunStarted):
+        return None
+    try:
+        scenario = load_scenario(json.loads(header.config)["scenario"])
+    except (SpiceError, KeyError, ValueError):
+        return None  # e.g. an imported recording: no simulated gantries to judge by
+    gantries = {}
+    for ws in scenario.workstations:
+        g = ws.geometry()
+        gantries[ws.id] = (g.entry, np.asarray(g.footprint))
+    start, end = (round(t * 1e9) for t in metrics.window_s)
+    return classify_errors(log.events(list(TOPICS)), (start, end), gantries)
