@@ -5,6 +5,7 @@ the static map, `Token` the shared reservations, `plan` the planner and
 `conflicts` an independent oracle that checks any set of plans.
 """
 
+from spice.traffic.dynamic_queues import QueueField, QueueFloor, queue_fields, scenario_queue_floor
 from spice.traffic.errors import GoalTakenError, TrafficError
 from spice.traffic.fpsp import (
     SCHEMES,
@@ -27,6 +28,7 @@ from spice.traffic.fpsp_mask import (
 )
 from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
+from spice.traffic.queue_params import QueueFieldParams
 from spice.traffic.reservations import Token
 from spice.traffic.stap import HORIZON_FACTOR, plan
 from spice.traffic.validate import Conflict, ConflictKind, conflicts
@@ -48,6 +50,9 @@ __all__ = [
     "Path",
     "Plan",
     "Point",
+    "QueueField",
+    "QueueFieldParams",
+    "QueueFloor",
     "Scheme",
     "Token",
     "TrafficError",
@@ -58,5 +63,7 @@ __all__ = [
     "prioritised_mask",
     "priority_order",
     "promote",
+    "queue_fields",
+    "scenario_queue_floor",
     "straight_line",
 ]
