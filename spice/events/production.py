@@ -13,6 +13,7 @@ __all__ = [
     "ProcessingDone",
     "ProcessingStarted",
     "QueueAssigned",
+    "QueueMoved",
     "QueueReleased",
     "TaskAborted",
     "TaskAssigned",
@@ -78,6 +79,18 @@ class QueueAssigned(Event, frozen=True, kw_only=True):
     topic: ClassVar[str] = "/production/queue_assigned"
 
     carrier: str
+    workstation: str
+    slot: NonNegInt
+    x: float
+    y: float
+    theta: float
+
+
+class QueueMoved(Event, frozen=True, kw_only=True):
+    """A dynamic queue point moved (report 3.5): its carrier, if any, follows it."""
+
+    topic: ClassVar[str] = "/production/queue_moved"
+
     workstation: str
     slot: NonNegInt
     x: float

@@ -36,6 +36,7 @@ from spice.events import (
     Pose,
     ProcessingDone,
     QueueAssigned,
+    QueueMoved,
     QueueReleased,
     Registered,
     RegistrationRejected,
@@ -59,6 +60,8 @@ NAVIGATION_TIMEOUT_NS = 120 * _S
 REGISTRATION_RETRY_NS = 10 * _S
 #: A queued carrier tells its workstation it is ready within this distance of its point.
 READY_DISTANCE = 1.0
+#: An enqueued carrier re-targets its moving queue point once it is this far away.
+FOLLOW_DISTANCE = 0.15
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,6 +87,7 @@ class CarrierState:
     workstation: str | None = None
     step: str | None = None
     queue: Pose2D | None = None
+    slot: int | None = None
     ready_sent: bool = False
     goal: str | None = None
     goal_since_ns: int = 0
@@ -164,6 +168,7 @@ class Carriers(Component):
         assert isinstance(event, QueueAssigned)
         c = self.carriers[event.carrier]
         c.queue, c.ready_sent = Pose2D(event.x, event.y, event.theta), False
+        c.slot = event.slot
 
     @applies(CarrierReady)
     def _ready(self, event: Event) -> None:
@@ -182,6 +187,8 @@ class Carriers(Component):
         assert isinstance(event, GoalSet)
         c = self.carriers[event.carrier]
         c.goal, c.goal_since_ns, c.parked = event.purpose, event.t_ns, False
+        if event.purpose == "queue":
+            c.queue = Pose2D(event.x, event.y, event.theta)
 
     @applies(GoalReached)
     def _reached(self, event: Event) -> None:
@@ -245,6 +252,20 @@ class Carriers(Component):
             self._to(event.t_ns, event.carrier, "ENQUEUED"),
             self._goal_set(event.t_ns, event.carrier, queue, "queue"),
         )
+
+    @reacts(QueueMoved)
+    def _follow(self, event: Event) -> Emitted:
+        """An enqueued carrier follows its moving queue point (report 3.5)."""
+        assert isinstance(event, QueueMoved)
+        for cid in sorted(self.carriers):
+            c = self.carriers[cid]
+            if c.state != "ENQUEUED" or c.workstation != event.workstation or c.slot != event.slot:
+                continue
+            assert c.queue is not None
+            if math.hypot(event.x - c.queue.x, event.y - c.queue.y) >= FOLLOW_DISTANCE:
+                pose = Pose2D(event.x, event.y, event.theta)
+                return (self._goal_set(event.t_ns, cid, pose, "queue"),)
+        return ()
 
     @reacts(CarrierCalled)
     def _enter(self, event: Event) -> Emitted:

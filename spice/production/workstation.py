@@ -28,6 +28,7 @@ from spice.events import (
     ProcessingDone,
     ProcessingStarted,
     QueueAssigned,
+    QueueMoved,
     QueueReleased,
     Registered,
     RegistrationRequested,
@@ -78,6 +79,8 @@ class Workstations(Component):
         self.stations = {
             s.id: StationState(slots=[None] * len(s.queue_points)) for s in self.specs.values()
         }
+        self.points = {s.id: list(s.queue_points) for s in self.specs.values()}
+        """Where each queue point is now (dynamic queue points move)."""
         self._where: dict[str, str] = {}  # carrier -> workstation it is registered at
         self._allocated: dict[str, str] = {}  # carrier -> workstation it was sent to
         self._started = False
@@ -95,6 +98,11 @@ class Workstations(Component):
     def _asked(self, event: Event) -> None:
         if event.source in self.specs:
             self._started = True
+
+    @applies(QueueMoved)
+    def _point_moved(self, event: Event) -> None:
+        assert isinstance(event, QueueMoved)
+        self.points[event.workstation][event.slot] = Pose2D(event.x, event.y, event.theta)
 
     @applies(WorkstationAssigned)
     def _allocate(self, event: Event) -> None:
@@ -173,7 +181,7 @@ class Workstations(Component):
             return ()
         spec, station = self.specs[ws], self.stations[ws]
         slot = station.slots.index(None)  # the allocator only sends carriers there is room for
-        pose = spec.queue_points[slot]
+        pose = self.points[ws][slot]
         return (
             QueueAssigned(
                 t_ns=event.t_ns,

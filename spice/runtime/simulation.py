@@ -38,16 +38,18 @@ from spice.scenario import Scenario, load_scenario
 from spice.sim.simulator import Simulator, World
 from spice.swarm import ALLOCATORS, SwarmManager, TaskAllocator, WorkstationAllocator
 from spice.swarm.allocators import Station
+from spice.traffic.dynamic_queues import scenario_queue_floor
 from spice.traffic.fpsp import FpspPlanner
 from spice.traffic.fpsp_component import FpspTraffic
 from spice.traffic.fpsp_component import StationPoses as FpspStation
+from spice.traffic.queue_component import DynamicQueues
 from spice.traffic.stap_component import StapTraffic
 from spice.traffic.stap_layout import stap_layout
 
 __all__ = ["QUEUES", "STRATEGIES", "RunConfig", "RunResult", "build", "simulate"]
 
 _S = 1_000_000_000
-STRATEGIES = ("stap", "fpsp-sq")
+STRATEGIES = ("stap", "fpsp-sq", "fpsp-dq")
 QUEUES = ("static",)
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
 INPUT_SOURCES = ("operator", "faults")
@@ -71,7 +73,7 @@ class RunConfig:
         if self.strategy not in STRATEGIES:
             raise UsageError(
                 f"--strategy {self.strategy!r}: expected one of {', '.join(STRATEGIES)} "
-                "(fpsp-dq comes with the dynamic queue points)"
+                "(stap: space-time A*; fpsp-sq, fpsp-dq: prioritised A*, static or dynamic queues)"
             )
         if self.queues not in QUEUES:
             raise UsageError(f"--queues {self.queues!r}: expected one of {', '.join(QUEUES)}")
@@ -149,6 +151,9 @@ def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Opera
         _traffic(config, scenario, omap, geometry),
         Simulator(world, carriers, seed=config.seed, period_ns=period_ns),
     ]
+    if config.strategy == "fpsp-dq":
+        # Before the workstations, so a point handed out is where the field has put it.
+        components.insert(4, DynamicQueues(scenario_queue_floor(scenario)))
     return components, operator
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from spice.analysis import metrics_of_log
-from spice.events import FaultInjected, PlanEmitted
+from spice.events import FaultInjected, PlanEmitted, QueueMoved
 from spice.log import read_events
 from spice.runtime.replay import load_recording, replay
 from spice.runtime.simulation import RunConfig, simulate
@@ -21,6 +21,34 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
         paths[n] = out / f"fpsp-sq-{n}.mcap"
         simulate(RunConfig(strategy="fpsp-sq", carriers=n, duration_s=600, seed=1), paths[n])
     return paths
+
+
+@pytest.fixture(scope="module")
+def dq_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
+    out = tmp_path_factory.mktemp("fpsp-dq")
+    paths = {}
+    for n in (3, 4, 5):
+        paths[n] = out / f"fpsp-dq-{n}.mcap"
+        simulate(RunConfig(strategy="fpsp-dq", carriers=n, duration_s=600, seed=1), paths[n])
+    return paths
+
+
+@pytest.mark.parametrize("carriers", [3, 4, 5])
+def test_dynamic_queue_runs_complete_tasks_and_move_their_points(
+    dq_runs: dict[int, Path], carriers: int
+) -> None:
+    assert metrics_of_log(dq_runs[carriers]).tasks_completed > 0
+    moves = read_events(dq_runs[carriers], ["/production/queue_moved"])
+    by_point: dict[tuple[str, int], list[tuple[float, float]]] = {}
+    for e in moves:
+        assert isinstance(e, QueueMoved)
+        by_point.setdefault((e.workstation, e.slot), []).append((e.x, e.y))
+    assert len(by_point) == 12  # 4 workstations x 3 points, all announced
+    assert sum(len(v) > 1 for v in by_point.values()) >= 6  # and most of them moved
+
+
+def test_a_dynamic_queue_run_replays(dq_runs: dict[int, Path]) -> None:
+    assert replay(load_recording(dq_runs[3])).complete
 
 
 @pytest.mark.parametrize("carriers", [3, 4, 5])

@@ -1,0 +1,121 @@
+"""Dynamic queue points in the live system (report 3.5 and 4.5.2, strategy `fpsp-dq`).
+
+Every workstation's queue points move in their potential fields
+(`spice.traffic.dynamic_queues`): pulled towards its entry, pushed away from
+walls, gantries, the other queue points, carriers not headed to this
+workstation and their planned paths. The component steps all of them at
+3 Hz (the report's rate for moving repulsors; the static part of the field
+is computed once) and logs every point that moved as a `QueueMoved`; the
+workstations hand out points where they are now, and enqueued carriers
+follow theirs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from spice.events import (
+    CarrierArrived,
+    CarrierJoined,
+    Event,
+    GoalReached,
+    PlanEmitted,
+    Pose,
+    QueueMoved,
+    WorkstationAssigned,
+)
+from spice.floor import Pose2D
+from spice.runtime.component import Component, Emitted, applies
+from spice.traffic.dynamic_queues import QueueFloor
+
+__all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
+
+#: Report 4.5.2: dynamic repulsors (carriers, their paths) are updated at 3 Hz.
+UPDATE_PERIOD_NS = 300_000_000
+#: A point that moved less than this is not logged again (the field is noisy at the cell).
+_MOVED = 0.02
+
+
+class DynamicQueues(Component):
+    """The queue position managers of all workstations; source id `queues`."""
+
+    name = "queues"
+
+    def __init__(self, floor: QueueFloor) -> None:
+        self.floor = floor
+        self.points: dict[str, list[Pose2D]] = {
+            ws: list(points) for ws, points in floor.initial_points().items()
+        }
+        self.xy: dict[str, tuple[float, float]] = {}
+        self.paths: dict[str, tuple[tuple[float, float], ...]] = {}
+        self.headed: dict[str, str] = {}
+        self._announced = False
+
+    @applies(CarrierJoined)
+    def _joined(self, event: Event) -> None:
+        assert isinstance(event, CarrierJoined)
+        self.xy[event.carrier] = (event.x, event.y)
+
+    @applies(Pose)
+    def _pose(self, event: Event) -> None:
+        assert isinstance(event, Pose)
+        self.xy[event.carrier] = (event.x, event.y)
+
+    @applies(PlanEmitted)
+    def _plan(self, event: Event) -> None:
+        assert isinstance(event, PlanEmitted)
+        self.paths[event.carrier] = tuple((w.x, w.y) for w in event.waypoints)
+
+    @applies(GoalReached)
+    def _reached(self, event: Event) -> None:
+        assert isinstance(event, GoalReached)
+        self.paths.pop(event.carrier, None)
+
+    @applies(WorkstationAssigned)
+    def _headed(self, event: Event) -> None:
+        assert isinstance(event, WorkstationAssigned)
+        self.headed[event.carrier] = event.workstation
+
+    @applies(CarrierArrived)
+    def _left(self, event: Event) -> None:
+        assert isinstance(event, CarrierArrived)
+        if event.at == "exit":
+            self.headed.pop(event.carrier, None)
+
+    @applies(QueueMoved)
+    def _moved(self, event: Event) -> None:
+        assert isinstance(event, QueueMoved)
+        self.points[event.workstation][event.slot] = Pose2D(event.x, event.y, event.theta)
+        self._announced = True
+
+    def tick(self, t_ns: int) -> Emitted:
+        """Step every queue point at 3 Hz; a `QueueMoved` for each that moved."""
+        if self._announced and t_ns % UPDATE_PERIOD_NS:
+            return ()
+        if not self._announced:
+            return self._all(t_ns, self.points)
+        import numpy as np
+
+        paths = {c: np.asarray(p) for c, p in sorted(self.paths.items()) if len(p) > 1}
+        moved = self.floor.step(
+            self.points, UPDATE_PERIOD_NS / 1e9, dict(sorted(self.xy.items())), paths, self.headed
+        )
+        out: list[Event] = []
+        for ws in sorted(moved):
+            for slot, (old, new) in enumerate(zip(self.points[ws], moved[ws], strict=True)):
+                if abs(new.x - old.x) + abs(new.y - old.y) >= _MOVED:
+                    out.append(self._event(t_ns, ws, slot, new))
+        return out
+
+    def _all(self, t_ns: int, points: Mapping[str, list[Pose2D]]) -> list[Event]:
+        """Where every point starts, so the log holds the whole field's output."""
+        return [
+            self._event(t_ns, ws, slot, p)
+            for ws in sorted(points)
+            for slot, p in enumerate(points[ws])
+        ]
+
+    def _event(self, t_ns: int, ws: str, slot: int, p: Pose2D) -> QueueMoved:
+        return QueueMoved(
+            t_ns=t_ns, source=self.name, workstation=ws, slot=slot, x=p.x, y=p.y, theta=p.theta
+        )
