@@ -81,30 +81,35 @@ def _settle(
 ) -> FloatArray:
     """One group's points moved one by one, each seeing the others where they are now.
 
-    Another point is where it was, or at the candidate it has just moved to:
-    both kinds of place are columns of one distance matrix, computed once.
+    Column j of `push` and `near` says how point j bears on every candidate:
+    first from where it was, then, once it has moved, from where it went (for
+    the candidates of the points after it, the only ones still to choose).
     """
-    pool = np.concatenate([others, xy, cells])
-    distance = point_distances(cells, pool)
+    distance = point_distances(cells, np.concatenate([others, xy]))
     body = 2 * params.carrier_radius  # a queue point holds a carrier, or will
     push = repulsive(distance - body, params.queue_repulsion, params.queue_influence)
     near: BoolArray = np.asarray(distance < params.min_gap)
     f, n = len(others), len(xy)
     costs = costs + push[:, :f].sum(axis=1)
     crowded: BoolArray = np.asarray(near[:, :f].any(axis=1))
-    column = list(range(f, f + n))  # each point's column in `pool`: old place, then new
+    push, near = push[:, f:], near[:, f:]
+    moved = xy.copy()
     for i in range(n):
         mine = slice(int(bounds[i]), int(bounds[i + 1]))
-        seen = column[:i] + column[i + 1 :]
+        seen = [j for j in range(n) if j != i]
         cost = costs[mine] + push[mine][:, seen].sum(axis=1)
         blocked = crowded[mine] | near[mine][:, seen].any(axis=1)
         if here[i] >= 0:
             blocked[here[i]] = False  # staying put cannot bring two points closer
         cost[blocked] = np.inf
         best = int(np.argmin(cost)) if len(cost) else -1  # the first minimum in row-major order
-        if best >= 0 and math.isfinite(cost[best]):
-            column[i] = f + n + int(bounds[i]) + best
-    return np.asarray(pool[column])
+        if best >= 0 and math.isfinite(cost[best]) and best != here[i]:
+            moved[i] = cells[mine][best]
+            later = slice(int(bounds[i + 1]), None)
+            gap = point_distances(cells[later], moved[i : i + 1])[:, 0]
+            push[later, i] = repulsive(gap - body, params.queue_repulsion, params.queue_influence)
+            near[later, i] = gap < params.min_gap
+    return moved
 
 
 def _candidates(

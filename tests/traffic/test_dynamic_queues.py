@@ -332,6 +332,16 @@ def test_dt_below_one_cell_of_travel_moves_nothing_and_a_negative_dt_is_refused(
         field.step(points, -1.0)
 
 
+def test_a_long_dt_searches_the_whole_floor_in_bounded_memory() -> None:
+    # A minute of travel reaches every cell: thousands of candidates per point, which
+    # must not turn into a candidates-by-candidates matrix.
+    field = lab().fields["lid_cell"]
+    points = field.step(field.initial_points(), 60.0)
+    assert all(field.is_valid(p.x, p.y) for p in points)
+    gaps = [math.hypot(a.x - b.x, a.y - b.y) for i, a in enumerate(points) for b in points[i + 1 :]]
+    assert min(gaps) >= field.params.min_gap
+
+
 def test_a_point_off_the_cell_centres_stays_until_it_reaches_one() -> None:
     field = lab().fields["lid_cell"]
     start = field.initial_points()[0]
