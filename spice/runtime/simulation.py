@@ -41,7 +41,6 @@ from spice.swarm.allocators import Station
 from spice.traffic.dynamic_queues import scenario_queue_floor
 from spice.traffic.fpsp import FpspPlanner
 from spice.traffic.fpsp_component import FpspTraffic
-from spice.traffic.fpsp_component import StationPoses as FpspStation
 from spice.traffic.queue_component import DynamicQueues
 from spice.traffic.stap_component import StapTraffic
 from spice.traffic.stap_layout import stap_layout
@@ -165,10 +164,7 @@ def _traffic(
     if config.strategy == "stap":
         return StapTraffic(layout)
     planner = FpspPlanner(build_costmap(omap, geometry.values()))
-    stations = {
-        ws: FpspStation(g.entry, g.processing, g.exit) for ws, g in sorted(geometry.items())
-    }
-    return FpspTraffic(planner, stations, tuple(layout.centre(c) for c in layout.parking))
+    return FpspTraffic(planner, geometry, tuple(layout.centre(c) for c in layout.parking))
 
 
 def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStarted:

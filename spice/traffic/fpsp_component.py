@@ -22,25 +22,23 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 from spice.events import (
-    CarrierJoined,
     Event,
     FaultInjected,
     GoalReached,
     GoalSet,
     PlanEmitted,
     PlanFailed,
-    Pose,
     Waypoint,
 )
-from spice.floor import Pose2D
-from spice.runtime.component import Component, Emitted, applies, reacts
+from spice.floor import WorkstationGeometry
+from spice.runtime.component import Emitted, applies, reacts
+from spice.runtime.positions import TracksPositions
 from spice.traffic.fpsp import FpspPlanner, Scheme, priority_order, promote
 from spice.traffic.fpsp_mask import Path, straight_line
 
-__all__ = ["GOAL_TOLERANCE", "REPLAN_PERIOD_NS", "FpspTraffic", "StationPoses"]
+__all__ = ["GOAL_TOLERANCE", "REPLAN_PERIOD_NS", "FpspTraffic"]
 
 GOAL_TOLERANCE = 0.15
 #: How far past its exit pose a carrier leaving a workstation drives (its radius and a bit).
@@ -48,16 +46,7 @@ EXIT_CLEARANCE = 0.3
 REPLAN_PERIOD_NS = 1_000_000_000
 
 
-@dataclass(frozen=True, slots=True)
-class StationPoses:
-    """A workstation's entry, processing and exit poses."""
-
-    entry: Pose2D
-    processing: Pose2D
-    exit: Pose2D
-
-
-class FpspTraffic(Component):
+class FpspTraffic(TracksPositions):
     """The fixed-priority spatial planner; source id `fpsp`."""
 
     name = "fpsp"
@@ -65,15 +54,15 @@ class FpspTraffic(Component):
     def __init__(
         self,
         planner: FpspPlanner,
-        stations: Mapping[str, StationPoses],
+        stations: Mapping[str, WorkstationGeometry],
         parking: tuple[tuple[float, float], ...],
         scheme: Scheme = "fixed",
     ) -> None:
+        super().__init__()
         self.planner = planner
         self.stations = dict(sorted(stations.items()))
         self.parking = parking
         self.scheme = scheme
-        self.xy: dict[str, tuple[float, float]] = {}
         self.goals: dict[str, GoalSet] = {}
         self.paths: dict[str, Path] = {}
         self.waiting: dict[str, str] = {}  # carrier -> why its request waits
@@ -81,16 +70,6 @@ class FpspTraffic(Component):
         self.promoted: tuple[str, ...] = ()
 
     # -- folding -------------------------------------------------------------
-
-    @applies(CarrierJoined)
-    def _joined(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
-        self.xy[event.carrier] = (event.x, event.y)
-
-    @applies(Pose)
-    def _pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
-        self.xy[event.carrier] = (event.x, event.y)
 
     @applies(GoalSet)
     def _goal(self, event: Event) -> None:
@@ -241,7 +220,7 @@ class FpspTraffic(Component):
             return result.path + tail, ""
         return None, "wait" if result.outcome == "wait" else "no path"
 
-    def _station(self, goal: GoalSet) -> StationPoses:
+    def _station(self, goal: GoalSet) -> WorkstationGeometry:
         best = min(
             self.stations.items(),
             key=lambda kv: (

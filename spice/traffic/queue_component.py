@@ -16,16 +16,15 @@ from collections.abc import Mapping
 
 from spice.events import (
     CarrierArrived,
-    CarrierJoined,
     Event,
     GoalReached,
     PlanEmitted,
-    Pose,
     QueueMoved,
     WorkstationAssigned,
 )
 from spice.floor import Pose2D
-from spice.runtime.component import Component, Emitted, applies
+from spice.runtime.component import Emitted, applies
+from spice.runtime.positions import TracksPositions
 from spice.traffic.dynamic_queues import QueueFloor
 
 __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
@@ -36,30 +35,20 @@ UPDATE_PERIOD_NS = 300_000_000
 _MOVED = 0.02
 
 
-class DynamicQueues(Component):
+class DynamicQueues(TracksPositions):
     """The queue position managers of all workstations; source id `queues`."""
 
     name = "queues"
 
     def __init__(self, floor: QueueFloor) -> None:
+        super().__init__()
         self.floor = floor
         self.points: dict[str, list[Pose2D]] = {
             ws: list(points) for ws, points in floor.initial_points().items()
         }
-        self.xy: dict[str, tuple[float, float]] = {}
         self.paths: dict[str, tuple[tuple[float, float], ...]] = {}
         self.headed: dict[str, str] = {}
         self._announced = False
-
-    @applies(CarrierJoined)
-    def _joined(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
-        self.xy[event.carrier] = (event.x, event.y)
-
-    @applies(Pose)
-    def _pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
-        self.xy[event.carrier] = (event.x, event.y)
 
     @applies(PlanEmitted)
     def _plan(self, event: Event) -> None:

@@ -27,11 +27,11 @@ from spice.events import (
     GoalSet,
     PlanEmitted,
     PlanFailed,
-    Pose,
     StepAdvanced,
     Waypoint,
 )
-from spice.runtime.component import Component, Emitted, applies, reacts
+from spice.runtime.component import Emitted, applies, reacts
+from spice.runtime.positions import TracksPositions
 from spice.traffic.errors import GoalTakenError
 from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
@@ -54,12 +54,13 @@ class _Request:
     failed: bool = False
 
 
-class StapTraffic(Component):
+class StapTraffic(TracksPositions):
     """The space-time planner with token passing; source id `stap`."""
 
     name = "stap"
 
     def __init__(self, layout: StapLayout, spacing: bool = True) -> None:
+        super().__init__()
         self.layout = layout
         self.spacing = spacing
         self.token = Token(layout.token_grid)
@@ -68,7 +69,6 @@ class StapTraffic(Component):
         self.purpose: dict[str, str] = {}
         self.pending: dict[str, _Request] = {}
         self.reached: set[str] = set()
-        self.xy: dict[str, tuple[float, float]] = {}
 
     # -- folding -------------------------------------------------------------
 
@@ -76,13 +76,7 @@ class StapTraffic(Component):
     def _joined(self, event: Event) -> None:
         assert isinstance(event, CarrierJoined)
         self.token.join(event.carrier, self.layout.cell_of(event.x, event.y))
-        self.xy[event.carrier] = (event.x, event.y)
         self.reached.add(event.carrier)
-
-    @applies(Pose)
-    def _pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
-        self.xy[event.carrier] = (event.x, event.y)
 
     @applies(GoalSet)
     def _goal(self, event: Event) -> None:
