@@ -25,6 +25,12 @@ def register(commands: Any) -> None:
     parser.add_argument("--strategy", default="stap", help=f"one of {', '.join(STRATEGIES)}")
     parser.add_argument("--queues", default="static", help=f"one of {', '.join(QUEUES)}")
     parser.add_argument("--allocator", default="nearest", help=f"one of {', '.join(ALLOCATORS)}")
+    parser.add_argument(
+        "--priority",
+        default="fixed",
+        help="FPSP's priority scheme: fixed (by carrier id, the report's), "
+        "shortest-remaining, promote-on-fail",
+    )
     parser.add_argument("--carriers", type=int, help="number of carriers (default: the scenario's)")
     parser.add_argument(
         "--duration",
@@ -51,6 +57,7 @@ def _run(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         queues=args.queues,
         allocator=args.allocator,
+        priority=args.priority,
         carriers=args.carriers,
         duration_s=args.duration,
         seed=args.seed,

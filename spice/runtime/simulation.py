@@ -39,7 +39,7 @@ from spice.sim.simulator import Simulator, World
 from spice.swarm import ALLOCATORS, SwarmManager, TaskAllocator, WorkstationAllocator
 from spice.swarm.allocators import Station
 from spice.traffic.dynamic_queues import scenario_queue_floor
-from spice.traffic.fpsp import FpspPlanner
+from spice.traffic.fpsp import SCHEMES, FpspPlanner
 from spice.traffic.fpsp_component import FpspTraffic
 from spice.traffic.queue_component import DynamicQueues
 from spice.traffic.stap_component import StapTraffic
@@ -62,6 +62,9 @@ class RunConfig:
     strategy: str = "stap"
     queues: str = "static"
     allocator: str = "nearest"
+    priority: str = "fixed"
+    """FPSP's priority scheme: `fixed` (by id, the report's), `shortest-remaining` or
+    `promote-on-fail` (report 4.4.4: both oscillated; here to compare)."""
     carriers: int | None = None
     duration_s: float = 600.0
     seed: int = 1
@@ -80,6 +83,8 @@ class RunConfig:
             raise UsageError(
                 f"--allocator {self.allocator!r}: expected one of {', '.join(ALLOCATORS)}"
             )
+        if self.priority not in SCHEMES:
+            raise UsageError(f"--priority {self.priority!r}: expected one of {', '.join(SCHEMES)}")
         if self.carriers is not None and self.carriers < 1:
             raise UsageError(f"--carriers {self.carriers}: expected at least 1 carrier")
         if not self.duration_s > 0:
@@ -164,7 +169,8 @@ def _traffic(
     if config.strategy == "stap":
         return StapTraffic(layout)
     planner = FpspPlanner(build_costmap(omap, geometry.values()))
-    return FpspTraffic(planner, geometry, tuple(layout.centre(c) for c in layout.parking))
+    parking = tuple(layout.centre(c) for c in layout.parking)
+    return FpspTraffic(planner, geometry, parking, scheme=config.priority)  # type: ignore[arg-type]
 
 
 def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStarted:
