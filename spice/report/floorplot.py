@@ -107,7 +107,8 @@ def plot_run(
             colours = carrier_colours(carrier_order(scene, header, seen))
             discs = draw_snapshot(ax, snapshot, colours, scene)
             keys = snapshot_keys(colours)
-            when = f"t = {at_s:.1f} s (STAP step {snapshot.step})"
+            stap = header is not None and header.strategy == "stap"
+            when = f"t = {at_s:.1f} s" + (f" (STAP step {snapshot.step})" if stap else "")
         ax.set_title(_title(header, log.path, when), fontsize=9, loc="left")
         _legend(ax, keys)
         if at_s is not None:
