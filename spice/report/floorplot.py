@@ -106,7 +106,7 @@ def plot_run(
             seen = {c.carrier for c in snapshot.carriers}
             colours = carrier_colours(carrier_order(scene, header, seen))
             discs = draw_snapshot(ax, snapshot, colours, scene)
-            keys = snapshot_keys(colours)
+            keys = snapshot_keys(colours) + _dynamic_queue_points(ax, log, round(at_s * _S))
             stap = header is not None and header.strategy == "stap"
             when = f"t = {at_s:.1f} s" + (f" (STAP step {snapshot.step})" if stap else "")
         ax.set_title(_title(header, log.path, when), fontsize=9, loc="left")
@@ -270,3 +270,30 @@ def _metadata(fmt: str) -> dict[str, str | None]:
     if fmt == "svg":
         return {"Date": None}
     return {"Software": "spice"}
+
+
+def _dynamic_queue_points(ax: Axes, log: LogReader, at_ns: int) -> list[Artist]:
+    """Where the dynamic queue points were at `at_ns` (fpsp-dq), as solid rings; their key."""
+    from matplotlib.patches import Circle
+
+    from spice.events import QueueMoved
+
+    where: dict[tuple[str, int], QueueMoved] = {}
+    for event in log.events(["/production/queue_moved"], end_ns=at_ns + 1):
+        if isinstance(event, QueueMoved):
+            where[(event.workstation, event.slot)] = event
+    if not where:
+        return []
+    colour = "#1f5fa8"
+    for point in where.values():
+        ring = Circle((point.x, point.y), 0.22, fill=False, edgecolor=colour, linewidth=1.1)
+        ax.add_patch(ring)
+        ax.plot(
+            [point.x, point.x + 0.16 * np.cos(point.theta)],
+            [point.y, point.y + 0.16 * np.sin(point.theta)],
+            color=colour,
+            linewidth=1.0,
+        )
+    key = Line2D([], [], marker="o", linestyle="", markerfacecolor="none", markeredgecolor=colour)
+    key.set_label("queue point now (dynamic)")
+    return [key]
