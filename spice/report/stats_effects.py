@@ -1,0 +1,137 @@
+"""Effect sizes with confidence intervals, and Dunn's post-hoc test.
+
+Kept apart from `stats` so each module stays small; all functions are pure.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as sps
+from statsmodels.stats.multitest import multipletests
+
+Z975 = float(sps.norm.ppf(0.975))
+
+
+@dataclass(frozen=True)
+class Effect:
+    """An effect size with its 95% confidence interval and how it was computed."""
+
+    name: str
+    value: float
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class PostHoc:
+    """One pairwise post-hoc comparison after a significant omnibus test."""
+
+    a: str
+    b: str
+    statistic: float
+    pvalue: float
+    """Adjusted p-value (Tukey's studentized range, or Holm for Dunn)."""
+    method: str
+
+
+def holm(pvalues: Sequence[float] | np.ndarray) -> tuple[float, ...]:
+    """Holm-adjusted p-values, in the input order (statsmodels `multipletests`)."""
+    p = np.asarray(pvalues, dtype=float)
+    if p.size == 0:
+        return ()
+    adjusted = multipletests(p, method="holm")[1]
+    return tuple(float(v) for v in adjusted)
+
+
+def cohens_d(a: np.ndarray, b: np.ndarray) -> Effect:
+    """Cohen's d (a - b over the pooled SD) with the normal-approximation 95% CI.
+
+    The CI uses the large-sample SE sqrt((n1+n2)/(n1 n2) + d^2 / (2 (n1+n2)))
+    (Hedges & Olkin 1985); the noncentral-t interval is narrower only for tiny n
+    and needs a root search, which the report does not justify.
+    """
+    n1, n2 = a.size, b.size
+    pooled = ((n1 - 1) * a.var(ddof=1) + (n2 - 1) * b.var(ddof=1)) / (n1 + n2 - 2)
+    diff = float(a.mean() - b.mean())
+    if pooled <= 0:
+        d = 0.0 if diff == 0 else math.copysign(math.inf, diff)
+    else:
+        d = diff / math.sqrt(pooled)
+    se = math.sqrt((n1 + n2) / (n1 * n2) + d * d / (2 * (n1 + n2)))
+    return Effect("cohen_d", d, d - Z975 * se, d + Z975 * se)
+
+
+def rank_biserial(u_a: float, n1: int, n2: int) -> Effect:
+    """Rank-biserial r = 2 U_a / (n1 n2) - 1 (positive when `a` tends to be larger).
+
+    The 95% CI is the Fisher-z interval with SE sqrt((n1+n2+1) / (3 n1 n2)), as in
+    R's effectsize::rank_biserial; it is deterministic, unlike a bootstrap.
+    """
+    r = 2.0 * u_a / (n1 * n2) - 1.0
+    se = math.sqrt((n1 + n2 + 1) / (3.0 * n1 * n2))
+    # Clip before atanh so |r| = 1 gives a finite, if wide, interval.
+    z = math.atanh(max(-1.0 + 1e-12, min(1.0 - 1e-12, r)))
+    return Effect("rank_biserial", r, math.tanh(z - Z975 * se), math.tanh(z + Z975 * se))
+
+
+def eta_squared(groups: Sequence[np.ndarray]) -> float:
+    """Share of the total sum of squares between groups (one-way ANOVA)."""
+    allv = np.concatenate(groups)
+    grand = allv.mean()
+    ss_total = float(((allv - grand) ** 2).sum())
+    ss_between = float(sum(g.size * (g.mean() - grand) ** 2 for g in groups))
+    return ss_between / ss_total if ss_total > 0 else 0.0
+
+
+def epsilon_squared(h: float, n: int) -> float:
+    """Kruskal-Wallis epsilon-squared H / ((n^2 - 1) / (n + 1)) (Tomczak & Tomczak 2014)."""
+    return h / ((n * n - 1) / (n + 1)) if n > 1 else math.nan
+
+
+def dunn(groups: Mapping[str, np.ndarray]) -> tuple[PostHoc, ...]:
+    """Dunn's (1964) test: rank-mean z with tie correction, two-sided, Holm-adjusted.
+
+    z = (Rbar_i - Rbar_j) / sqrt((N(N+1)/12 - sum(t^3 - t) / (12 (N-1))) (1/n_i + 1/n_j)),
+    the same statistic as R's dunn.test / FSA::dunnTest.
+    """
+    names = list(groups)
+    allv = np.concatenate([groups[k] for k in names])
+    ranks = sps.rankdata(allv)
+    big_n = allv.size
+    _, ties = np.unique(allv, return_counts=True)
+    tie_term = float((ties**3 - ties).sum()) / (12.0 * (big_n - 1))
+    var0 = big_n * (big_n + 1) / 12.0 - tie_term
+    means: dict[str, float] = {}
+    start = 0
+    for k in names:
+        size = groups[k].size
+        means[k] = float(ranks[start : start + size].mean())
+        start += size
+    pairs, zs, raw = [], [], []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            se = math.sqrt(var0 * (1 / groups[a].size + 1 / groups[b].size))
+            z = (means[a] - means[b]) / se if se > 0 else 0.0
+            pairs.append((a, b))
+            zs.append(z)
+            raw.append(float(2 * sps.norm.sf(abs(z))))
+    adj = holm(raw)
+    return tuple(
+        PostHoc(a, b, z, p, "dunn-holm") for (a, b), z, p in zip(pairs, zs, adj, strict=True)
+    )
+
+
+def tukey(groups: Mapping[str, np.ndarray]) -> tuple[PostHoc, ...]:
+    """Tukey's HSD (scipy.stats.tukey_hsd); statistic is the mean difference a - b."""
+    names = list(groups)
+    res = sps.tukey_hsd(*[groups[k] for k in names])
+    out = []
+    for i, a in enumerate(names):
+        for j in range(i + 1, len(names)):
+            stat, p = float(res.statistic[i, j]), float(res.pvalue[i, j])
+            out.append(PostHoc(a, names[j], stat, p, "tukey-hsd"))
+    return tuple(out)
