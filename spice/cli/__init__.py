@@ -20,6 +20,7 @@ Command = Callable[[argparse.Namespace], int]
 
 def _parser() -> argparse.ArgumentParser:
     from spice.cli import (
+        _campaign,
         _diff,
         _events,
         _export,
@@ -52,6 +53,7 @@ def _parser() -> argparse.ArgumentParser:
         _ingest,
         _sql,
         _export,
+        _campaign,
     ):
         module.register(commands)
     return parser

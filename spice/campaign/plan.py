@@ -1,0 +1,225 @@
+"""A campaign file and its expansion into runs.
+
+A campaign TOML names the scenario, the run duration, the repetitions, a base
+seed and, under `[factors]`, a list of levels per `RunConfig` field:
+
+    name = "paper"
+    scenario = "lab"
+    duration_s = 600
+    repetitions = 10
+    base_seed = 1
+
+    [factors]
+    strategy = ["fpsp-sq", "fpsp-dq", "stap"]
+    carriers = [3, 4, 5]
+
+The design is the full factorial of the factors times the repetitions. Each
+run's seed is a hash of the base seed, the run's own factor levels and its
+repetition index, and of nothing else, so adding a level (or reordering the
+levels) never changes the seed, and hence the log, of a run already made.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from spice.errors import ConfigError, SpiceError, UsageError
+from spice.runtime.simulation import RunConfig
+
+__all__ = ["FACTORS", "Campaign", "Plan", "PlannedRun", "load_plan", "plan_runs", "run_seed"]
+
+Level = str | int | float
+
+#: The RunConfig fields a campaign may vary, with the type of their levels. The seed is
+#: not one of them: it is derived per run.
+FACTORS: dict[str, type] = {
+    "scenario": str,
+    "strategy": str,
+    "queues": str,
+    "allocator": str,
+    "priority": str,
+    "carriers": int,
+    "duration_s": float,
+    "period_ms": int,
+}
+
+#: How each factor appears in a file name: a prefix for numbers, none for names that
+#: already say what they are (`stap`, `nearest`).
+_PREFIX = {"carriers": "c", "duration_s": "d", "period_ms": "p", "queues": "q-"}
+_TOP = ("name", "scenario", "duration_s", "repetitions", "base_seed", "factors")
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A campaign file as read: the fixed settings and the levels of each factor."""
+
+    name: str
+    scenario: str = "lab"
+    duration_s: float = 600.0
+    repetitions: int = 1
+    base_seed: int = 1
+    factors: tuple[tuple[str, tuple[Level, ...]], ...] = ()
+    """(factor, levels) in the order of the file."""
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of a campaign: what to simulate and the log's file name (no folder)."""
+
+    config: RunConfig
+    file_name: str
+    levels: tuple[tuple[str, Level], ...] = ()
+    repetition: int = 1
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A campaign and its runs, in a stable order (factors as in the file, repetitions last)."""
+
+    campaign: Campaign
+    runs: tuple[PlannedRun, ...]
+
+
+def run_seed(base_seed: int, levels: dict[str, Level], repetition: int) -> int:
+    """The seed of one run: first 8 bytes of SHA-256 of canonical JSON, modulo 2**31."""
+    text = json.dumps(
+        {"base_seed": base_seed, "levels": levels, "rep": repetition},
+        sort_keys=True,
+        separators=(",", ":"),
+    )
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "big") % 2**31
+
+
+def load_plan(
+    path: str | Path, *, repetitions: int | None = None, duration_s: float | None = None
+) -> Plan:
+    """Read a campaign file and expand it; `repetitions` and `duration_s` override the file's."""
+    campaign = load_campaign(path)
+    if repetitions is not None:
+        if repetitions < 1:
+            raise UsageError(f"--reps {repetitions}: expected at least 1 repetition")
+        campaign = dataclasses.replace(campaign, repetitions=repetitions)
+    if duration_s is not None:
+        if any(name == "duration_s" for name, _ in campaign.factors):
+            raise UsageError(f"--duration: {path} has duration_s as a factor; edit the file")
+        if not duration_s > 0:
+            raise UsageError(f"--duration {duration_s}: expected a positive number of seconds")
+        campaign = dataclasses.replace(campaign, duration_s=float(duration_s))
+    return Plan(campaign, plan_runs(campaign, source=str(path)))
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Parse and check a campaign TOML file; ConfigError naming the file and key if invalid."""
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such campaign file") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read: {err.strerror}") from err
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML: {err}") from err
+    for key in data:
+        if key not in _TOP:
+            raise ConfigError(f"{path}: unknown key {key!r}; expected one of {', '.join(_TOP)}")
+    name = _get(path, data, "name", str, Path(path).stem)
+    scenario = _get(path, data, "scenario", str, "lab")
+    duration = float(_get(path, data, "duration_s", float, 600.0))
+    repetitions = _get(path, data, "repetitions", int, 1)
+    base_seed = _get(path, data, "base_seed", int, 1)
+    if not duration > 0:
+        raise ConfigError(f"{path}: duration_s {duration}: expected a positive number of seconds")
+    if repetitions < 1:
+        raise ConfigError(f"{path}: repetitions {repetitions}: expected at least 1")
+    if base_seed < 0:
+        raise ConfigError(f"{path}: base_seed {base_seed}: expected 0 or more")
+    table = data.get("factors", {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"{path}: factors: expected a table of level lists")
+    factors = tuple((key, _levels(path, key, value)) for key, value in table.items())
+    return Campaign(name, scenario, duration, repetitions, base_seed, factors)
+
+
+def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedRun, ...]:
+    """The full factorial design times the repetitions, each run checked and named."""
+    names = [name for name, _ in campaign.factors]
+    varied = [name for name, levels in campaign.factors if len(levels) > 1]
+    width = max(2, len(str(campaign.repetitions)))
+    base = RunConfig(scenario=campaign.scenario, duration_s=campaign.duration_s)
+    runs: list[PlannedRun] = []
+    seen: dict[str, dict[str, Level]] = {}
+    for combo in itertools.product(*(levels for _, levels in campaign.factors)):
+        levels = dict(zip(names, combo, strict=True))
+        for rep in range(1, campaign.repetitions + 1):
+            seed = run_seed(campaign.base_seed, levels, rep)
+            config = dataclasses.replace(base, seed=seed, **levels)  # type: ignore[arg-type]
+            parts = [_label(name, levels[name]) for name in varied]
+            file_name = "-".join([*parts, f"r{rep:0{width}d}"]) + ".mcap"
+            if file_name in seen and seen[file_name] != levels:
+                raise ConfigError(
+                    f"{source}: levels {seen[file_name]} and {levels} both give the file "
+                    f"name {file_name}; make the levels differ in letters or digits"
+                )
+            seen[file_name] = levels
+            runs.append(PlannedRun(config, file_name, tuple(levels.items()), rep))
+    return tuple(runs)
+
+
+def _get(path: str | Path, data: dict[str, Any], key: str, kind: type, default: Any) -> Any:
+    """`data[key]` if of type `kind` (an int passes for a float, a bool for nothing)."""
+    value = data.get(key, default)
+    if not _is(value, kind):
+        raise ConfigError(f"{path}: {key} = {value!r}: expected {_KIND[kind]}")
+    return value
+
+
+_KIND = {str: "a string", int: "an integer", float: "a number"}
+
+
+def _is(value: object, kind: type) -> bool:
+    # TOML's `600` is an int; a float field accepts it. bool is an int subclass: reject it.
+    if isinstance(value, bool):
+        return False
+    if kind is float:
+        return isinstance(value, int | float)
+    return isinstance(value, kind)
+
+
+def _levels(path: str | Path, key: str, value: object) -> tuple[Level, ...]:
+    """The checked levels of one factor."""
+    if key not in FACTORS:
+        hint = "the seed is derived per run" if key == "seed" else f"one of {', '.join(FACTORS)}"
+        raise ConfigError(f"{path}: factors.{key}: unknown factor; expected {hint}")
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{path}: factors.{key}: expected a non-empty list of levels")
+    kind = FACTORS[key]
+    levels: list[Level] = []
+    for level in value:
+        if not _is(level, kind):
+            raise ConfigError(f"{path}: factors.{key}: level {level!r}: expected {_KIND[kind]}")
+        level = float(level) if kind is float else level
+        one: dict[str, Any] = {key: level}
+        try:
+            RunConfig(**one).check()
+        except SpiceError as err:
+            raise ConfigError(f"{path}: factors.{key}: {err}") from None
+        if level in levels:
+            raise ConfigError(f"{path}: factors.{key}: level {level!r} is given twice")
+        levels.append(level)
+    return tuple(levels)
+
+
+def _label(name: str, level: Level) -> str:
+    """A file-name-safe label for one level: `c5`, `stap`, `d20`."""
+    text = f"{level:g}" if isinstance(level, float) else str(level)
+    if name == "scenario":
+        text = Path(text).stem  # a scenario file: its name without folder and suffix
+    return _PREFIX.get(name, "") + re.sub(r"[^A-Za-z0-9.-]+", "_", text).strip("_")

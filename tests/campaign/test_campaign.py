@@ -1,0 +1,154 @@
+"""Campaigns: the design's expansion, seeds, file errors, parallel resumable runs."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import duckdb
+import pytest
+
+from spice.campaign import load_plan, run_campaign, run_seed
+from spice.cli import main
+from spice.errors import ConfigError, UsageError
+from spice.runtime.replay import decision_digest, load_recording
+
+PAPER = Path(__file__).parents[2] / "pipelines" / "paper.toml"
+
+TINY = """
+name = "tiny"
+duration_s = 20
+repetitions = 2
+base_seed = 7
+
+[factors]
+strategy = ["fpsp-sq", "stap"]
+carriers = [3]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "c.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_paper_protocol_expands_to_90_named_runs() -> None:
+    plan = load_plan(PAPER)
+    assert len(plan.runs) == 90
+    names = [run.file_name for run in plan.runs]
+    assert len(set(names)) == 90
+    assert names[0] == "fpsp-sq-c3-r01.mcap"
+    assert names[-1] == "stap-c5-r10.mcap"
+    assert {run.config.duration_s for run in plan.runs} == {600.0}
+    assert len({run.config.seed for run in plan.runs}) == 90
+    assert plan.runs == load_plan(PAPER).runs  # stable
+
+
+def test_single_level_factors_stay_out_of_names(tmp_path: Path) -> None:
+    plan = load_plan(write(tmp_path, TINY))
+    assert [r.file_name for r in plan.runs] == [
+        "fpsp-sq-r01.mcap",
+        "fpsp-sq-r02.mcap",
+        "stap-r01.mcap",
+        "stap-r02.mcap",
+    ]
+    assert all(r.config.carriers == 3 for r in plan.runs)
+
+
+def test_overrides() -> None:
+    plan = load_plan(PAPER, repetitions=2, duration_s=30)
+    assert len(plan.runs) == 18
+    assert {r.config.duration_s for r in plan.runs} == {30.0}
+    with pytest.raises(UsageError, match="--reps 0"):
+        load_plan(PAPER, repetitions=0)
+
+
+def test_adding_a_level_keeps_existing_seeds(tmp_path: Path) -> None:
+    before = load_plan(write(tmp_path, TINY))
+    grown = TINY.replace('["fpsp-sq", "stap"]', '["fpsp-dq", "stap", "fpsp-sq"]')
+    grown = grown.replace("carriers = [3]", "carriers = [3, 5]")
+    after = load_plan(write(tmp_path, grown, "grown.toml"))
+    assert len(after.runs) == 12
+    by_levels = {(r.levels, r.repetition): r.config for r in after.runs}
+    for run in before.runs:
+        assert by_levels[(run.levels, run.repetition)] == run.config
+    assert run_seed(7, {"strategy": "stap", "carriers": 3}, 1) == run_seed(
+        7, {"carriers": 3, "strategy": "stap"}, 1
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "named"),
+    [
+        ("repetitions = 2\nspeed = 3\n", "'speed'"),
+        ("[factors]\nwheels = [1, 2]\n", "factors.wheels"),
+        ("[factors]\nseed = [1, 2]\n", "factors.seed"),
+        ('[factors]\nstrategy = ["stap", "astar"]\n', "factors.strategy: --strategy 'astar'"),
+        ("[factors]\ncarriers = [3, 0]\n", "factors.carriers: --carriers 0"),
+        ('[factors]\ncarriers = ["five"]\n', "factors.carriers: level 'five'"),
+        ("[factors]\ncarriers = []\n", "factors.carriers"),
+        ('repetitions = "ten"\n', "repetitions"),
+        ("duration_s = -5\n", "duration_s"),
+        ("name = \n", "not valid TOML"),
+    ],
+)
+def test_bad_fields_are_one_line_errors_naming_them(tmp_path: Path, text: str, named: str) -> None:
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as err:
+        load_plan(path)
+    message = str(err.value)
+    assert "\n" not in message
+    assert message.startswith(str(path))
+    assert named in message
+
+
+def test_cli_reports_a_bad_file_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write(tmp_path, "[factors]\nwheels = [1]\n")
+    assert main(["campaign", str(path), "-o", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "factors.wheels" in err
+
+
+def digests(folder: Path) -> dict[str, str]:
+    return {p.name: decision_digest(load_recording(p)) for p in sorted(folder.glob("*.mcap"))}
+
+
+def test_tiny_campaign_runs_resumes_and_reruns_partial_logs(tmp_path: Path) -> None:
+    plan = load_plan(write(tmp_path, TINY))
+    out = tmp_path / "out"
+    first = run_campaign(plan, out, jobs=2, progress=False)
+    assert len(first.ran) == 4 and not first.skipped
+    with duckdb.connect(str(out / "runs.duckdb"), read_only=True) as con:
+        row = con.execute("select count(*) from runs").fetchone()
+    assert row == (4,)
+    assert not list(out.glob(".*.part"))
+
+    started = time.perf_counter()
+    second = run_campaign(plan, out, jobs=2, progress=False)
+    assert not second.ran and len(second.skipped) == 4
+    assert time.perf_counter() - started < 5
+
+    # A killed campaign: one log cut short, as if its process died mid-write.
+    victim = out / "stap-r02.mcap"
+    whole = victim.read_bytes()
+    victim.write_bytes(whole[: len(whole) // 2])
+    third = run_campaign(plan, out, jobs=2, progress=False)
+    assert third.ran == [victim] and len(third.skipped) == 3
+    assert third.ingest is not None and len(third.ingest.replaced) == 1
+
+    # Same logs whatever the number of processes.
+    serial = run_campaign(plan, tmp_path / "serial", jobs=1, progress=False)
+    assert len(serial.ran) == 4
+    assert digests(tmp_path / "serial") == digests(out)
+
+
+def test_cli_campaign(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, TINY)
+    out = tmp_path / "cli"
+    args = ["campaign", str(path), "--reps", "1", "--duration", "10", "--jobs", "2"]
+    assert main([*args, "-o", str(out), "--no-progress"]) == 0
+    assert "2 runs, 2 simulated" in capsys.readouterr().out
+    assert (out / "runs.duckdb").is_file()
