@@ -4,6 +4,7 @@
 `save_plot` writes it as PNG, SVG or PDF by the file's extension.
 `read_traces` and `read_snapshot` are what the plot reads from the log:
 each carrier's poses over a span, and the floor at one instant.
+`spice.report.stats` holds the statistics of section 5.2.1 and appendix A.
 """
 
 from spice.report._runview import CarrierAt, Snapshot, Trace, read_snapshot, read_traces
@@ -17,16 +18,38 @@ from spice.report.floorplot import (
     plot_run,
     save_plot,
 )
+from spice.report.stats import (
+    Assumptions,
+    BoxStats,
+    OmnibusResult,
+    PairResult,
+    assumptions,
+    boxplot_stats,
+    compare_many,
+    compare_two,
+    finding,
+    holm,
+)
 
 __all__ = [
     "FIGSIZE",
     "FORMATS",
+    "Assumptions",
+    "BoxStats",
     "CarrierAt",
+    "OmnibusResult",
+    "PairResult",
     "Snapshot",
     "Trace",
+    "assumptions",
+    "boxplot_stats",
     "carrier_colours",
+    "compare_many",
+    "compare_two",
     "draw_snapshot",
     "draw_traces",
+    "finding",
+    "holm",
     "plot_format",
     "plot_run",
     "read_snapshot",
