@@ -111,6 +111,12 @@ class Operator(Component):
         self.goal[event.carrier] = True
         self.still_since.pop(event.carrier, None)
 
+    @applies(FaultInjected)
+    def _lifted(self, event: Event) -> None:
+        assert isinstance(event, FaultInjected)
+        if event.kind == "moved_clear":
+            self.still_since.pop(event.target, None)  # its clock starts again where it lands
+
     @applies(GoalReached)
     def _reached(self, event: Event) -> None:
         assert isinstance(event, GoalReached)
