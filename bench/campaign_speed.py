@@ -42,8 +42,8 @@ def main() -> None:
         result = run_campaign(plan, tmp, jobs=jobs, progress=False)
     walls = result.run_wall_s
     if not args.quiet:
-        for name, wall in walls.items():
-            print(f"  {name:<24} {wall:7.3f} s")
+        for run in plan.runs:  # plan order; the pool finishes them in any order
+            print(f"  {run.file_name:<24} {walls[run.file_name]:7.3f} s")
     busy = sum(walls.values())
     print(
         f"per run: mean {statistics.mean(walls.values()):.3f} s, "
