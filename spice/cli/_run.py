@@ -23,7 +23,9 @@ def register(commands: Any) -> None:
         help="a shipped scenario (lab) or a scenario TOML file",
     )
     parser.add_argument("--strategy", default="stap", help=f"one of {', '.join(STRATEGIES)}")
-    parser.add_argument("--queues", default="static", help=f"one of {', '.join(QUEUES)}")
+    parser.add_argument(
+        "--queues", default="", help=f"one of {', '.join(QUEUES)} (default: the strategy's)"
+    )
     parser.add_argument("--allocator", default="nearest", help=f"one of {', '.join(ALLOCATORS)}")
     parser.add_argument(
         "--priority",

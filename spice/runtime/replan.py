@@ -45,7 +45,10 @@ def replan(
             f"cannot swap {', '.join(sorted(unknown))}; swap strategy, queues or allocator"
         )
     parent = recording.config
-    config = dataclasses.replace(parent, **swap)  # type: ignore[arg-type]
+    changes = dict(swap)
+    if "strategy" in swap and "queues" not in swap:
+        changes["queues"] = ""  # the new strategy's own queue points
+    config = dataclasses.replace(parent, **changes)  # type: ignore[arg-type]
     config.check()
     ended = next((e for e in recording.events if isinstance(e, RunEnded)), None)
     end_ns = (ended or recording.events[-1]).t_ns

@@ -49,7 +49,7 @@ __all__ = ["QUEUES", "STRATEGIES", "RunConfig", "RunResult", "build", "simulate"
 
 _S = 1_000_000_000
 STRATEGIES = ("stap", "fpsp-sq", "fpsp-dq")
-QUEUES = ("static",)
+QUEUES = ("static", "dynamic")
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
 INPUT_SOURCES = ("operator", "faults")
 
@@ -60,7 +60,8 @@ class RunConfig:
 
     scenario: str = "lab"
     strategy: str = "stap"
-    queues: str = "static"
+    queues: str = ""
+    """`static` or `dynamic` queue points; empty: the strategy's (dynamic only for fpsp-dq)."""
     allocator: str = "nearest"
     priority: str = "fixed"
     """FPSP's priority scheme: `fixed` (by id, the report's), `shortest-remaining` or
@@ -69,6 +70,11 @@ class RunConfig:
     duration_s: float = 600.0
     seed: int = 1
     period_ms: int = 100
+
+    def __post_init__(self) -> None:
+        if not self.queues:
+            queues = "dynamic" if self.strategy == "fpsp-dq" else "static"
+            object.__setattr__(self, "queues", queues)
 
     def check(self) -> None:
         """Raise UsageError for values no run can have."""
@@ -79,6 +85,12 @@ class RunConfig:
             )
         if self.queues not in QUEUES:
             raise UsageError(f"--queues {self.queues!r}: expected one of {', '.join(QUEUES)}")
+        wanted = "dynamic" if self.strategy == "fpsp-dq" else "static"
+        if self.queues != wanted:
+            raise UsageError(
+                f"--queues {self.queues!r} with --strategy {self.strategy}: that strategy has "
+                f"{wanted} queue points (fpsp-dq is FPSP with dynamic ones)"
+            )
         if self.allocator not in ALLOCATORS:
             raise UsageError(
                 f"--allocator {self.allocator!r}: expected one of {', '.join(ALLOCATORS)}"

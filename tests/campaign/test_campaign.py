@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import duckdb
@@ -126,10 +125,9 @@ def test_tiny_campaign_runs_resumes_and_reruns_partial_logs(tmp_path: Path) -> N
     assert row == (4,)
     assert not list(out.glob(".*.part"))
 
-    started = time.perf_counter()
     second = run_campaign(plan, out, jobs=2, progress=False)
     assert not second.ran and len(second.skipped) == 4
-    assert time.perf_counter() - started < 5
+    assert second.ingest is not None and not second.ingest.added and not second.ingest.replaced
 
     # A killed campaign: one log cut short, as if its process died mid-write.
     victim = out / "stap-r02.mcap"
