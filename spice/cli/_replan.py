@@ -22,6 +22,7 @@ def register(commands: Any) -> None:
     parser.add_argument("--strategy", help="the traffic strategy to use instead")
     parser.add_argument("--queues", help="the queue strategy to use instead")
     parser.add_argument("--allocator", help="the workstation allocator to use instead")
+    parser.add_argument("--priority", help="FPSP's priority scheme to use instead")
     parser.add_argument(
         "--from",
         dest="from_s",
@@ -35,7 +36,8 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    swap = {k: v for k in ("strategy", "queues", "allocator") if (v := getattr(args, k))}
+    names = ("strategy", "queues", "allocator", "priority")
+    swap = {k: v for k in names if (v := getattr(args, k))}
     if Path(args.output).resolve() == Path(args.log).resolve():
         raise UsageError(f"-o {args.output}: the new log must not replace the run it re-plans")
     recording = load_recording(args.log)

@@ -39,10 +39,11 @@ def replan(
     overwrite: bool = False,
 ) -> RunResult:
     """Write the counterfactual of `recording` with the `swap`ped settings to `out`."""
-    unknown = set(swap) - {"strategy", "queues", "allocator"}
+    unknown = set(swap) - {"strategy", "queues", "allocator", "priority"}
     if unknown:
         raise UsageError(
-            f"cannot swap {', '.join(sorted(unknown))}; swap strategy, queues or allocator"
+            f"cannot swap {', '.join(sorted(unknown))}; "
+            "swap strategy, queues, allocator or priority"
         )
     parent = recording.config
     changes = dict(swap)
