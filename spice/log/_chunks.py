@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import lz4.frame
@@ -17,7 +18,14 @@ import zstandard
 from spice.errors import LogError
 from spice.log._records import MESSAGE_HEADER, RECORD_HEADER, Opcode
 
-__all__ = ["ChunkHeader", "MessageBatch", "decompress", "parse_chunk_header", "split_chunk"]
+__all__ = [
+    "ChunkHeader",
+    "MessageBatch",
+    "decompress",
+    "merged",
+    "parse_chunk_header",
+    "split_chunk",
+]
 
 _CHUNK_FIXED = struct.Struct("<QQQII")  # start, end, uncompressed size, crc, compression length
 _U64 = struct.Struct("<Q")
@@ -136,3 +144,17 @@ def split_chunk(
     except struct.error as err:
         raise LogError(f"{where}: chunk data is malformed: {err}") from err
     return MessageBatch(channels, times, payloads, records)
+
+
+def merged(group: list[MessageBatch]) -> Iterator[MessageBatch]:
+    """One batch per group of chunks that overlap in time, its messages sorted by time."""
+    if len(group) <= 1:
+        yield from group
+        return
+    rows = sorted((t, n, i) for n, batch in enumerate(group) for i, t in enumerate(batch.times))
+    yield MessageBatch(
+        [group[n].channels[i] for _, n, i in rows],
+        [t for t, _, _ in rows],
+        [group[n].payloads[i] for _, n, i in rows],
+        [],
+    )

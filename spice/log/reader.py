@@ -11,109 +11,29 @@ are joined into one JSON array and decoded by msgspec in a single call.
 
 from __future__ import annotations
 
-import functools
-import inspect
 import os
-import struct
 import zlib
 from collections import Counter
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Iterator
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any, TypeVar
+from typing import IO, Any
 
-import msgspec
-import zstandard
-from mcap.exceptions import McapError
 from mcap.records import Channel, ChunkIndex, Footer, Metadata, MetadataIndex, Schema, Statistics
 
 from spice.errors import LogError
-from spice.events import CATALOG, Event, EventType
-from spice.log._chunks import MessageBatch, decompress, parse_chunk_header, split_chunk
+from spice.events import CATALOG, Event
+from spice.log._chunks import MessageBatch, decompress, merged, parse_chunk_header, split_chunk
+from spice.log._decode import BatchDecoder
+from spice.log._guard import guarded
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode, parse_record
+from spice.log._types import ChannelInfo, ReadReport
 
 __all__ = ["DEFAULT_LIMIT", "ChannelInfo", "LogReader", "ReadReport", "read_events"]
 
 DEFAULT_LIMIT = 64 << 20
 _FOOTER_SIZE = RECORD_HEADER.size + 20
 _NO_END = 1 << 64
-
-#: What bad bytes make the parsers below raise (not TypeError or
-#: AttributeError: those are bugs here and keep their traceback).
-_BAD_BYTES = (
-    struct.error,
-    ValueError,
-    KeyError,
-    IndexError,
-    OverflowError,
-    EOFError,
-    McapError,
-    zstandard.ZstdError,
-    RuntimeError,
-)
-
-_F = TypeVar("_F", bound=Callable[..., Any])
-
-
-def _guarded(method: _F) -> _F:
-    """Turn what a malformed file raises inside `method` into a `LogError` with the offset."""
-
-    def fail(self: LogReader, err: Exception) -> LogError:
-        return LogError(f"{self._where(self._at)}: malformed data: {err}")
-
-    if inspect.isgeneratorfunction(method):
-
-        @functools.wraps(method)
-        def generator(self: LogReader, *args: Any, **kwargs: Any) -> Any:
-            try:
-                yield from method(self, *args, **kwargs)
-            except LogError:
-                raise
-            except _BAD_BYTES as err:
-                raise fail(self, err) from err
-
-        return generator  # type: ignore[return-value]
-
-    @functools.wraps(method)
-    def function(self: LogReader, *args: Any, **kwargs: Any) -> Any:
-        try:
-            return method(self, *args, **kwargs)
-        except LogError:
-            raise
-        except _BAD_BYTES as err:
-            raise fail(self, err) from err
-
-    return function  # type: ignore[return-value]
-
-
-@dataclass(frozen=True, slots=True)
-class ChannelInfo:
-    """One channel of the file and the event type its messages decode to."""
-
-    id: int
-    topic: str
-    schema_name: str
-    encoding: str
-    event_type: EventType | None
-
-
-@dataclass
-class ReadReport:
-    """What the reader found out about the file while reading it."""
-
-    path: Path
-    file_size: int
-    clean: bool = False
-    """The file has a valid footer and summary: it was closed by its writer."""
-    end_offset: int = 0
-    """Bytes of the file that were read as complete records."""
-    end_reason: str = ""
-    """Why reading stopped before the end of the file, or ''."""
-    unknown: Counter[str] = field(default_factory=Counter)
-    """Messages skipped because their topic has no event type here, per topic."""
-    unreadable: Counter[str] = field(default_factory=Counter)
-    """Messages whose payload did not decode as their type, per topic."""
 
 
 class LogReader:
@@ -150,7 +70,7 @@ class LogReader:
         self._metadata_indexes: list[MetadataIndex] = []
         self._metadata: dict[str, dict[str, str]] | None = None
         self._counts: Counter[int] | None = None
-        self._decoders: dict[int, msgspec.json.Decoder[Any]] = {}
+        self._decoder = BatchDecoder(self.channels, self.report)
         self._at = 0  # offset of the record being read, for error messages
         if self._read(0, len(MAGIC)) != MAGIC:
             self.close()
@@ -168,7 +88,7 @@ class LogReader:
         """Whether the file was closed cleanly (valid footer and summary)."""
         return self.report.clean
 
-    @_guarded
+    @guarded
     def topics(self) -> dict[str, int]:
         """Message count per topic, in channel order."""
         counts = self._message_counts()
@@ -177,7 +97,7 @@ class LogReader:
             totals[channel.topic] = totals.get(channel.topic, 0) + counts.get(channel.id, 0)
         return totals
 
-    @_guarded
+    @guarded
     def time_range(self) -> tuple[int, int] | None:
         """(first, last) log time in ns, or None for a file without messages."""
         if self._statistics is not None and self._statistics.message_count:
@@ -185,7 +105,7 @@ class LogReader:
         starts_ends = self._scan_times()
         return starts_ends
 
-    @_guarded
+    @guarded
     def metadata(self) -> dict[str, dict[str, str]]:
         """Every metadata record by name (a later record of a name wins)."""
         if self._metadata is None:
@@ -201,7 +121,7 @@ class LogReader:
 
     # -- messages ------------------------------------------------------------
 
-    @_guarded
+    @guarded
     def events(
         self,
         topics: list[str] | None = None,
@@ -214,9 +134,9 @@ class LogReader:
         `report.unknown`, payloads that fail to decode in `report.unreadable`.
         """
         for batch in self._batches(topics, start_ns, end_ns):
-            yield from self._decode(batch)
+            yield from self._decoder.decode(batch)
 
-    @_guarded
+    @guarded
     def raw(
         self,
         topics: list[str] | None = None,
@@ -273,7 +193,7 @@ class LogReader:
         except Exception as err:  # the mcap parsers raise anything on bad bytes
             raise LogError(f"{self._where(offset)}: malformed record {opcode:#x}: {err}") from err
 
-    @_guarded
+    @guarded
     def _read_summary(self) -> None:
         size = self.report.file_size
         if size < len(MAGIC) * 2 + _FOOTER_SIZE:
@@ -382,10 +302,10 @@ class LogReader:
             if group and index.message_start_time < group_end:
                 group.append(batch)  # chunks overlap in time: merge them
             else:
-                yield from _merged(group)
+                yield from merged(group)
                 group = [batch]
             group_end = max(group_end, index.message_end_time)
-        yield from _merged(group)
+        yield from merged(group)
 
     def _chunk_batch(
         self, offset: int, wanted: set[int] | None, start: int, end: int
@@ -488,59 +408,6 @@ class LogReader:
             [],
         )
 
-    # -- decoding ------------------------------------------------------------
-
-    def _decoder(self, channel: int) -> msgspec.json.Decoder[Any] | None:
-        decoder = self._decoders.get(channel)
-        if decoder is None:
-            cls = self.channels[channel].event_type
-            if cls is None:
-                return None
-            decoder = self._decoders[channel] = msgspec.json.Decoder(list[cls])  # type: ignore[valid-type]
-        return decoder
-
-    def _decode(self, batch: MessageBatch) -> list[Event]:
-        by_channel: dict[int, list[bytes]] = {}
-        for channel, payload in zip(batch.channels, batch.payloads, strict=True):
-            by_channel.setdefault(channel, []).append(payload)
-        decoded: dict[int, Iterator[Event]] = {}
-        for channel, payloads in by_channel.items():
-            decoded[channel] = iter(self._decode_channel(channel, payloads))
-        if len(by_channel) == 1:
-            return list(next(iter(decoded.values())))
-        out: list[Event] = []
-        skip = {c for c in by_channel if self.channels[c].event_type is None}
-        for channel in batch.channels:
-            if channel in skip:
-                continue
-            event = next(decoded[channel], None)
-            if event is not None:
-                out.append(event)
-        return out
-
-    def _decode_channel(self, channel: int, payloads: list[bytes]) -> list[Event]:
-        info = self.channels[channel]
-        decoder = self._decoder(channel)
-        if decoder is None:
-            self.report.unknown[info.topic] += len(payloads)
-            return []
-        try:
-            events: list[Event] = decoder.decode(b"[" + b",".join(payloads) + b"]")
-            return events
-        except (msgspec.DecodeError, msgspec.ValidationError):
-            return self._decode_each(info, payloads)
-
-    def _decode_each(self, info: ChannelInfo, payloads: list[bytes]) -> list[Event]:
-        assert info.event_type is not None
-        decode: Callable[[bytes], Event] = msgspec.json.Decoder(info.event_type).decode
-        out: list[Event] = []
-        for payload in payloads:
-            try:
-                out.append(decode(payload))
-            except (msgspec.DecodeError, msgspec.ValidationError):
-                self.report.unreadable[info.topic] += 1
-        return out
-
     # -- full scans for files without summary -------------------------------
 
     def _message_counts(self) -> Counter[int]:
@@ -589,19 +456,6 @@ class LogReader:
         self._scan_range = None if last < 0 else (first, last)
 
     _scan_range: tuple[int, int] | None = None
-
-
-def _merged(group: list[MessageBatch]) -> Iterator[MessageBatch]:
-    if len(group) <= 1:
-        yield from group
-        return
-    rows = sorted((t, n, i) for n, batch in enumerate(group) for i, t in enumerate(batch.times))
-    yield MessageBatch(
-        [group[n].channels[i] for _, n, i in rows],
-        [t for t, _, _ in rows],
-        [group[n].payloads[i] for _, n, i in rows],
-        [],
-    )
 
 
 def read_events(path: str | os.PathLike[str], topics: list[str] | None = None) -> list[Event]:
