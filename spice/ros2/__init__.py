@@ -1,0 +1,7 @@
+"""ROS 2 recordings: the `spice_msgs` types, bag import and bag export.
+
+The real PolyBot runs were recorded with `ros2 bag record` on Humble; this
+package maps such bags onto the event catalog and writes simulated runs back
+out as bags (see `../shared/ros2/RECORDINGS.md` in the project notes and the
+README's ROS 2 section).
+"""

@@ -1,0 +1,97 @@
+"""The `spice_msgs` message definitions and a type store that knows them.
+
+A Humble `.db3` bag carries no message definitions, so the custom types of the
+PolyBot stack ship here, in ROS 2 `.msg` syntax exactly as the lab's package
+declared them. `typestore()` is rosbags' Humble store with these registered;
+definitions found inside a bag (MCAP storage) take precedence when an
+importer registers them over a copy of it.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import TYPE_CHECKING
+
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
+
+__all__ = ["SPICE_MSGS", "spice_types", "typestore"]
+
+#: `spice_msgs` definitions by full type name, in `.msg` syntax.
+SPICE_MSGS: dict[str, str] = {
+    "spice_msgs/msg/RobotType": """\
+uint8 WORK_CELL_BACK_COVER = 0
+uint8 WORK_CELL_DRILL = 1
+uint8 WORK_CELL_FUSES = 2
+uint8 WORK_CELL_TOP = 3
+uint8 WORK_CELL_ANY = 4
+uint8 CARRIER_ROBOT = 5
+uint8 type
+""",
+    "spice_msgs/msg/Id": """\
+string id
+RobotType robot_type
+""",
+    "spice_msgs/msg/RobotState": """\
+uint8 MR_READY_FOR_JOB = 0
+uint8 MR_PROCESSING_JOB = 1
+uint8 WC_READY_FOR_ROBOTS = 2
+uint8 STARTUP = 3
+uint8 ERROR = 4
+uint8 state
+string internal_state
+""",
+    "spice_msgs/msg/RobotStateTransition": """\
+RobotState old_state
+RobotState new_state
+Id id
+""",
+    "spice_msgs/msg/TaskData": """\
+string TASKSTART = 'Task_start'
+string ENQUEUED = 'Enqueue_start'
+string ENTERWORKCELL = 'Enqueue_done'
+string TASKDONE = 'Task_done'
+string ERROR = 'Error'
+string task_state
+Id robot_id
+uint8 task_id
+builtin_interfaces/Time stamp
+int32 total_time
+""",
+    "spice_msgs/msg/Performance": """\
+float32 cpu_usage
+float32 mega_bit_upload
+float32 mega_bit_download
+float32 packet_loss_percent
+uint32 packets_sent
+uint32 packets_received
+uint32 packets_sent_dropped
+uint32 packets_received_dropped
+""",
+}
+
+
+def spice_types() -> dict[str, object]:
+    """The `spice_msgs` types parsed into rosbags' form, ready for `register`."""
+    types: dict[str, object] = {}
+    for name, text in SPICE_MSGS.items():
+        types.update(get_types_from_msg(text, name))
+    return types
+
+
+@cache
+def _store() -> Typestore:
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    store.register(spice_types())  # type: ignore[arg-type]
+    return store
+
+
+def typestore() -> Typestore:
+    """rosbags' Humble type store with the `spice_msgs` types registered.
+
+    The store is shared; callers that register further types (definitions read
+    from a bag) must do so on their own `get_typestore(Stores.ROS2_HUMBLE)`.
+    """
+    return _store()
