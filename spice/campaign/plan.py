@@ -153,14 +153,20 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
     names = [name for name, _ in campaign.factors]
     varied = [name for name, levels in campaign.factors if len(levels) > 1]
     width = max(2, len(str(campaign.repetitions)))
-    base = RunConfig(scenario=campaign.scenario, duration_s=campaign.duration_s)
+    fixed: dict[str, Any] = {"scenario": campaign.scenario, "duration_s": campaign.duration_s}
     runs: list[PlannedRun] = []
     seen: dict[str, dict[str, Level]] = {}
     for combo in itertools.product(*(levels for _, levels in campaign.factors)):
         levels = dict(zip(names, combo, strict=True))
+        try:  # levels valid alone may not be together (queue points follow the strategy)
+            RunConfig(**{**fixed, **levels}).check()
+        except SpiceError as err:
+            raise ConfigError(f"{source}: factors {levels}: {err}") from None
         for rep in range(1, campaign.repetitions + 1):
             seed = run_seed(campaign.base_seed, levels, rep)
-            config = dataclasses.replace(base, seed=seed, **levels)  # type: ignore[arg-type]
+            # A new config rather than `replace`: fields derived in `__post_init__` (the
+            # strategy's queue points) must follow the levels, not a base config's.
+            config = RunConfig(**{**fixed, **levels, "seed": seed})
             parts = [_label(name, levels[name]) for name in varied]
             file_name = "-".join([*parts, f"r{rep:0{width}d}"]) + ".mcap"
             if file_name in seen and seen[file_name] != levels:
@@ -207,6 +213,8 @@ def _levels(path: str | Path, key: str, value: object) -> tuple[Level, ...]:
             raise ConfigError(f"{path}: factors.{key}: level {level!r}: expected {_KIND[kind]}")
         level = float(level) if kind is float else level
         one: dict[str, Any] = {key: level}
+        if key == "queues":  # with a strategy that has them; pairs are checked in `plan_runs`
+            one["strategy"] = "fpsp-dq" if level == "dynamic" else "stap"
         try:
             RunConfig(**one).check()
         except SpiceError as err:

@@ -44,6 +44,23 @@ def test_paper_protocol_expands_to_90_named_runs() -> None:
     assert plan.runs == load_plan(PAPER).runs  # stable
 
 
+def test_every_planned_run_is_a_valid_config_with_its_strategys_queues() -> None:
+    for run in load_plan(PAPER).runs:
+        run.config.check()  # raises for a config no run can have
+        assert run.config.queues == ("dynamic" if run.config.strategy == "fpsp-dq" else "static")
+
+
+def test_levels_that_contradict_each_other_are_refused(tmp_path: Path) -> None:
+    text = '[factors]\nstrategy = ["fpsp-dq", "stap"]\nqueues = ["dynamic"]\n'
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as err:
+        load_plan(path)
+    message = str(err.value)
+    assert message.startswith(str(path)) and "'stap'" in message and "--queues" in message
+    fine = write(tmp_path, '[factors]\nstrategy = ["fpsp-dq"]\nqueues = ["dynamic"]\n', "ok.toml")
+    assert [r.config.queues for r in load_plan(fine).runs] == ["dynamic"]
+
+
 def test_single_level_factors_stay_out_of_names(tmp_path: Path) -> None:
     plan = load_plan(write(tmp_path, TINY))
     assert [r.file_name for r in plan.runs] == [
