@@ -3,10 +3,13 @@
     .venv/bin/python bench/replay_speed.py [--carriers 5 50] [--duration 600]
 
 For each size: simulate a run (the `spice run` path, log written), then
-replay it (read the log, re-derive and check every event) and fold it to its
-middle (`spice state`). Prints events per second of each and the ratio of
-simulation time to replay time. Targets (issue 5): replay at least 5x faster
-than the simulation took, and at least 100,000 events/s.
+replay it (read the log, re-derive and check every event) in both scopes -
+`all` re-simulates the world too, `control` takes the simulator's events as
+recorded and checks the control system's decisions - and fold it to its
+middle (`spice state`). Replay times include reading the log. Prints events
+per second of each and the ratio of simulation time to replay time. Targets
+(issue 5): replay at least 5x faster than the simulation took, and at least
+100,000 events/s.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from spice.runtime.replay import load_recording, replay
+from spice.runtime.replay import SCOPES, load_recording, replay
 from spice.runtime.simulation import RunConfig, simulate
 from spice.runtime.state import system_state
 
@@ -31,24 +34,25 @@ def main() -> None:
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     )
-    head = f"{'carriers':>8} {'events':>8} {'sim s':>7} {'replay s':>8} {'replay ev/s':>12} "
-    print(head + f"{'sim/replay':>10} {'state s':>8}")
+    head = f"{'carriers':>8} {'scope':>8} {'events':>8} {'sim s':>7} {'replay s':>8} "
+    print(head + f"{'replay ev/s':>12} {'sim/replay':>10} {'state s':>8}")
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.carriers:
             path = Path(tmp) / f"stap-{n}.mcap"
             made = simulate(RunConfig(carriers=n, duration_s=args.duration), path)
             started = time.perf_counter()
-            result = replay(load_recording(path))
-            replay_s = time.perf_counter() - started
-            started = time.perf_counter()
             recording = load_recording(path)
             system_state(recording, made.end_ns // 2)
             state_s = time.perf_counter() - started
-            print(
-                f"{n:>8} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
-                f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
-                f"{state_s:>8.2f}"
-            )
+            for scope in SCOPES:
+                started = time.perf_counter()
+                result = replay(load_recording(path), scope)
+                replay_s = time.perf_counter() - started
+                print(
+                    f"{n:>8} {scope:>8} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
+                    f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
+                    f"{state_s:>8.2f}"
+                )
 
 
 if __name__ == "__main__":

@@ -7,7 +7,13 @@ the log so far, the same components fed the same inputs must emit the same
 decisions, in the same order, bit for bit:
 
 - `replay` feeds the inputs through freshly built components and checks every
-  event they emit against the recorded one, stopping at the first divergence;
+  event they emit against the recorded one, stopping at the first divergence.
+  With scope `control` the plant (the simulator) is taken as recorded, as a real
+  robot's poses would be: its events are fed in its place in the tick order and
+  every decision of the control system (swarm manager, allocators, workstations,
+  carriers' state machines, planners, queues) is re-derived and checked against
+  that recorded world. It checks less (not the simulator's own physics) and runs
+  several times faster, since simulating is most of a run's work;
 - `fold` applies the recorded events up to a time to the components, giving
   the whole system state at that time (`spice state`);
 - `fork` folds up to a time, then lets components built from another config
@@ -35,7 +41,20 @@ from spice.runtime.operator import Operator
 from spice.runtime.simulation import RunConfig, build
 from spice.scenario import load_scenario
 
-__all__ = ["Divergence", "Recording", "ReplayResult", "fold", "load_recording", "replay"]
+__all__ = [
+    "SCOPES",
+    "Divergence",
+    "Recording",
+    "ReplayResult",
+    "fold",
+    "load_recording",
+    "replay",
+]
+
+#: What a replay re-derives: everything, or the control system against the recorded plant.
+SCOPES = ("all", "control")
+#: The source of the plant's events: the simulator's poses and contacts.
+PLANT = "sim"
 
 
 class Divergence(SpiceError):
@@ -129,6 +148,12 @@ class InputFeed(Component):
         return self._by_time.pop(t_ns, ())
 
 
+class PlantFeed(InputFeed):
+    """In the simulator's place: its recorded events, at its turn in each period."""
+
+    name = PLANT
+
+
 @dataclass
 class ReplayResult:
     """What a replay checked."""
@@ -138,6 +163,8 @@ class ReplayResult:
     digest: str
     complete: bool
     """False when the log ended before the run did (a crashed run, checked up to its end)."""
+    scope: str = "all"
+    """`all`: every event re-derived; `control`: the plant's events taken as recorded."""
 
 
 class _End(Exception):
@@ -156,7 +183,8 @@ class _Checker:
         if self.index >= len(self.recorded):
             raise _End
         expected = self.recorded[self.index]
-        if event != expected or type(event) is not type(expected):
+        # A fed input comes back as the very object recorded; only derived ones need comparing.
+        if event is not expected and (event != expected or type(event) is not type(expected)):
             raise Divergence(self.index, expected, event)
         if not self.is_input(event):
             self.decisions += 1
@@ -175,12 +203,18 @@ def decision_digest(recording: Recording) -> str:
     return digest.hexdigest()
 
 
-def replay(recording: Recording) -> ReplayResult:
+def replay(recording: Recording, scope: str = "all") -> ReplayResult:
     """Re-derive every decision of a recorded run from its inputs; Divergence at the first mismatch.
 
     A forked run (`spice replan --from T`) is replayed as it was made: its
-    parent's configuration up to the fork, its own from there on.
+    parent's configuration up to the fork, its own from there on. With
+    `scope="control"` the simulator's events are fed as recorded instead of
+    re-simulated (see the module docstring); the digest is the same either way,
+    since it covers the same recorded events.
     """
+    if scope not in SCOPES:
+        raise SpiceError(f"replay scope {scope!r}: expected one of {', '.join(SCOPES)}")
+    plant = scope == "control"
     fork_ns, parent = recording.fork()
     check = _Checker(recording.events, recording.is_input)
     ended = next((e for e in recording.events if isinstance(e, RunEnded)), None)
@@ -189,12 +223,15 @@ def replay(recording: Recording) -> ReplayResult:
     inputs = [
         e for e in recording.events[1:] if recording.is_input(e) and not isinstance(e, RunEnded)
     ]
+    if plant:
+        inputs += [e for e in recording.events if e.source == PLANT]
     try:
-        loop = system(parent or recording.config, inputs, check)
+        loop = system(parent or recording.config, inputs, check, plant=plant)
         loop.emit([recording.header])
         if parent is not None:
             loop.run(lambda: min(fork_ns, end))
-            loop = continue_as(recording.config, recording.events[: check.index], inputs, check)
+            history = recording.events[: check.index]
+            loop = continue_as(recording.config, history, inputs, check, plant=plant)
         loop.run(lambda: end)
         if ended is not None:
             loop.emit([ended])
@@ -202,7 +239,8 @@ def replay(recording: Recording) -> ReplayResult:
         pass
     if check.index < len(recording.events):
         raise Divergence(check.index, recording.events[check.index], None)
-    return ReplayResult(check.index, check.decisions, check.digest.hexdigest(), ended is not None)
+    digest = check.digest.hexdigest()
+    return ReplayResult(check.index, check.decisions, digest, ended is not None, scope)
 
 
 def system(
@@ -211,15 +249,22 @@ def system(
     sink: Callable[[Event], None],
     *,
     counterfactual: bool = False,
+    plant: bool = False,
 ) -> Loop:
     """A loop over the components of `config` fed the recorded inputs instead of an operator.
 
     In a replay every recorded input is fed back. In a `counterfactual` the
     external inputs are (the carriers' joins and the faults), but not the
     operator's rescues of the parent run: the new run's operator decides its
-    own, as the testers would have.
+    own, as the testers would have. With `plant`, the inputs include the
+    simulator's recorded events, and a feed of them takes the simulator's place.
     """
     components, operator = build(config, load_scenario(config.scenario))
+    if plant:
+        assert not counterfactual, "a counterfactual re-simulates its world"
+        simulated = [e for e in inputs if e.source == PLANT]
+        inputs = [e for e in inputs if e.source != PLANT]
+        components = [PlantFeed(simulated) if c.name == PLANT else c for c in components]
     if counterfactual:
         external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
         components[0] = Operator(
@@ -243,15 +288,15 @@ def continue_as(
     sink: Callable[[Event], None],
     *,
     counterfactual: bool = False,
+    plant: bool = False,
 ) -> Loop:
     """Components of `config` with `history` folded in, positioned to go on after it.
 
     The recorded inputs after the history are fed at their times.
     """
     after = history[-1].t_ns if history else 0
-    loop = system(
-        config, [e for e in inputs if e.t_ns > after], sink, counterfactual=counterfactual
-    )
+    later = [e for e in inputs if e.t_ns > after]
+    loop = system(config, later, sink, counterfactual=counterfactual, plant=plant)
     for event in history:
         for apply in loop.appliers.get(type(event), ()):
             apply(event)

@@ -73,6 +73,41 @@ def test_flipping_one_recorded_decision_fails_replay_at_exactly_that_event(
     assert len(line.splitlines()) == 1 and f"event {index} at t=" in line and event.topic in line
 
 
+def test_control_scope_gives_the_same_digest_and_checks_the_control_decisions(
+    run: Path, tmp_path: Path
+) -> None:
+    recording = load_recording(run)
+    control = replay(recording, "control")
+    assert control.digest == replay(recording).digest == decision_digest(recording)
+    assert control.events == len(recording.events) and control.scope == "control"
+    events = read_events(run)
+    index = [i for i, e in enumerate(events) if isinstance(e, WorkstationAssigned)][7]
+    event = events[index]
+    other = "drill_cell" if event.workstation != "drill_cell" else "lid_cell"
+    bad = tmp_path / "flipped.mcap"
+    copy_with(run, bad, index, {"workstation": other})
+    with pytest.raises(Divergence) as caught:
+        replay(load_recording(bad), "control")
+    assert caught.value.index == index
+    result = spice("replay", str(bad), "--scope", "control")
+    assert result.returncode == 1 and f"event {index} at t=" in result.stderr
+    ok = spice("replay", str(run), "--scope", "control")
+    assert ok.returncode == 0 and control.digest in ok.stdout
+    assert "taken as recorded" in ok.stdout
+
+
+def test_control_scope_takes_the_simulators_events_as_recorded(run: Path, tmp_path: Path) -> None:
+    """A changed pose is the world's word in scope control; scope all re-derives and rejects it."""
+    events = read_events(run)
+    index = [i for i, e in enumerate(events) if isinstance(e, Pose)][-1]
+    bad = tmp_path / "moved.mcap"
+    copy_with(run, bad, index, {"x": events[index].x + 1e-9})
+    assert replay(load_recording(bad), "control").events == len(events)
+    with pytest.raises(Divergence) as caught:
+        replay(load_recording(bad))
+    assert caught.value.index == index
+
+
 def test_a_crashed_log_replays_up_to_its_last_complete_event(run: Path, tmp_path: Path) -> None:
     cut = tmp_path / "crashed.mcap"
     cut.write_bytes(run.read_bytes()[: run.stat().st_size // 3])

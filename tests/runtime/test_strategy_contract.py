@@ -117,7 +117,9 @@ class StrategyContract:
                         assert math.dist(p, (e.x, e.y)) > 0.3
 
     def test_the_run_replays(self, run: Path) -> None:
-        assert replay(load_recording(run)).complete
+        recording = load_recording(run)
+        full, control = replay(recording), replay(recording, "control")
+        assert full.complete and control.complete and full.digest == control.digest
 
 
 class TestStap(StrategyContract):
