@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import msgspec
 
-from spice.analysis import metrics_of_log
-from spice.runtime.replay import Recording, load_recording
+if TYPE_CHECKING:
+    from spice.runtime.replay import Recording
 
 __all__ = ["first_divergence", "register"]
 
@@ -48,6 +48,9 @@ def first_divergence(a: Recording, b: Recording) -> tuple[int, Any, Any] | None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spice.analysis import metrics_of_log
+    from spice.runtime.replay import load_recording
+
     last = None if args.last == 0 else args.last
     ma, mb = (metrics_of_log(p, last_s=last).to_json() for p in (args.a, args.b))
     ra, rb = load_recording(args.a), load_recording(args.b)

@@ -7,8 +7,6 @@ from pathlib import Path
 from typing import Any
 
 from spice.errors import UsageError
-from spice.runtime.replan import replan
-from spice.runtime.replay import load_recording
 
 __all__ = ["register"]
 
@@ -36,6 +34,9 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spice.runtime.replan import replan
+    from spice.runtime.replay import load_recording
+
     names = ("strategy", "queues", "allocator", "priority")
     swap = {k: v for k in names if (v := getattr(args, k))}
     if Path(args.output).resolve() == Path(args.log).resolve():

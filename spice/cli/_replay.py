@@ -7,7 +7,8 @@ import sys
 import time
 from typing import Any
 
-from spice.runtime.replay import SCOPES, Divergence, load_recording, replay
+# The command line is built before any command runs: only light modules at the top.
+from spice.runtime.choices import SCOPES
 
 __all__ = ["register"]
 
@@ -28,6 +29,8 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spice.runtime.replay import Divergence, load_recording, replay
+
     started = time.perf_counter()
     recording = load_recording(args.log)
     try:

@@ -6,8 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from spice.runtime.simulation import QUEUES, STRATEGIES, RunConfig, simulate
-from spice.swarm import ALLOCATORS
+from spice.runtime.choices import ALLOCATORS, QUEUES, STRATEGIES
 
 __all__ = ["register"]
 
@@ -54,6 +53,8 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spice.runtime.simulation import RunConfig, simulate
+
     config = RunConfig(
         scenario=args.scenario,
         strategy=args.strategy,

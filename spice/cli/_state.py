@@ -8,8 +8,6 @@ from typing import Any
 
 from spice.errors import UsageError
 from spice.log import LogReader
-from spice.runtime.replay import load_recording
-from spice.runtime.state import system_state
 
 __all__ = ["register"]
 
@@ -24,6 +22,9 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spice.runtime.replay import load_recording
+    from spice.runtime.state import system_state
+
     with LogReader(args.log) as log:
         span = log.time_range()
     end = 0.0 if span is None else span[1] / 1e9

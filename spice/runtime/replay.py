@@ -35,6 +35,7 @@ import msgspec
 from spice.errors import LogError, SpiceError
 from spice.events import Event, FaultInjected, Pose, RunEnded, RunStarted
 from spice.log import LogReader
+from spice.runtime.choices import SCOPES
 from spice.runtime.component import Component, Emitted
 from spice.runtime.loop import Loop
 from spice.runtime.operator import Operator
@@ -51,8 +52,6 @@ __all__ = [
     "replay",
 ]
 
-#: What a replay re-derives: everything, or the control system against the recorded plant.
-SCOPES = ("all", "control")
 #: The source of the plant's events: the simulator's poses and contacts.
 PLANT = "sim"
 

@@ -31,6 +31,7 @@ from spice.floor.costmap import build_costmap
 from spice.log import LogWriter
 from spice.production.carrier import Carriers, StationPoses
 from spice.production.workstation import StationSpec, Workstations
+from spice.runtime.choices import QUEUES, STRATEGIES
 from spice.runtime.component import Component
 from spice.runtime.loop import Loop, Pace
 from spice.runtime.operator import Operator
@@ -48,8 +49,6 @@ from spice.traffic.stap_layout import stap_layout
 __all__ = ["QUEUES", "STRATEGIES", "RunConfig", "RunResult", "build", "simulate"]
 
 _S = 1_000_000_000
-STRATEGIES = ("stap", "fpsp-sq", "fpsp-dq")
-QUEUES = ("static", "dynamic")
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
 INPUT_SOURCES = ("operator", "faults")
 

@@ -38,6 +38,7 @@ from spice.events import (
     WorkstationUnavailable,
 )
 from spice.production.products import variant
+from spice.runtime.choices import ALLOCATORS
 from spice.runtime.component import Component, Emitted, applies, reacts
 
 __all__ = ["ALLOCATORS", "TASK_PERIOD_NS", "Station", "TaskAllocator", "WorkstationAllocator"]
@@ -45,7 +46,6 @@ __all__ = ["ALLOCATORS", "TASK_PERIOD_NS", "Station", "TaskAllocator", "Workstat
 TASK_PERIOD_NS = 10_000_000_000
 #: Straight-line speed the `shortest-wait` strategy assumes (the PolyBot's top speed).
 TRAVEL_SPEED = 0.4
-ALLOCATORS = ("nearest", "shortest-wait")
 
 
 class TaskAllocator(Component):
