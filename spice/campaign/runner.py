@@ -1,11 +1,16 @@
 """Run a campaign's plan: in parallel, resumable, ending with an ingest into DuckDB.
 
 Each run is written to a hidden temporary name and renamed into place with
-`os.replace` only once its log is closed, so a killed campaign never leaves a
-clean-looking partial log under a run's name. On the next call a run whose log
-exists, was closed cleanly and was made with the planned config is skipped;
-everything else is (re)run. Runs depend only on their config, so the logs are
-the same whatever the number of processes (apart from wall-clock metadata).
+`os.replace` only once its log is closed (`spice.campaign._work`), so a killed
+campaign never leaves a clean-looking partial log under a run's name. On the
+next call a run whose log exists, was closed cleanly and was made with the
+planned config is skipped; everything else is (re)run, and the temporary files
+a killed attempt left are removed and counted. Runs depend only on their
+config, so the logs are the same whatever the executor and the number of
+processes (apart from the wall-clock metadata, `created_at` and `wall_s`).
+
+Executors: `local` (processes on this machine, the default) and `dask` (an
+existing dask.distributed cluster, `spice.campaign._dask`).
 """
 
 from __future__ import annotations
@@ -13,25 +18,27 @@ from __future__ import annotations
 import os
 import sys
 import time
-from concurrent.futures import FIRST_EXCEPTION, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
+from spice.campaign._local import run_local
+from spice.campaign._work import partials_of
 from spice.campaign.plan import Plan, PlannedRun
-from spice.errors import LogError
+from spice.errors import LogError, UsageError
 from spice.log.reader import LogReader
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import RunConfig
 
 if TYPE_CHECKING:
     from spice.analysis.ingest import IngestReport
 
-__all__ = ["DB_NAME", "CampaignResult", "is_done", "run_campaign"]
+__all__ = ["DB_NAME", "EXECUTORS", "CampaignResult", "is_done", "run_campaign"]
 
 #: The database a campaign ends by writing, inside its output folder.
 DB_NAME = "runs.duckdb"
+EXECUTORS = ("local", "dask")
 
 
 @dataclass
@@ -44,6 +51,8 @@ class CampaignResult:
     """Logs simulated by this call, in plan order."""
     skipped: list[Path] = field(default_factory=list)
     """Logs already complete, left alone."""
+    removed: list[Path] = field(default_factory=list)
+    """Temporary files of runs a killed campaign had not finished, deleted."""
     run_wall_s: dict[str, float] = field(default_factory=dict)
     """Wall seconds of each run simulated by this call, by file name."""
     wall_s: float = 0.0
@@ -65,28 +74,32 @@ def is_done(path: Path, config: RunConfig) -> bool:
         return False
 
 
-def _partial(path: Path) -> Path:
-    # Hidden, and not ending in .mcap, so neither `spice ingest` nor a resume picks it up.
-    return path.with_name(f".{path.name}.part")
-
-
-def _simulate(config: RunConfig, path: Path) -> float:
-    """Run one config into `path` via a temporary file; the wall seconds it took."""
-    part = _partial(path)
-    result = simulate(config, part, overwrite=True)
-    os.replace(part, path)
-    return result.wall_s
-
-
 def run_campaign(
-    plan: Plan, out_dir: str | os.PathLike[str], jobs: int | None = None, progress: bool = True
+    plan: Plan,
+    out_dir: str | os.PathLike[str],
+    jobs: int | None = None,
+    progress: bool = True,
+    *,
+    executor: str = "local",
+    scheduler: str | None = None,
+    connect_timeout_s: float = 10.0,
 ) -> CampaignResult:
     """Simulate every run of `plan` not yet complete in `out_dir`, then ingest all its logs
-    into `out_dir/runs.duckdb`. `jobs` processes (default: one per CPU)."""
+    into `out_dir/runs.duckdb`.
+
+    `executor="local"`: `jobs` processes (default: one per CPU). `executor="dask"`:
+    the dask.distributed scheduler at `scheduler`, whose workers must see `out_dir`
+    at the same path; `jobs` does not apply (the cluster's threads decide).
+    """
     from spice.analysis.ingest import ingest_runs  # duckdb only when it is needed
 
+    _check_executor(executor, scheduler, jobs)
     started = time.perf_counter()
-    out = Path(out_dir)
+    if executor == "dask":
+        from spice.campaign._dask import require_dask  # dask only when asked for
+
+        require_dask()
+    out = Path(out_dir).absolute()  # dask workers have their own working folder
     out.mkdir(parents=True, exist_ok=True)
     result = CampaignResult(out, out / DB_NAME)
     todo: list[PlannedRun] = []
@@ -96,7 +109,9 @@ def run_campaign(
             result.skipped.append(path)
         else:
             todo.append(run)
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo) or 1))
+        for part in partials_of(path):
+            part.unlink(missing_ok=True)
+            result.removed.append(part)
     bar = tqdm(
         total=len(plan.runs),
         initial=len(result.skipped),
@@ -106,37 +121,39 @@ def run_campaign(
         disable=not progress,
         dynamic_ncols=True,
     )
+
+    def done(file_name: str, wall_s: float) -> None:
+        result.run_wall_s[file_name] = wall_s
+        bar.update()
+
     with bar:
-        if jobs == 1:
-            for run in todo:
-                result.run_wall_s[run.file_name] = _simulate(run.config, out / run.file_name)
-                bar.update()
-        else:
-            _in_pool(todo, out, jobs, result, bar)
-    done = {run.file_name for run in todo}
-    result.ran = [out / run.file_name for run in plan.runs if run.file_name in done]
+        if todo and executor == "dask":
+            from spice.campaign._dask import run_dask
+
+            assert scheduler is not None
+            run_dask(todo, out, scheduler, done, timeout_s=connect_timeout_s)
+        elif todo:
+            run_local(todo, out, max(1, min(jobs or os.cpu_count() or 1, len(todo))), done)
+    finished = {run.file_name for run in todo}
+    result.ran = [out / run.file_name for run in plan.runs if run.file_name in finished]
     logs = [out / run.file_name for run in plan.runs]
     result.ingest = ingest_runs(logs, result.db, progress=progress)
     result.wall_s = time.perf_counter() - started
     return result
 
 
-def _in_pool(
-    todo: list[PlannedRun], out: Path, jobs: int, result: CampaignResult, bar: tqdm[None]
-) -> None:
-    """Run `todo` in `jobs` processes; the first failure cancels the rest and is raised."""
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures: dict[Future[float], str] = {
-            pool.submit(_simulate, run.config, out / run.file_name): run.file_name for run in todo
-        }
-        pending = set(futures)
-        try:
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
-                for future in finished:
-                    result.run_wall_s[futures[future]] = future.result()  # raises a failure
-                    bar.update()
-        except BaseException:
-            # Ctrl-C or a failed run: do not start the queued runs; finished logs stay.
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
+def _check_executor(executor: str, scheduler: str | None, jobs: int | None) -> None:
+    """UsageError for executor options that do not go together."""
+    if executor not in EXECUTORS:
+        raise UsageError(f"--executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
+    if executor == "dask" and not scheduler:
+        raise UsageError("--executor dask needs --scheduler ADDRESS (tcp://host:8786)")
+    if executor == "local" and scheduler:
+        raise UsageError(f"--scheduler {scheduler}: only with --executor dask")
+    if executor == "dask" and jobs is not None:
+        raise UsageError(
+            f"--jobs {jobs}: only for local processes; a dask cluster runs as many runs at "
+            "once as its workers have threads"
+        )
+    if jobs is not None and jobs < 1:
+        raise UsageError(f"--jobs {jobs}: expected at least 1 process")

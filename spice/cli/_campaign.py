@@ -15,7 +15,8 @@ def register(commands: Any) -> None:
         help="run a campaign file's runs in parallel and ingest them into DuckDB",
         description="Expand a campaign TOML (factors x levels x repetitions) into runs, "
         "simulate those not yet in DIR on all cores, and ingest every log into "
-        "DIR/runs.duckdb. Rerunning continues where a killed campaign stopped.",
+        "DIR/runs.duckdb. Rerunning continues where a killed campaign stopped. "
+        "--executor dask --scheduler ADDRESS runs them on a dask cluster instead.",
     )
     parser.add_argument("file", metavar="FILE", help="the campaign TOML (pipelines/paper.toml)")
     parser.add_argument("--reps", type=int, metavar="N", help="repetitions instead of the file's")
@@ -23,6 +24,17 @@ def register(commands: Any) -> None:
         "--duration", type=float, metavar="S", help="seconds per run instead of the file's"
     )
     parser.add_argument("--jobs", type=int, metavar="J", help="processes (default: all cores)")
+    parser.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="local processes (default) or an existing dask.distributed cluster",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="the dask scheduler (tcp://host:8786); DIR must be a folder the workers share",
+    )
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the logs' folder")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(func=_run)
@@ -31,17 +43,24 @@ def register(commands: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     from spice.campaign import load_plan, run_campaign
     from spice.cli._ingest import report_failures
-    from spice.errors import UsageError
 
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"--jobs {args.jobs}: expected at least 1 process")
     plan = load_plan(args.file, repetitions=args.reps, duration_s=args.duration)
-    result = run_campaign(plan, args.output, jobs=args.jobs, progress=not args.no_progress)
+    result = run_campaign(
+        plan,
+        args.output,
+        jobs=args.jobs,
+        progress=not args.no_progress,
+        executor=args.executor,
+        scheduler=args.scheduler,
+    )
     assert result.ingest is not None
     report_failures(result.ingest)
+    removed = (
+        f" ({len(result.removed)} unfinished temporary logs removed)" if result.removed else ""
+    )
     print(
         f"{plan.campaign.name}: {len(plan.runs)} runs, {len(result.ran)} simulated, "
-        f"{len(result.skipped)} already done, in {result.wall_s:.1f} s; "
+        f"{len(result.skipped)} already done{removed}, in {result.wall_s:.1f} s; "
         f"{result.db}: {len(result.ingest.added)} added, {len(result.ingest.replaced)} "
         f"replaced, {result.ingest.unchanged} unchanged"
     )

@@ -1,0 +1,73 @@
+"""What a worker does for one run, on whichever executor: simulate into a temporary
+file and rename it into place.
+
+The temporary name is hidden, does not end in `.mcap` (so neither `spice ingest`
+nor a resume picks it up) and is unique per attempt: a worker orphaned by a
+killed campaign (a dask task keeps running when its client dies) and the
+restarted campaign never write the same file. `os.replace` is atomic, and
+either attempt renames a complete log of the same config into place.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import uuid
+from pathlib import Path
+
+from spice.campaign.errors import CampaignError
+from spice.campaign.plan import PlannedRun
+from spice.runtime.simulation import RunConfig, simulate
+
+__all__ = ["PART_SUFFIX", "die_with_parent", "failure", "partials_of", "simulate_into"]
+
+PART_SUFFIX = ".part"
+
+
+def partials_of(path: Path) -> list[Path]:
+    """The temporary files of earlier attempts at the log `path`, in name order."""
+    return sorted(path.parent.glob(f".{path.name}.*{PART_SUFFIX}"))
+
+
+def simulate_into(config: RunConfig, path: str) -> float:
+    """Run `config` into the log `path` via a temporary file; the wall seconds it took."""
+    final = Path(path)
+    part = final.with_name(f".{final.name}.{uuid.uuid4().hex[:12]}{PART_SUFFIX}")
+    try:
+        result = simulate(config, part, overwrite=True)
+        os.replace(part, final)
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
+    return result.wall_s
+
+
+def failure(run: PlannedRun, err: BaseException, where: str = "") -> CampaignError:
+    """The one-line error for a run that raised `err` (on `where`, a dask worker)."""
+    on = f" on {where}" if where else ""
+    return CampaignError(
+        f"run {run.file_name} failed{on}: {type(err).__name__}: {_one_line(err)} "
+        f"(config {run.config.canonical()})"
+    )
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or "no message"
+
+
+def die_with_parent(parent: int) -> None:
+    """Initialise a pool process so that it dies with the campaign that started it.
+
+    Without this a campaign killed with SIGKILL leaves its pool processes running:
+    each finishes its run and then waits forever for the next one. Linux only
+    (`prctl(PR_SET_PDEATHSIG)`); elsewhere an orphan finishes its current run,
+    which, by the unique temporary names, does no harm.
+    """
+    if sys.platform == "linux":
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
