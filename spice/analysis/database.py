@@ -113,8 +113,8 @@ def _open_failure(path: Path, err: duckdb.Error, purpose: str) -> str:
 
 
 def views_dir() -> Path:
-    """The folder of the shipped views: `pipelines/views` of the source tree."""
-    return Path(__file__).resolve().parents[2] / "pipelines" / "views"
+    """The folder of the shipped views, `spice/analysis/views` (package data, so wheels have it)."""
+    return Path(__file__).resolve().parent / "views"
 
 
 def create_schema(con: duckdb.DuckDBPyConnection, views: Path | None = None) -> None:

@@ -21,7 +21,7 @@ def register(commands: Any) -> None:
         "ingest",
         help="load run logs into a DuckDB database (tables per event type, views)",
         description="Load MCAP run logs into a DuckDB database: a runs table, one table per "
-        "event type and the views of pipelines/views. A file already ingested with the "
+        "event type and the views of spice/analysis/views. A file already ingested with the "
         "same SHA-256 is skipped; a changed file replaces its run's rows. docs/sql.md "
         "has example queries.",
     )
