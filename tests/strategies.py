@@ -23,6 +23,8 @@ def _for(info: msgspec.inspect.Type) -> st.SearchStrategy[Any]:
         return _TEXT
     if isinstance(info, msgspec.inspect.BoolType):
         return st.booleans()
+    if isinstance(info, msgspec.inspect.BytesType):
+        return st.binary(max_size=64)
     if isinstance(info, msgspec.inspect.VarTupleType):
         return st.lists(_for(info.item_type), max_size=4).map(tuple)
     if isinstance(info, msgspec.inspect.StructType):

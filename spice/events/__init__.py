@@ -1,7 +1,7 @@
 """The typed event catalog.
 
 One frozen `msgspec.Struct` per event type, grouped by area (run, fleet,
-production, traffic, sim, faults); each names its MCAP topic and derives its
+production, traffic, sim, faults, ros); each names its MCAP topic and derives its
 JSON Schema. Importing this package registers every type in `CATALOG`.
 """
 
@@ -34,6 +34,7 @@ from spice.events.production import (
     WorkstationRequested,
     WorkstationUnavailable,
 )
+from spice.events.ros import RawMessage, RecordedTaskData, RecordedTransition
 from spice.events.run import RunEnded, RunStarted, Version
 from spice.events.schema import json_schema, schema_bytes
 from spice.events.sim import Contact
@@ -70,6 +71,9 @@ __all__ = [
     "QueueAssigned",
     "QueueMoved",
     "QueueReleased",
+    "RawMessage",
+    "RecordedTaskData",
+    "RecordedTransition",
     "Registered",
     "RegistrationRejected",
     "RegistrationRequested",

@@ -19,7 +19,7 @@ IDS = [cls.__name__ for cls in TYPES]
 
 def test_catalog_covers_every_area() -> None:
     areas = {topic.split("/")[1] for topic in CATALOG}
-    assert areas == {"run", "fleet", "production", "traffic", "sim", "faults"}
+    assert areas == {"run", "fleet", "production", "traffic", "sim", "faults", "ros"}
 
 
 @pytest.mark.parametrize("cls", TYPES, ids=IDS)
