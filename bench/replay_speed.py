@@ -35,15 +35,17 @@ def main() -> None:
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     )
     head = f"{'carriers':>8} {'scope':>8} {'events':>8} {'sim s':>7} {'replay s':>8} "
-    print(head + f"{'replay ev/s':>12} {'sim/replay':>10} {'state s':>8}")
+    print(head + f"{'replay ev/s':>12} {'sim/replay':>10} {'state mid s':>11} {'end s':>6}")
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.carriers:
             path = Path(tmp) / f"stap-{n}.mcap"
             made = simulate(RunConfig(carriers=n, duration_s=args.duration), path)
-            started = time.perf_counter()
-            recording = load_recording(path)
-            system_state(recording, made.end_ns // 2)
-            state_s = time.perf_counter() - started
+            seek = []
+            for at_ns in (made.end_ns // 2, made.end_ns):
+                # What `spice state --at T` does: read up to T, fold, describe.
+                started = time.perf_counter()
+                system_state(load_recording(path, until_ns=at_ns + 1), at_ns)
+                seek.append(time.perf_counter() - started)
             for scope in SCOPES:
                 started = time.perf_counter()
                 result = replay(load_recording(path), scope)
@@ -51,7 +53,7 @@ def main() -> None:
                 print(
                     f"{n:>8} {scope:>8} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
                     f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
-                    f"{state_s:>8.2f}"
+                    f"{seek[0]:>11.2f} {seek[1]:>6.2f}"
                 )
 
 
