@@ -21,7 +21,7 @@ from spice.campaign._work import failure, simulate_into
 from spice.campaign.errors import CampaignError
 from spice.campaign.plan import PlannedRun
 
-__all__ = ["INSTALL_HINT", "require_dask", "run_dask"]
+__all__ = ["INSTALL_HINT", "connect", "require_dask", "run_dask"]
 
 INSTALL_HINT = "pip install 'spice[dask]' (or pip install 'dask[distributed]')"
 
@@ -39,44 +39,51 @@ def require_dask() -> Any:
         raise CampaignError(f"--executor dask needs dask.distributed: {INSTALL_HINT}") from None
 
 
-def run_dask(
-    todo: list[PlannedRun], out: Path, scheduler: str, done: Done, *, timeout_s: float = 10.0
-) -> None:
-    """Run `todo` on the dask scheduler at `scheduler`, logs into the shared folder `out`."""
+def connect(scheduler: str, out: Path, *, timeout_s: float = 10.0) -> Any:
+    """A `distributed.Client` of the scheduler at `scheduler`, checked to have workers that
+    all see the folder `out` and run this SPICE; a one-line CampaignError otherwise."""
     distributed = require_dask()
     _reach(distributed, scheduler, timeout_s)
     client = distributed.Client(scheduler, timeout=timeout_s, set_as_default=False)
     try:
         _check_workers(client, out, scheduler, timeout_s)
-        attempt = uuid.uuid4().hex[:8]  # keys unique per call: a rerun is not a cached result
-        futures = {
-            client.submit(
-                simulate_into,
-                run.config,
-                str(out / run.file_name),
-                key=f"spice-{run.file_name}-{attempt}",
-                pure=False,
-            ): run
-            for run in todo
-        }
-        try:
-            for future in distributed.as_completed(futures):
-                run = futures[future]
-                if future.status != "finished":
-                    err = future.exception()
-                    raise failure(run, err, f"the dask cluster at {scheduler}") from err
-                wall = future.result()
-                if not (out / run.file_name).is_file():
-                    raise CampaignError(
-                        f"run {run.file_name} finished on a dask worker but {out / run.file_name} "
-                        f"is not there: -o must be a folder the workers share with this machine"
-                    )
-                done(run.file_name, wall)
-        except BaseException:
-            client.cancel(list(futures))  # Ctrl-C or a failure: do not run the rest
-            raise
-    finally:
+    except BaseException:
         client.close()
+        raise
+    return client
+
+
+def run_dask(client: Any, todo: list[PlannedRun], out: Path, done: Done) -> None:
+    """Run `todo` through `client` (from `connect`), logs into the shared folder `out`; the
+    first failure cancels the rest and is raised as a CampaignError naming the run."""
+    distributed = require_dask()
+    attempt = uuid.uuid4().hex[:8]  # keys unique per call: a rerun is not a cached result
+    futures = {
+        client.submit(
+            simulate_into,
+            run.config,
+            str(out / run.file_name),
+            key=f"spice-{run.file_name}-{attempt}",
+            pure=False,
+        ): run
+        for run in todo
+    }
+    try:
+        for future in distributed.as_completed(futures, loop=client.loop):
+            run = futures[future]
+            if future.status != "finished":
+                err = future.exception()
+                raise failure(run, err, f"the dask cluster at {client.scheduler.address}") from err
+            wall = future.result()
+            if not (out / run.file_name).is_file():
+                raise CampaignError(
+                    f"run {run.file_name} finished on a dask worker but {out / run.file_name} "
+                    "is not there: -o must be a folder the workers share with this machine"
+                )
+            done(run.file_name, wall)
+    except BaseException:
+        client.cancel(list(futures))  # Ctrl-C or a failure: do not run the rest
+        raise
 
 
 def _reach(distributed: Any, scheduler: str, timeout_s: float) -> None:

@@ -112,6 +112,12 @@ def run_campaign(
         for part in partials_of(path):
             part.unlink(missing_ok=True)
             result.removed.append(part)
+    client = None
+    if todo and executor == "dask":  # connect first: an unreachable cluster fails at once
+        from spice.campaign._dask import connect
+
+        assert scheduler is not None
+        client = connect(scheduler, out, timeout_s=connect_timeout_s)
     bar = tqdm(
         total=len(plan.runs),
         initial=len(result.skipped),
@@ -126,14 +132,17 @@ def run_campaign(
         result.run_wall_s[file_name] = wall_s
         bar.update()
 
-    with bar:
-        if todo and executor == "dask":
-            from spice.campaign._dask import run_dask
+    try:
+        with bar:
+            if client is not None:
+                from spice.campaign._dask import run_dask
 
-            assert scheduler is not None
-            run_dask(todo, out, scheduler, done, timeout_s=connect_timeout_s)
-        elif todo:
-            run_local(todo, out, max(1, min(jobs or os.cpu_count() or 1, len(todo))), done)
+                run_dask(client, todo, out, done)
+            elif todo:
+                run_local(todo, out, max(1, min(jobs or os.cpu_count() or 1, len(todo))), done)
+    finally:
+        if client is not None:
+            client.close()
     finished = {run.file_name for run in todo}
     result.ran = [out / run.file_name for run in plan.runs if run.file_name in finished]
     logs = [out / run.file_name for run in plan.runs]
