@@ -30,6 +30,7 @@ def _parser() -> argparse.ArgumentParser:
         _plot,
         _replan,
         _replay,
+        _report,
         _run,
         _sql,
         _state,
@@ -54,6 +55,7 @@ def _parser() -> argparse.ArgumentParser:
         _sql,
         _export,
         _campaign,
+        _report,
     ):
         module.register(commands)
     return parser

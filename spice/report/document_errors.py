@@ -1,0 +1,135 @@
+"""Error counts by the categories of report 5.2.2, per run and in the tables 5.1-5.3.
+
+The categories are rules over a run's events (`spice.analysis.taxonomy`, the
+one implementation; the database has no table of them), so each run's log,
+named by the database, is folded over the run's metrics window as read from
+the database (`run_window`), the window `spice metrics` uses too. A log that
+is gone, has changed since it was ingested (another SHA-256), or whose
+scenario cannot be loaded (an imported recording has no simulated gantries)
+has no counts; such runs are counted and named, never guessed at.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from spice.analysis.ingest import file_digest
+from spice.analysis.taxonomy import CATEGORIES, TOPICS, classify_errors
+from spice.errors import SpiceError
+from spice.report.document_data import Dataset, Level, Run, level_key
+
+__all__ = ["categories", "error_tables", "fold_errors"]
+
+Gantries = dict[str, tuple[Any, np.ndarray]]
+
+
+def fold_errors(
+    data: Dataset, *, progress: bool = False
+) -> tuple[dict[str, dict[str, int] | None], list[str]]:
+    """Counts per category of every run (None where not computable), and why not."""
+    from spice.log import LogReader
+
+    gantries: dict[str, Gantries | str] = {}
+    counts: dict[str, dict[str, int] | None] = {}
+    why: dict[str, list[str]] = {}
+    bar: Iterator[Run] = tqdm(
+        data.runs, desc="error categories", unit="run", file=sys.stderr, disable=not progress
+    )
+    for run in bar:
+        reason = _unreadable(run)
+        floor = _gantries(run.scenario, gantries) if reason is None else reason
+        if isinstance(floor, str):
+            counts[run.run_id] = None
+            why.setdefault(floor, []).append(run.run_id)
+            continue
+        try:
+            with LogReader(run.file) as log:
+                counts[run.run_id] = classify_errors(log.events(list(TOPICS)), run.window_ns, floor)
+        except SpiceError as err:
+            counts[run.run_id] = None
+            why.setdefault(f"its log cannot be read ({err})", []).append(run.run_id)
+    notes = [
+        f"{len(runs)} run(s) have no error counts: {reason}: {', '.join(runs)}."
+        for reason, runs in why.items()
+    ]
+    return counts, notes
+
+
+def _unreadable(run: Run) -> str | None:
+    path = Path(run.file)
+    if not path.is_file():
+        return "the log the database names is missing"
+    try:
+        digest, _ = file_digest(path)
+    except SpiceError:
+        return "the log the database names cannot be read"
+    if digest != run.digest:
+        return "the log has changed since it was ingested (re-ingest it)"
+    return None
+
+
+def _gantries(scenario: str | None, cache: dict[str, Gantries | str]) -> Gantries | str:
+    """The workstations' entry poses and footprints of a scenario, or why there are none."""
+    from spice.scenario import load_scenario
+
+    if scenario is None:
+        return "the run names no scenario (an imported recording has no simulated gantries)"
+    if scenario not in cache:
+        try:
+            loaded = load_scenario(scenario)
+        except SpiceError as err:
+            cache[scenario] = f"its scenario cannot be loaded ({err})"
+        else:
+            floor: Gantries = {}
+            for ws in loaded.workstations:
+                g = ws.geometry()
+                floor[ws.id] = (g.entry, np.asarray(g.footprint))
+            cache[scenario] = floor
+    return cache[scenario]
+
+
+def error_tables(data: Dataset, counts: dict[str, dict[str, int] | None]) -> list[dict[str, Any]]:
+    """Tables 5.1-5.3: one per level combination of all factors but the first text one.
+
+    Columns are the first text factor's levels (the strategies), rows the
+    categories, cells the sums over the runs that have counts.
+    """
+    names = [f.name for f in data.factors]
+    text = [f.name for f in data.factors if not f.numeric]
+    column = text[0] if text else None
+    tables: dict[tuple[Level, ...], dict[Level, list[Run]]] = {}
+    for run in data.runs:
+        rest = tuple(run.levels[n] for n in names if n != column)
+        tables.setdefault(rest, {}).setdefault(
+            None if column is None else run.levels[column], []
+        ).append(run)
+    out = []
+    others = [n for n in names if n != column]
+    for rest in sorted(tables, key=lambda k: tuple(level_key(v) for v in k)):
+        columns = []
+        for level in sorted(tables[rest], key=level_key):
+            runs = tables[rest][level]
+            counted = [counts[r.run_id] for r in runs if counts.get(r.run_id) is not None]
+            sums = {c: sum(int(k[c]) for k in counted if k is not None) for c in CATEGORIES}
+            columns.append(
+                {
+                    "level": level,
+                    "runs": len(runs),
+                    "counted": len(counted),
+                    "counts": sums,
+                }
+            )
+        where = dict(zip(others, rest, strict=True))
+        out.append({"where": where, "factor": column, "columns": columns})
+    return out
+
+
+def categories() -> list[str]:
+    """The categories of report 5.2.2, in its order."""
+    return list(CATEGORIES)
