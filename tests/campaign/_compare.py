@@ -48,8 +48,14 @@ NOT_COMPARED = {("runs", c) for c in ("file", "digest", "created_at", "ingested_
 
 
 def database_rows(db: Path) -> dict[str, list[tuple[Any, ...]]]:
-    """Every row of every table and view, compared columns only, in a total order."""
+    """Every row of every table and view, compared columns only, in a total order.
+
+    On one thread: DuckDB's parallel aggregation adds floats in whatever order its
+    threads finish, so a view such as `run_metrics` can differ in the last bit from
+    one query to the next on the very same database.
+    """
     with duckdb.connect(str(db), read_only=True) as con:
+        con.execute("SET threads = 1")
         names = [
             row[0]
             for row in con.execute(
