@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd  # type: ignore[import-untyped]  # no stubs installed
 from numpy.typing import NDArray
 
-from spice.analysis.schema import Column, EventTable, event_tables
+from spice.analysis.schema import Column, EventTable, event_tables, run_origin
 from spice.errors import LogError
 from spice.events import Event, RunStarted
 from spice.log import LogReader
@@ -147,6 +147,7 @@ def _run_row(path: Path, meta: dict[str, str], started: RunStarted | None) -> di
         "parent_run": meta.get("parent_run") or None,
         "fork_ns": _number(path, meta, "fork_ns", int),
         "imported_from": meta.get("imported_from") or None,
+        "origin": run_origin(path, meta),
         "inputs": None if inputs is None else [s for s in inputs.split(",") if s],
         "config": _json_text(text("config")),
         "created_at": _timestamp(meta.get("created_at")),

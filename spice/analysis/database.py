@@ -18,7 +18,7 @@ from pathlib import Path
 
 import duckdb
 
-from spice.analysis.schema import event_tables, runs_ddl
+from spice.analysis.schema import event_tables, runs_ddl, upgrade_runs
 from spice.errors import SpiceError
 
 __all__ = [
@@ -120,6 +120,7 @@ def views_dir() -> Path:
 def create_schema(con: duckdb.DuckDBPyConnection, views: Path | None = None) -> None:
     """Create the runs table, every event table and the views; check older tables still fit."""
     con.execute(runs_ddl())
+    upgrade_runs(con)
     expected = {t.name: t for t in event_tables()}
     found: dict[str, list[tuple[str, str]]] = {}
     for table, column, sql_type in con.execute(

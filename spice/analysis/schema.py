@@ -33,22 +33,27 @@ rows, and a sample of empty lists guesses wrong.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
-from typing import Literal
+from typing import Any, Literal
 
 from msgspec import inspect as mi
 
+from spice.errors import LogError
 from spice.events import CATALOG, EventType
 
 __all__ = [
     "KEY_COLUMNS",
+    "ORIGINS",
     "RUNS_COLUMNS",
     "Column",
     "EventTable",
     "event_tables",
+    "run_origin",
     "runs_ddl",
     "table_name",
+    "upgrade_runs",
 ]
 
 KEY_COLUMNS = ("run_id", "seq")
@@ -111,6 +116,7 @@ RUNS_COLUMNS: tuple[tuple[str, str], ...] = (
     ("parent_run", "VARCHAR"),  # the run a replan was forked from
     ("fork_ns", "BIGINT"),  # where in the parent it was forked, run clock
     ("imported_from", "VARCHAR"),  # the recording a real run was imported from
+    ("origin", "VARCHAR NOT NULL"),  # `real` (imported from a recording) or `sim`
     ("clean", "BOOLEAN NOT NULL"),  # the file was closed by its writer
     ("end_reason", "VARCHAR NOT NULL"),  # why reading stopped early, or ''
     ("first_ns", "BIGINT NOT NULL"),  # log time of the first message
@@ -125,10 +131,44 @@ RUNS_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Where a run's events come from: a real recording (`spice import`) or the simulator.
+ORIGINS = ("real", "sim")
+
+
 def runs_ddl() -> str:
     """`CREATE TABLE IF NOT EXISTS runs (...)`."""
     cols = ", ".join(f"{name} {sql_type}" for name, sql_type in RUNS_COLUMNS)
     return f"CREATE TABLE IF NOT EXISTS runs ({cols})"
+
+
+def upgrade_runs(con: Any) -> None:
+    """Bring the `runs` table of a database made by an earlier version up to date.
+
+    Such a table has no `origin`: it is added, `real` for the runs that were
+    imported (`imported_from` set) and `sim` for the others, as ingest would
+    have written them. (Without NOT NULL: DuckDB cannot add the constraint to
+    a table with keys in the transaction that filled the column; ingest always
+    writes it.)
+    """
+    columns = con.execute(
+        "SELECT column_name FROM information_schema.columns "
+        "WHERE table_schema = 'main' AND table_name = 'runs'"
+    ).fetchall()
+    if ("origin",) not in columns:
+        con.execute("ALTER TABLE runs ADD COLUMN origin VARCHAR DEFAULT 'sim'")
+        con.execute("UPDATE runs SET origin = 'real' WHERE imported_from IS NOT NULL")
+
+
+def run_origin(path: object, meta: Mapping[str, str]) -> str:
+    """A run's `origin` from its `spice.run` metadata: the `origin` it names, else `real`
+    when it was imported (`imported_from`), else `sim`. LogError for any other value."""
+    origin = meta.get("origin") or ("real" if meta.get("imported_from") else "sim")
+    if origin not in ORIGINS:
+        raise LogError(
+            f"{path}: metadata origin={origin!r} is not an origin; expected one of "
+            f"{', '.join(ORIGINS)}"
+        )
+    return origin
 
 
 def table_name(topic: str) -> str:
