@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Set up the project's virtual environment and run one job in it.
 
-    python3 dev.py demo   # the main job on the built-in lab scenario
+    python3 dev.py demo   # the lab test, then a reduced campaign and its report
     python3 dev.py test   # the whole test suite
     python3 dev.py check  # ruff and mypy, then the tests
 
@@ -52,7 +52,8 @@ def run(*argv: str) -> int:
 
 
 def demo() -> int:
-    """Simulate the report's lab test (STAP, 5 carriers, 10 minutes), then its metrics and plot."""
+    """Simulate the report's lab test (STAP, 5 carriers, 10 minutes), then its metrics and
+    plot; then a reduced campaign (`pipelines/demo.toml`, 30 runs of 300 s) and its report."""
     log, png = "runs/stap-5.mcap", "runs/stap-5.png"
     args = ["--floor", "lab", "--strategy", "stap", "--carriers", "5", "--duration", "600"]
     return (
@@ -60,6 +61,11 @@ def demo() -> int:
         or run("spice", "metrics", log)
         or run("spice", "plot", log, "-o", png)
         or print(f"plot of the run: {png}")
+        or run("spice", "campaign", "pipelines/demo.toml", "-o", "runs/demo")
+        # The metrics window is the runs' 300 s after the last carrier is on, as the
+        # report's 600 s are for its 10-minute runs.
+        or run("spice", "report", "runs/demo", "-o", "reports/demo", "--last", "300")
+        or print("report of the campaign: reports/demo/report.html")
         or 0
     )
 
