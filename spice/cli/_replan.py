@@ -34,15 +34,14 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.runtime.replan import replan
-    from spice.runtime.replay import load_recording
+    from spice.runtime.replan import replan_log
 
     names = ("strategy", "queues", "allocator", "priority")
     swap = {k: v for k in names if (v := getattr(args, k))}
     if Path(args.output).resolve() == Path(args.log).resolve():
         raise UsageError(f"-o {args.output}: the new log must not replace the run it re-plans")
-    recording = load_recording(args.log)
-    result = replan(recording, args.output, swap=swap, from_s=args.from_s, overwrite=args.force)
+    # A simulated run or an imported recording (`spice.runtime.replan_real`).
+    result = replan_log(args.log, args.output, swap=swap, from_s=args.from_s, overwrite=args.force)
     print(
         f"wrote {result.events} events to {args.output}: {result.end_ns / 1e9:.1f} s of run "
         f"time in {result.wall_s:.2f} s"

@@ -1,0 +1,199 @@
+"""Counterfactuals of imported recordings: a real run re-run in the simulator.
+
+An imported run (`spice import`) has no simulator config of its own, so what
+a simulated run needs is derived from its events: the floor is the lab's,
+the carriers and their joins come from their first state transitions
+(`derive_joins`), the end is the recording's. The order stream cannot be
+recovered (`TaskData` names no product variant), so the simulator's
+allocator hands out its own, the next of the four variants every 10 s, as
+the lab's allocator did; the testers' hand interventions were not recorded,
+so no faults are fed, and in FPSP runs the new run's operator rescues. The
+new log's metadata names its parent (the imported run), what was derived and
+what was swapped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import msgspec
+
+from spice.errors import LogError, UsageError
+from spice.events import (
+    CarrierJoined,
+    Event,
+    Pose,
+    RecordedTransition,
+    Registered,
+    RunEnded,
+    RunStarted,
+    StateChanged,
+)
+from spice.log import LogReader
+from spice.runtime.replan import RUN_METADATA, check_swap, child_id, run_metadata, simulate
+from spice.runtime.simulation import RunConfig, RunResult, run_header
+from spice.scenario import Carriers, Scenario, load_scenario
+
+__all__ = ["Join", "derive_joins", "replan_imported"]
+
+#: The floor a real PolyBot run was recorded on.
+FLOOR = "lab"
+_CARRIER_ROBOT = 5  # spice_msgs/msg/RobotType.CARRIER_ROBOT
+_WORKSTATION_ONLY = frozenset({"READY_FOR_ROBOT", "ROBOT_ENTERING", "ROBOT_EXITING"})
+_FROM = {True: "recorded", False: "start"}
+
+
+@dataclass(frozen=True)
+class Join:
+    """A real carrier switched on: when (run clock, on a control period) and where."""
+
+    carrier: str
+    """Its id in the simulated run (the recorded one, unless `spice.runtime.replan` renamed it)."""
+    recorded: str
+    t_ns: int
+    pose: tuple[float, float, float]
+    pose_from: str
+    """`recorded` (its pose at the join, on the floor) or `start` (the scenario's start pose)."""
+
+
+def derive_joins(
+    events: Sequence[Event], scenario: Scenario, period_ns: int
+) -> tuple[tuple[Join, ...], int]:
+    """The carriers of an imported run, each joined at its first state transition, and the
+    size of the carrier id space the simulated run needs.
+
+    Carriers are the agents that report transitions as CARRIER_ROBOT (or, without
+    recorded transitions, report no workstation state) and the carriers of poses; one
+    without transitions joins at its first pose. Times are rounded up to a control
+    period. Ids of the scenario's form (`polybot03`) are kept, with room for the
+    largest; others are renamed `polybot01`, ... in sorted order.
+    """
+    workstations: set[str] = set()
+    carriers: set[str] = set()
+    first: dict[str, int] = {}
+    for e in events:
+        if isinstance(e, RecordedTransition):
+            (carriers if e.robot_type == _CARRIER_ROBOT else workstations).add(e.agent)
+        elif isinstance(e, StateChanged) and {e.old, e.new} & _WORKSTATION_ONLY:
+            workstations.add(e.source)
+        elif isinstance(e, Registered):
+            (carriers if e.kind == "carrier" else workstations).add(e.agent)
+    for e in events:
+        if isinstance(e, StateChanged) and e.source not in workstations:
+            carriers.add(e.source)
+            first.setdefault(e.source, e.t_ns)
+        elif isinstance(e, Pose) and e.carrier not in workstations:
+            carriers.add(e.carrier)
+    for e in events:  # poses in a second pass: a transition, even a later one, decides
+        if isinstance(e, Pose) and e.carrier not in first:
+            first[e.carrier] = e.t_ns
+    recorded = sorted(carriers, key=lambda c: (first.get(c, 0), c))
+    names, space = _carrier_ids(sorted(carriers), scenario)
+    omap = scenario.floor_map()
+    joins = []
+    for c in recorded:
+        t = -(-first.get(c, 0) // period_ns) * period_ns
+        pose = _pose_at(events, c, first.get(c, 0))
+        free = pose is not None and bool(omap.is_free(pose[0], pose[1]))
+        start = (scenario.start.x, scenario.start.y, scenario.start.theta)
+        joins.append(Join(names[c], c, t, pose if free and pose else start, _FROM[free]))
+    return tuple(joins), space
+
+
+def replan_imported(
+    path: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    swap: dict[str, str],
+    overwrite: bool = False,
+) -> RunResult:
+    """Re-run an imported recording in the simulator with the `swap`ped settings (a strategy
+    is required: the recording has none to keep); see the module docstring."""
+    if "strategy" not in swap:
+        raise UsageError(
+            f"{path} is an imported recording: it has no simulator strategy to keep; "
+            "give --strategy (stap, fpsp-sq or fpsp-dq)"
+        )
+    check_swap(swap)
+    with LogReader(path) as log:
+        events = tuple(log.events())
+        meta = log.metadata().get(RUN_METADATA, {})
+    if not events:
+        raise LogError(f"{path}: the log has no events to take a run from")
+    scenario = load_scenario(FLOOR)
+    period_ns = RunConfig().period_ms * 1_000_000
+    joins, space = derive_joins(events, scenario, period_ns)
+    if not joins:
+        raise LogError(f"{path}: no carrier reports a state or a pose; nothing to re-run")
+    ended = next((e for e in events if isinstance(e, RunEnded)), None)
+    end_ns = (ended or events[-1]).t_ns
+    last_join = max(j.t_ns for j in joins)
+    if end_ns <= last_join:
+        raise LogError(f"{path}: the recording ends at the last carrier's join; nothing to re-run")
+    fields: dict[str, Any] = {**swap, "scenario": FLOOR, "carriers": space}
+    config = RunConfig(**fields, duration_s=(end_ns - last_join) / 1e9)
+    config.check()
+    parent_id = meta.get("run_id") or next(
+        (e.run_id for e in events if isinstance(e, RunStarted)), Path(path).stem
+    )
+    header = run_header(config, scenario, len(joins))
+    header = msgspec.structs.replace(header, run_id=child_id(parent_id, swap, None))
+    inputs = [
+        CarrierJoined(t_ns=j.t_ns, source="operator", carrier=j.carrier, x=j.pose[0],
+                      y=j.pose[1], theta=j.pose[2])
+        for j in sorted(joins, key=lambda j: (j.t_ns, j.carrier))
+    ]  # fmt: skip
+    derived = {
+        "floor": FLOOR,
+        "joins": {
+            j.carrier: {"recorded_as": j.recorded, "t_s": j.t_ns / 1e9, "pose": j.pose_from}
+            for j in joins
+        },
+        "end_s": end_ns / 1e9,
+        "seed": config.seed,
+        "orders": "the simulator's (variant k mod 4): TaskData names no product variant",
+        "faults": "none: the testers' interventions are not in the recording",
+    }
+    with open(path, "rb") as f:
+        digest = hashlib.file_digest(f, "sha256").hexdigest()
+    metadata = run_metadata(config, header, scenario.name) | {
+        "parent_run": parent_id,
+        "parent_digest": digest,
+        "parent_file": str(path),
+        "parent_origin": "real",
+        "derived": json.dumps(derived, sort_keys=True),
+        "swapped": json.dumps(swap, sort_keys=True),
+    }
+    return simulate(out, metadata, config, header, inputs, end_ns, overwrite)
+
+
+def _carrier_ids(carriers: list[str], scenario: Scenario) -> tuple[dict[str, str], int]:
+    """Recorded id -> simulated id, and how many ids the scenario must have (see derive_joins)."""
+    prefix = scenario.carriers.prefix
+    numbers = {c: int(c[len(prefix) :]) for c in carriers if re.fullmatch(rf"{prefix}\d+", c)}
+    space = max(numbers.values(), default=0)
+    fleet = set(Carriers(space, prefix).ids) if space else set()
+    if len(numbers) == len(carriers) and set(carriers) <= fleet:
+        return {c: c for c in carriers}, space
+    renamed = Carriers(len(carriers), prefix).ids
+    return dict(zip(carriers, renamed, strict=True)), len(carriers)
+
+
+def _pose_at(events: Sequence[Event], carrier: str, t_ns: int) -> tuple[float, float, float] | None:
+    """The carrier's latest pose at or before `t_ns`, else its first after; None if none."""
+    found = None
+    for e in events:
+        if isinstance(e, Pose) and e.carrier == carrier:
+            if e.t_ns > t_ns and found is not None:
+                break
+            found = (e.x, e.y, e.theta)
+            if e.t_ns > t_ns:
+                break
+    return found
