@@ -24,6 +24,7 @@ def _parser() -> argparse.ArgumentParser:
         _diff,
         _events,
         _export,
+        _import,
         _info,
         _ingest,
         _metrics,
@@ -54,6 +55,7 @@ def _parser() -> argparse.ArgumentParser:
         _ingest,
         _sql,
         _export,
+        _import,
         _campaign,
         _report,
     ):

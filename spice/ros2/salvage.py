@@ -1,0 +1,321 @@
+"""Reading what is left of a cut rosbag2 storage file, record by record.
+
+rosbags opens neither a `.db3` file cut short (sqlite reports the image as
+malformed) nor an MCAP file without its footer. Both formats are sequences
+of self-describing pieces, so the complete ones can still be read:
+
+- **sqlite3**: every page of the file is looked at on its own; table leaf
+  pages hold the rows. A `messages` row is (NULL id alias, topic id,
+  timestamp, blob), a `topics` row starts with a NULL id and a `/topic` name,
+  a `message_definitions` row names its encoding (`ros2msg`, `ros2idl`).
+  A message whose overflow pages lie beyond the cut is counted as cut, not kept.
+- **MCAP**: records are read from the start until the first incomplete one;
+  a chunk cut short gives the messages of the part that decompresses.
+
+Both return every complete message in timestamp order (ties by file order).
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import lz4.frame
+import zstandard
+
+__all__ = ["Salvage", "mcap_is_cut", "salvage_mcap", "salvage_sqlite", "sqlite_is_cut"]
+
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+_TABLE_LEAF = 0x0D
+
+
+@dataclass
+class Salvage:
+    """The readable part of a cut storage file."""
+
+    topics: dict[int, tuple[str, str]] = field(default_factory=dict)
+    """Storage topic id -> (topic, msgtype)."""
+    definitions: dict[str, tuple[str, str]] = field(default_factory=dict)
+    """msgtype -> (format `msg` or `idl`, text), where the file carries them."""
+    messages: list[tuple[int, int, bytes]] = field(default_factory=list)
+    """(timestamp, storage topic id, data), in timestamp order."""
+    cut: dict[int, int] = field(default_factory=dict)
+    """Storage topic id -> messages seen whose data was cut off."""
+    why: str = ""
+    """Where and why reading stopped."""
+
+
+def mcap_is_cut(path: Path) -> bool:
+    """Whether an MCAP file lacks its closing magic (a recording cut short)."""
+    with open(path, "rb") as f:
+        f.seek(0, 2)
+        if f.tell() < 2 * len(_MCAP_MAGIC):
+            return True
+        f.seek(-len(_MCAP_MAGIC), 2)
+        return f.read() != _MCAP_MAGIC
+
+
+def sqlite_is_cut(path: Path) -> bool:
+    """Whether a sqlite file is shorter than the page count its header declares."""
+    with open(path, "rb") as f:
+        header = f.read(100)
+        f.seek(0, 2)
+        size = f.tell()
+    if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
+        return True
+    page_size = _page_size(header)
+    (pages,) = struct.unpack_from(">I", header, 28)
+    (changes,) = struct.unpack_from(">I", header, 24)
+    (valid_for,) = struct.unpack_from(">I", header, 92)
+    declared = pages * page_size if pages and changes == valid_for else 0
+    return size % page_size != 0 or size < declared
+
+
+def salvage_mcap(path: Path) -> Salvage:
+    """The complete messages of an MCAP file, up to the first incomplete record.
+
+    A chunk cut short is decompressed as far as its bytes go (zstd and lz4
+    decompress a prefix), so the messages it holds before the cut are kept.
+    """
+    data = path.read_bytes()
+    out = Salvage()
+    found: list[tuple[int, int, int, bytes]] = []
+    schemas: dict[int, tuple[str, str, bytes]] = {}
+    at = len(_MCAP_MAGIC) if data.startswith(_MCAP_MAGIC) else len(data)
+    while at < len(data):
+        if at + 9 > len(data):
+            out.why = f"a record header is cut at byte {at}"
+            break
+        op, size = data[at], int.from_bytes(data[at + 1 : at + 9], "little")
+        body = data[at + 9 : at + 9 + size]
+        complete = len(body) == size
+        if op == 0x06:  # chunk: decompressed as far as it goes
+            _chunk(out, found, schemas, body)
+        elif not complete:
+            out.why = f"a record is cut at byte {at} ({len(body)} of {size} bytes)"
+            break
+        else:
+            _inner(out, found, schemas, op, body)
+        if not complete:
+            out.why = f"a chunk is cut at byte {at} ({len(body)} of {size} bytes)"
+            break
+        if op == 0x02:  # footer
+            break
+        at += 9 + size
+    found.sort()
+    out.messages = [(t, channel, blob) for t, _, channel, blob in found]
+    return out
+
+
+def _chunk(
+    out: Salvage,
+    found: list[tuple[int, int, int, bytes]],
+    schemas: dict[int, tuple[str, str, bytes]],
+    body: bytes,
+) -> None:
+    try:
+        (name_len,) = struct.unpack_from("<I", body, 28)
+        compression = body[32 : 32 + name_len].decode()
+        at = 32 + name_len
+        (size,) = struct.unpack_from("<Q", body, at)
+        packed = body[at + 8 : at + 8 + size]
+    except (struct.error, UnicodeDecodeError):
+        return
+    try:
+        if compression == "zstd":
+            records = zstandard.ZstdDecompressor().decompressobj().decompress(packed)
+        elif compression == "lz4":
+            records = lz4.frame.LZ4FrameDecompressor().decompress(packed)
+        else:
+            records = packed
+    except Exception:  # a corrupt frame: its messages are lost
+        return
+    at = 0
+    while at + 9 <= len(records):
+        op, size = records[at], int.from_bytes(records[at + 1 : at + 9], "little")
+        inner = records[at + 9 : at + 9 + size]
+        if len(inner) < size:
+            return
+        _inner(out, found, schemas, op, inner)
+        at += 9 + size
+
+
+def _inner(
+    out: Salvage,
+    found: list[tuple[int, int, int, bytes]],
+    schemas: dict[int, tuple[str, str, bytes]],
+    op: int,
+    body: bytes,
+) -> None:
+    """File one complete record: a schema, a channel or a message."""
+    try:
+        if op == 0x03:  # schema
+            (key,) = struct.unpack_from("<H", body, 0)
+            name, at = _mcap_string(body, 2)
+            encoding, at = _mcap_string(body, at)
+            (size,) = struct.unpack_from("<I", body, at)
+            schemas[key] = (name, encoding, body[at + 4 : at + 4 + size])
+        elif op == 0x04:  # channel
+            key, schema_id = struct.unpack_from("<HH", body, 0)
+            topic, _ = _mcap_string(body, 4)
+            name, encoding, text = schemas.get(schema_id, ("", "", b""))
+            out.topics[key] = (topic, name)
+            if encoding in ("ros2msg", "ros2idl"):
+                out.definitions[name] = (encoding[4:], text.decode("utf-8", "replace"))
+        elif op == 0x05:  # message
+            channel, _, log_time = struct.unpack_from("<HIQ", body, 0)
+            found.append((log_time, len(found), channel, body[22:]))
+    except (struct.error, UnicodeDecodeError):
+        return
+
+
+def _mcap_string(body: bytes, at: int) -> tuple[str, int]:
+    (size,) = struct.unpack_from("<I", body, at)
+    if at + 4 + size > len(body):
+        raise struct.error("string beyond the record")
+    return body[at + 4 : at + 4 + size].decode(), at + 4 + size
+
+
+def salvage_sqlite(path: Path) -> Salvage:
+    """The rows of every complete table leaf page of a rosbag2 `.db3` file."""
+    data = path.read_bytes()
+    out = Salvage()
+    if not data.startswith(_SQLITE_MAGIC):
+        out.why = "the file does not start with the sqlite header"
+        return out
+    page_size = _page_size(data)
+    usable = page_size - data[20]
+    found: list[tuple[int, int, int, bytes]] = []
+    for number in range(1, len(data) // page_size + 1):
+        start = (number - 1) * page_size
+        at = start + (100 if number == 1 else 0)
+        if data[at] != _TABLE_LEAF:
+            continue
+        (cells,) = struct.unpack_from(">H", data, at + 3)
+        for i in range(cells):
+            (pointer,) = struct.unpack_from(">H", data, at + 8 + 2 * i)
+            try:
+                rowid, payload = _cell(data, start + pointer, usable, page_size)
+            except (IndexError, struct.error, ValueError):
+                continue  # a cell cut mid-way or not a row: nothing to keep
+            _row(out, found, rowid, payload)
+    pages = len(data) // page_size
+    out.why = (
+        f"read {pages} complete pages of {page_size} bytes ({len(data) % page_size} left over)"
+    )
+    found.sort()
+    out.messages = [(t, topic, blob) for t, _, topic, blob in found]
+    return out
+
+
+def _page_size(header: bytes) -> int:
+    (size,) = struct.unpack_from(">H", header, 16)
+    return 65536 if size == 1 else size
+
+
+def _varint(data: bytes, at: int) -> tuple[int, int]:
+    value = 0
+    for i in range(8):
+        byte = data[at + i]
+        value = (value << 7) | (byte & 0x7F)
+        if byte < 0x80:
+            return value, at + i + 1
+    return (value << 8) | data[at + 8], at + 9
+
+
+class _Cut(ValueError):
+    """A payload continues on a page beyond the end of the file."""
+
+    def __init__(self, rowid: int, local: bytes) -> None:
+        super().__init__("payload cut")
+        self.rowid, self.local = rowid, local
+
+
+def _cell(data: bytes, at: int, usable: int, page_size: int) -> tuple[int, bytes | _Cut]:
+    """(rowid, payload) of a table leaf cell, following its overflow pages."""
+    size, at = _varint(data, at)
+    rowid, at = _varint(data, at)
+    most = usable - 35
+    if size <= most:
+        return rowid, data[at : at + size]
+    least = (usable - 12) * 32 // 255 - 23
+    local = least + (size - least) % (usable - 4)
+    if local > most:
+        local = least
+    parts = [data[at : at + local]]
+    (page,) = struct.unpack_from(">I", data, at + local)
+    left = size - local
+    while left > 0:
+        start = (page - 1) * page_size
+        if page == 0 or start + page_size > len(data):
+            return rowid, _Cut(rowid, b"".join(parts))
+        (page,) = struct.unpack_from(">I", data, start)
+        take = min(left, usable - 4)
+        parts.append(data[start + 4 : start + 4 + take])
+        left -= take
+    return rowid, b"".join(parts)
+
+
+def _row(
+    out: Salvage, found: list[tuple[int, int, int, bytes]], rowid: int, payload: bytes | _Cut
+) -> None:
+    """File a row by its shape: a message, a topic, a message definition, or nothing."""
+    cut = isinstance(payload, _Cut)
+    values = _record(payload.local if isinstance(payload, _Cut) else payload, partial=cut)
+    head = values[:3]
+    if len(head) == 3 and head[0] is None and isinstance(head[1], int) and isinstance(head[2], int):
+        topic, stamp = head[1], head[2]
+        blob = values[3] if len(values) == 4 else None
+        if cut or not isinstance(blob, bytes):
+            out.cut[topic] = out.cut.get(topic, 0) + 1
+        else:
+            found.append((stamp, rowid, topic, blob))
+        return
+    if cut or not values or values[0] is not None:
+        return
+    texts = [v for v in values[1:] if isinstance(v, str)]
+    if len(texts) != len(values) - 1:
+        return
+    if len(texts) >= 4 and texts[0].startswith("/"):
+        out.topics[rowid] = (texts[0], texts[1])
+    elif len(texts) >= 3 and texts[1] in ("ros2msg", "ros2idl") and texts[2]:
+        out.definitions[texts[0]] = (texts[1][4:], texts[2])
+
+
+def _record(payload: bytes, *, partial: bool = False) -> list[int | float | str | bytes | None]:
+    """The values of a sqlite record; with `partial`, as many as the bytes hold."""
+    header_size, at = _varint(payload, 0)
+    types = []
+    while at < header_size:
+        kind, at = _varint(payload, at)
+        types.append(kind)
+    values: list[int | float | str | bytes | None] = []
+    at = header_size
+    for kind in types:
+        if kind == 0:
+            values.append(None)
+            continue
+        if kind in (8, 9):
+            values.append(kind - 8)
+            continue
+        width = _WIDTHS.get(kind) or ((kind - 12) // 2 if kind >= 12 else 0)
+        if at + width > len(payload):
+            if partial:
+                break
+            raise ValueError("record shorter than its header says")
+        raw = payload[at : at + width]
+        at += width
+        if kind == 7:
+            values.append(struct.unpack(">d", raw)[0])
+        elif kind < 7:
+            values.append(int.from_bytes(raw, "big", signed=True))
+        elif kind % 2 == 0:
+            values.append(bytes(raw))
+        else:
+            values.append(raw.decode("utf-8", "replace"))
+    return values
+
+
+_WIDTHS = {1: 1, 2: 2, 3: 3, 4: 4, 5: 6, 6: 8, 7: 8}
