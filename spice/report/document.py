@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from spice import __version__
-from spice.report.document_data import Dataset, load_dataset, open_source
+from spice.report.document_data import Dataset, ReportError, load_dataset, open_source
 from spice.report.document_errors import categories, error_tables, fold_errors
 from spice.report.document_html import render_html
 from spice.report.document_model import blocks
@@ -30,7 +30,15 @@ from spice.report.document_pdf import render_pdf
 from spice.report.document_stats import analyse_metric
 from spice.report.stats import ALPHA
 
-__all__ = ["FILES", "SCHEMA_VERSION", "build_report", "make_report", "to_json", "write_report"]
+__all__ = [
+    "FILES",
+    "SCHEMA_VERSION",
+    "build_report",
+    "check_output",
+    "make_report",
+    "to_json",
+    "write_report",
+]
 
 SCHEMA_VERSION = 1
 """Raised when a key of report.json changes meaning or goes away."""
@@ -99,11 +107,25 @@ def _clean(value: Any) -> Any:
     return number if math.isfinite(number) else None
 
 
+def check_output(out_dir: str | os.PathLike[str]) -> Path:
+    """`out_dir` as a Path; ReportError if the report's files could not be put there."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ReportError(f"-o {out}: is a file; expected a folder for the report")
+    for name in FILES:
+        if (out / name).is_dir():
+            raise ReportError(f"{out / name}: is a folder; remove it or choose another -o")
+    return out
+
+
 def write_report(report: dict[str, Any], out_dir: str | os.PathLike[str]) -> list[Path]:
     """Write the three files into `out_dir` (made if missing) atomically; their paths."""
-    out = Path(out_dir)
+    out = check_output(out_dir)
     made = not out.exists()
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ReportError(f"-o {out}: cannot make the folder: {err.strerror}") from err
     parts = {name: out / f".{name}.part" for name in FILES}
     try:
         text = to_json(report)
@@ -113,11 +135,13 @@ def write_report(report: dict[str, Any], out_dir: str | os.PathLike[str]) -> lis
         render_pdf(content, parts["report.pdf"], TITLE)
         for name, part in parts.items():
             os.replace(part, out / name)
-    except BaseException:
+    except BaseException as err:
         for part in parts.values():
             part.unlink(missing_ok=True)
         if made:
             shutil.rmtree(out, ignore_errors=True)
+        if isinstance(err, OSError):
+            raise ReportError(f"{out}: cannot write the report: {err}") from err
         raise
     return [out / name for name in FILES]
 
@@ -131,6 +155,7 @@ def make_report(
     progress: bool = False,
 ) -> tuple[dict[str, Any], list[Path]]:
     """Read `source`, compute the report and write it; the report dict and the files."""
+    check_output(out_dir)  # before minutes of work, not after
     con, kind = open_source(source, progress=progress)
     try:
         data = load_dataset(con, str(Path(source).resolve()), kind, metrics, last_s)

@@ -134,7 +134,9 @@ def open_source(source: str | os.PathLike[str], *, progress: bool = False) -> tu
 
 def _query(db: Path) -> Any:
     try:
-        return connect_for_queries(db)
+        # One thread: DuckDB's parallel aggregates sum floats in whatever order the
+        # threads finish (run_metrics' avg over workstations differs in its last bits).
+        return connect_for_queries(db, threads=1)
     except DatabaseError as err:
         raise ReportError(str(err)) from err
 
@@ -147,6 +149,7 @@ def _ingest_folder(folder: Path, progress: bool) -> Any:
         raise ReportError(f"{folder}: a folder without {DB_NAME} or .mcap runs")
     con = duckdb.connect(":memory:")
     report = ingest_into(con, files, progress=progress)
+    con.execute("SET threads = 1")  # the same sums in the same order every time
     for bad, why in report.failed:
         print(f"spice: skipped {bad}: {why}", file=sys.stderr)
     if not report.ok:

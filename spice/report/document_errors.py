@@ -39,7 +39,12 @@ def fold_errors(
     counts: dict[str, dict[str, int] | None] = {}
     why: dict[str, list[str]] = {}
     bar: Iterator[Run] = tqdm(
-        data.runs, desc="error categories", unit="run", file=sys.stderr, disable=not progress
+        data.runs,
+        desc="error categories",
+        unit="run",
+        file=sys.stderr,
+        disable=not progress,
+        leave=False,
     )
     for run in bar:
         reason = _unreadable(run)

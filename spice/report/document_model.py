@@ -69,8 +69,8 @@ def _num(x: float | None, digits: int = 3) -> str:
     return "n/a" if x is None else f"{x:.{digits}g}"
 
 
-def _effect(e: dict[str, float] | None) -> str:
-    if e is None:
+def _effect(e: dict[str, float | None] | None) -> str:
+    if e is None or None in e.values():
         return "n/a"
     return f"{e['value']:.2f} [{e['low']:.2f}, {e['high']:.2f}]"
 

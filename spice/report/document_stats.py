@@ -218,7 +218,11 @@ def _pair(
         applies=r.applies,
         marks={"t": r.marks["t"], "mann_whitney": r.marks["mann-whitney"]},
         assumptions=_assumption_record(r),
-        effects={e.name: _effect(e) for e in (r.cohen_d, r.rank_biserial)},
+        # Cohen's d divides by the pooled SD: undefined (infinite) when it is 0.
+        effects={
+            "cohen_d": _effect(r.cohen_d) if t_ok else None,
+            "rank_biserial": _effect(r.rank_biserial),
+        },
         medians=[r.median_a, r.median_b],
         p=r.pvalue,
         holm_p=None,
