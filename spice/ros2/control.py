@@ -26,7 +26,9 @@ differences; ties by time, then name), each cycle once. Matched visits give
 `ProcessingStarted` / `ProcessingDone` their other party, `CarrierCalled` its
 workstation (the visit entered within the tolerance of the call), and
 `TaskCompleted.steps` the types of the workstations visited since the task
-started. Where no match exists the workstation (or carrier) is left empty.
+started. Without a match there is no `CarrierCalled` or `CarrierArrived`
+(their workstation would be unknown) and the workstation's processing events
+have an empty `carrier`.
 """
 
 from __future__ import annotations
@@ -184,15 +186,22 @@ def _station_step(cycles: list[_Cycle], station: str, t: int, old: str, new: str
     current = cycles[-1] if cycles and cycles[-1].ready is None else None
     if new == "ROBOT_ENTERING":
         if current is not None:
-            current.ready = -1
+            current.ready = -1  # called the next carrier before its exit was recorded
         cycles.append(_Cycle(station, t))
+    elif old == "ROBOT_EXITING" and new in ("READY_FOR_ROBOT", "STARTUP"):
+        # the end of the latest cycle that got as far as exiting (maybe recorded late)
+        ended = next(
+            (c for c in reversed(cycles) if c.done is not None and c.ready in (None, -1)), None
+        )
+        if ended is not None:
+            ended.ready = t
     elif current is None:
         return
     elif new == "PROCESSING" and current.proc is None:
         current.proc = t
     elif old == "PROCESSING" and current.done is None:
         current.done = t
-    if current is not None and new in ("READY_FOR_ROBOT", "STARTUP"):
+    if current is not None and current.ready is None and new in ("READY_FOR_ROBOT", "STARTUP"):
         current.ready = t
 
 
@@ -278,7 +287,7 @@ def _derived(
     for carrier, vs in visits.items():
         for v in vs:
             for at, where in ((v.proc, "processing"), (v.exit, "exit")):
-                if at is not None and at >= 0:
+                if v.workstation and at is not None and at >= 0:
                     arrived = CarrierArrived(
                         t_ns=at,
                         source="import",
@@ -307,6 +316,8 @@ def _derived(
             near = [v for v in vs if abs(v.enter - m.t) <= TOLERANCE_NS]
             near.sort(key=lambda v: (abs(v.enter - m.t), v.enter))
             station = near[0].workstation if near else ""
+            if not station:
+                continue  # no visit to tie the call to: the RecordedTaskData keeps it
             event = CarrierCalled(
                 t_ns=m.t, source=TASK_SOURCE, carrier=carrier, workstation=station
             )
