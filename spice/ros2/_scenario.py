@@ -18,6 +18,8 @@ import heapq
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +44,7 @@ _START = (4.0, 4.0)
 _SPEED = 0.3
 #: (stamp ns, kind, fields): kind `state` (agent, type, old, old code, new, new code) or
 #: `task` (carrier, task_state, task id, total_time).
-Record = tuple[int, str, tuple[object, ...]]
+Record = tuple[int, str, tuple[Any, ...]]
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,7 +110,7 @@ class _Lab:
         for name, kind, _, _ in STATIONS:
             self.state(0, name, kind, "STARTUP", 3, "READY_FOR_ROBOT", 2)
         for i, c in enumerate(self.carriers):
-            self.at((2 + 6 * i) * _S + self.lag(), lambda t, c=c: self.join(t, c))
+            self.at((2 + 6 * i) * _S + self.lag(), partial(self.join, c=c))
         for k in range(1, self.end // (10 * _S) + 1):
             self.at(k * 10 * _S, self.allocate)
         while self.heap and self.heap[0][0] <= self.end:
@@ -154,7 +156,7 @@ class _Lab:
                 c.started = t
                 self.task(t, c, "Task_start", 0)
                 self.carrier_to(t + self.lag(5, 50), c, "FIND_WORKCELL")
-                self.at(t + self.lag(100, 600), lambda t, c=c: self.find(t, c))
+                self.at(t + self.lag(100, 600), partial(self.find, c=c))
 
     def find(self, t: int, c: _Carrier) -> None:
         self.carrier_to(t, c, "MOVING")

@@ -125,7 +125,7 @@ def _messages(
             body = t[_RT](
                 old_state=t["spice_msgs/msg/RobotState"](state=oc, internal_state=old),
                 new_state=t["spice_msgs/msg/RobotState"](state=nc, internal_state=new),
-                id=_id(t, str(agent), int(rtype)),  # type: ignore[call-overload]
+                id=_id(t, str(agent), int(rtype)),
             )
             out.append((at, f"/{agent}/robot_state_transition_event", _RT, body))
         else:
