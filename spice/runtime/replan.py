@@ -18,7 +18,7 @@ import dataclasses
 import json
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -28,6 +28,7 @@ from spice.analysis.schema import run_origin
 from spice.errors import UsageError
 from spice.events import Event, RunEnded, RunStarted
 from spice.log import LogReader, LogWriter
+from spice.runtime.loop import Loop
 from spice.runtime.replay import (
     Recording,
     continue_as,
@@ -79,8 +80,12 @@ def replan(
     }
     if from_s is not None:
         metadata |= {"fork_ns": str(fork_ns), "parent_config": parent.canonical()}
-    fork = None if from_s is None else history
-    return simulate(out, metadata, config, header, inputs, end_ns, overwrite, fork)
+    if from_s is None:
+        return simulate(out, metadata, header, end_ns, overwrite,
+                        lambda sink: system(config, inputs, sink, counterfactual=True))  # fmt: skip
+    return simulate(out, metadata, header, end_ns, overwrite,
+                    lambda sink: continue_as(config, history, inputs, sink, counterfactual=True),
+                    history)  # fmt: skip
 
 
 def run_metadata(config: RunConfig, header: RunStarted, scenario: str) -> dict[str, str]:
@@ -103,26 +108,33 @@ def run_metadata(config: RunConfig, header: RunStarted, scenario: str) -> dict[s
 def simulate(
     out: str | os.PathLike[str],
     metadata: dict[str, str],
-    config: RunConfig,
     header: RunStarted,
-    inputs: Sequence[Event],
     end_ns: int,
     overwrite: bool,
+    make_loop: Callable[[Callable[[Event], None]], Loop],
     history: Sequence[Event] | None = None,
+    notes: Callable[[], dict[str, str]] | None = None,
 ) -> RunResult:
-    """Run the counterfactual system on the inputs up to `end_ns` (after `history`) into `out`."""
+    """Run a counterfactual's loop (`make_loop(sink)`) up to `end_ns` into `out`.
+
+    Without `history` the loop starts with `header`; with it, `history` is
+    written first and the loop goes on after it. `notes`, if given, is called
+    after the run for a `spice.replan` metadata record (what the run did with
+    its inputs).
+    """
     started = time.perf_counter()
     with LogWriter(out, overwrite=overwrite, metadata=metadata, flush_wall_s=None) as log:
-        if history is None:
-            loop = system(config, inputs, log.write, counterfactual=True)
-            loop.emit([header])
-        else:
+        if history is not None:
             log.write_all(history)
-            loop = continue_as(config, history, inputs, log.write, counterfactual=True)
+        loop = make_loop(log.write)
+        if history is None:
+            loop.emit([header])
         loop.run(lambda: end_ns)
         loop.emit(
             [RunEnded(t_ns=loop.now_ns, source="runtime", reason="completed", detail="replan")]
         )
+        if notes is not None:
+            log.add_metadata("spice.replan", notes())
         wall = time.perf_counter() - started
         log.add_metadata("spice.run.end", {"wall_s": f"{wall:012.3f}"})  # wall clock, fixed width
         count = log.message_count

@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,11 +38,14 @@ from spice.events import (
     StateChanged,
 )
 from spice.log import LogReader
+from spice.runtime.component import Emitted, applies
+from spice.runtime.loop import Loop
+from spice.runtime.operator import CLEAR_DISTANCE, Operator
 from spice.runtime.replan import RUN_METADATA, check_swap, child_id, run_metadata, simulate
-from spice.runtime.simulation import RunConfig, RunResult, run_header
+from spice.runtime.simulation import RunConfig, RunResult, build, run_header
 from spice.scenario import Carriers, Scenario, load_scenario
 
-__all__ = ["Join", "derive_joins", "replan_imported"]
+__all__ = ["Join", "RecordedJoins", "derive_joins", "replan_imported"]
 
 #: The floor a real PolyBot run was recorded on.
 FLOOR = "lab"
@@ -107,6 +111,47 @@ def derive_joins(
     return tuple(joins), space
 
 
+class RecordedJoins(Operator):
+    """The operator of a real run's counterfactual: each carrier on at its recorded join.
+
+    A simulated world cannot hold two carriers on one spot, and the new
+    strategy may not have cleared the spot by then: a join waits, as the test
+    protocol's do (report 5.1.1), until the carrier before it has registered
+    and no carrier is within `CLEAR_DISTANCE` of its pose. The rescues of FPSP
+    runs are those of `built`, the operator `build` made for the run's config.
+    """
+
+    def __init__(self, joins: Sequence[Join], built: Operator) -> None:
+        carriers = tuple(j.carrier for j in joins)
+        super().__init__(carriers, built.start, built.duration_ns, built.rescue)
+        self.planned = sorted(joins, key=lambda j: (j.t_ns, j.carrier))
+        self.joined_at: dict[str, int] = {}
+
+    @applies(CarrierJoined)
+    def _joined_at(self, event: Event) -> None:
+        assert isinstance(event, CarrierJoined)
+        self.joined_at[event.carrier] = event.t_ns
+
+    def _join(self, t_ns: int) -> Emitted:
+        due = next((j for j in self.planned if j.carrier not in self.joined_at), None)
+        if due is None or due.t_ns > t_ns:
+            return ()
+        if self.joined and self.states[self.joined[-1]] == "STARTUP":
+            return ()
+        x, y, theta = due.pose
+        if any(math.hypot(x - ox, y - oy) < CLEAR_DISTANCE for ox, oy in self.xy.values()):
+            return ()
+        return (CarrierJoined(t_ns=t_ns, source=self.name, carrier=due.carrier, x=x, y=y,
+                              theta=theta),)  # fmt: skip
+
+    def notes(self) -> dict[str, str]:
+        """How late each carrier joined against its recording (s), and who never did."""
+        late = {j.carrier: (self.joined_at[j.carrier] - j.t_ns) / 1e9
+                for j in self.planned if j.carrier in self.joined_at}  # fmt: skip
+        missing = [j.carrier for j in self.planned if j.carrier not in self.joined_at]
+        return {"join_delay_s": json.dumps(late, sort_keys=True), "not_joined": ",".join(missing)}
+
+
 def replan_imported(
     path: str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -125,31 +170,13 @@ def replan_imported(
     with LogReader(path) as log:
         events = tuple(log.events())
         meta = log.metadata().get(RUN_METADATA, {})
-    if not events:
-        raise LogError(f"{path}: the log has no events to take a run from")
     scenario = load_scenario(FLOOR)
-    period_ns = RunConfig().period_ms * 1_000_000
-    joins, space = derive_joins(events, scenario, period_ns)
-    if not joins:
-        raise LogError(f"{path}: no carrier reports a state or a pose; nothing to re-run")
-    ended = next((e for e in events if isinstance(e, RunEnded)), None)
-    end_ns = (ended or events[-1]).t_ns
-    last_join = max(j.t_ns for j in joins)
-    if end_ns <= last_join:
-        raise LogError(f"{path}: the recording ends at the last carrier's join; nothing to re-run")
-    fields: dict[str, Any] = {**swap, "scenario": FLOOR, "carriers": space}
-    config = RunConfig(**fields, duration_s=(end_ns - last_join) / 1e9)
-    config.check()
+    joins, config, end_ns = _derive(path, events, scenario, swap)
     parent_id = meta.get("run_id") or next(
         (e.run_id for e in events if isinstance(e, RunStarted)), Path(path).stem
     )
     header = run_header(config, scenario, len(joins))
     header = msgspec.structs.replace(header, run_id=child_id(parent_id, swap, None))
-    inputs = [
-        CarrierJoined(t_ns=j.t_ns, source="operator", carrier=j.carrier, x=j.pose[0],
-                      y=j.pose[1], theta=j.pose[2])
-        for j in sorted(joins, key=lambda j: (j.t_ns, j.carrier))
-    ]  # fmt: skip
     derived = {
         "floor": FLOOR,
         "joins": {
@@ -171,7 +198,40 @@ def replan_imported(
         "derived": json.dumps(derived, sort_keys=True),
         "swapped": json.dumps(swap, sort_keys=True),
     }
-    return simulate(out, metadata, config, header, inputs, end_ns, overwrite)
+    operators: list[RecordedJoins] = []
+
+    def make_loop(sink: Callable[[Event], None]) -> Loop:
+        components, built = build(config, scenario)
+        operators.append(RecordedJoins(joins, built))
+        components[0] = operators[-1]
+        return Loop(components, sink, period_ns=config.period_ms * 1_000_000)
+
+    notes = lambda: operators[-1].notes()  # noqa: E731  # the operator exists once the run has
+    return simulate(out, metadata, header, end_ns, overwrite, make_loop, notes=notes)
+
+
+def _derive(
+    path: str | os.PathLike[str],
+    events: Sequence[Event],
+    scenario: Scenario,
+    swap: dict[str, str],
+) -> tuple[tuple[Join, ...], RunConfig, int]:
+    """The joins, the simulator config and the end of an imported run's counterfactual."""
+    if not events:
+        raise LogError(f"{path}: the log has no events to take a run from")
+    period_ns = RunConfig().period_ms * 1_000_000
+    joins, space = derive_joins(events, scenario, period_ns)
+    if not joins:
+        raise LogError(f"{path}: no carrier reports a state or a pose; nothing to re-run")
+    ended = next((e for e in events if isinstance(e, RunEnded)), None)
+    end_ns = (ended or events[-1]).t_ns
+    last_join = max(j.t_ns for j in joins)
+    if end_ns <= last_join:
+        raise LogError(f"{path}: the recording ends at the last carrier's join; nothing to re-run")
+    fields: dict[str, Any] = {**swap, "scenario": FLOOR, "carriers": space}
+    config = RunConfig(**fields, duration_s=(end_ns - last_join) / 1e9)
+    config.check()
+    return joins, config, end_ns
 
 
 def _carrier_ids(carriers: list[str], scenario: Scenario) -> tuple[dict[str, str], int]:
