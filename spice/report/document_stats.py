@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from spice.report.document_data import Dataset, Factor, Level, level_key
+from spice.report.document_finding import paragraph, where_text
 from spice.report.stats import (
     ALPHA,
     OmnibusResult,
@@ -39,8 +40,6 @@ from spice.report.stats import (
     boxplot_stats,
     compare_many,
     compare_two,
-    finding,
-    format_p,
     holm,
 )
 
@@ -63,11 +62,6 @@ Record = dict[str, Any]
 def label_of(metric: str) -> str:
     """The metric's name in prose."""
     return LABELS.get(metric, (metric.replace("_", " "), ""))[0]
-
-
-def where_text(where: dict[str, Level]) -> str:
-    """`carriers = 3, origin = sim` (empty for no condition)."""
-    return ", ".join(f"{k} = {v}" for k, v in where.items())
 
 
 def analyse_metric(data: Dataset, metric: str, alpha: float = ALPHA) -> Record:
@@ -123,7 +117,7 @@ def analyse_metric(data: Dataset, metric: str, alpha: float = ALPHA) -> Record:
         "pairs": [r for r, _ in pairs],
         "omnibus": [r for r, _ in omnibus],
         "holm_family": len(family),
-        "finding": _paragraph(metric, pairs, omnibus, alpha, len(family)),
+        "finding": paragraph(label_of(metric), pairs, omnibus, alpha, len(family)),
         "notes": notes,
     }
 
@@ -272,51 +266,3 @@ def _omnibus(
 
 def _effect(e: Any) -> Record:
     return {"value": e.value, "low": e.low, "high": e.high}
-
-
-def _with_holm(sentence: str, record: Record) -> str:
-    """The sentence with the comparison's Holm-adjusted p inside its closing parenthesis."""
-    holm_p = f"Holm-adjusted p {format_p(record['holm_p'])}"
-    if sentence.endswith(")."):
-        return f"{sentence[:-2]}, {holm_p})."
-    return f"{sentence[:-1]} ({holm_p})."
-
-
-def _paragraph(
-    metric: str,
-    pairs: list[tuple[Record, PairResult | None]],
-    omnibus: list[tuple[Record, OmnibusResult | None]],
-    alpha: float,
-    family: int,
-) -> str:
-    """A plain-language paragraph: omnibus results, then the pairs significant after Holm."""
-    label = label_of(metric)
-    sentences = []
-    for record, many in omnibus:
-        if many is not None:
-            context = f"For {where_text(record['where'])}" if record["where"] else ""
-            levels = [f"{record['factor']} {lv}" for lv in record["levels"]]
-            sentences.append(_with_holm(finding(label, many, levels, context, alpha), record))
-    significant = [(r, res) for r, res in pairs if res is not None and r["holm_p"] < alpha]
-    for record, res in significant:
-        context = f"With {where_text(record['where'])}" if record["where"] else ""
-        names = (str(record["a"]), str(record["b"]))
-        sentences.append(_with_holm(finding(label, res, names, context, alpha), record))
-    computed = sum(res is not None for _, res in pairs)
-    rest = computed - len(significant)
-    if computed:
-        lead = "None" if not significant else f"The other {rest}"
-        verb = "was" if (rest == 1 and significant) or not significant else "were"
-        sentences.append(
-            f"{lead} of the {computed} pairwise comparisons {verb} significant after Holm's "
-            f"adjustment over the {family} tests of this metric."
-            if not significant
-            else f"{lead} of the {computed} pairwise comparisons {verb} not significant "
-            f"after Holm's adjustment over the {family} tests of this metric."
-        )
-    skipped = sum(res is None for _, res in [*pairs, *omnibus])
-    if skipped:
-        sentences.append(f"{skipped} comparisons could not be computed (see the tables).")
-    if not sentences:
-        return f"No comparison of {label} could be made: no factor varies between the runs."
-    return " ".join(sentences)
