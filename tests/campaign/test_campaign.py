@@ -7,7 +7,7 @@ from pathlib import Path
 import duckdb
 import pytest
 
-from spice.campaign import load_plan, run_campaign, run_seed
+from spice.campaign import CampaignError, load_plan, run_campaign, run_seed
 from spice.cli import main
 from spice.errors import ConfigError, UsageError
 from spice.runtime.replay import decision_digest, load_recording
@@ -150,8 +150,11 @@ def test_tiny_campaign_runs_resumes_and_reruns_partial_logs(tmp_path: Path) -> N
     victim = out / "stap-r02.mcap"
     whole = victim.read_bytes()
     victim.write_bytes(whole[: len(whole) // 2])
+    stale = out / f".{victim.name}.0123456789ab.part"  # what a killed attempt leaves
+    stale.write_bytes(whole[:100])
     third = run_campaign(plan, out, jobs=2, progress=False)
     assert third.ran == [victim] and len(third.skipped) == 3
+    assert third.removed == [stale] and not stale.exists()
     assert third.ingest is not None and len(third.ingest.replaced) == 1
 
     # Same logs whatever the number of processes.
@@ -167,3 +170,15 @@ def test_cli_campaign(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert main([*args, "-o", str(out), "--no-progress"]) == 0
     assert "2 runs, 2 simulated" in capsys.readouterr().out
     assert (out / "runs.duckdb").is_file()
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_failed_run_is_one_line_naming_it(tmp_path: Path, jobs: int) -> None:
+    text = TINY.replace("duration_s = 20", 'duration_s = 5\nscenario = "/no/such/floor.toml"')
+    plan = load_plan(write(tmp_path, text))
+    with pytest.raises(CampaignError) as err:
+        run_campaign(plan, tmp_path / "out", jobs=jobs, progress=False)
+    message = str(err.value)
+    assert "\n" not in message and "/no/such/floor.toml" in message
+    assert any(message.startswith(f"run {run.file_name} failed: ConfigError") for run in plan.runs)
+    assert not list((tmp_path / "out").iterdir())  # no log, no temporary file left
