@@ -10,9 +10,11 @@ message cannot carry is counted, never dropped unseen:
 - `StateChanged` -> `/<agent>/robot_state_transition_event`: old and new state,
   the agent's id and type (`reason` has no field);
 - `TaskAssigned` -> `/task_data` `Task_start` (`variant`, `stages` have no field);
-- `QueueAssigned` -> `Enqueue_start`;
-- `CarrierCalled` -> `Enqueue_done`, `total_time` whole seconds since `Enqueue_start`;
-- `TaskCompleted` -> `Task_done`, `total_time` whole seconds since `Task_start`;
+- `QueueAssigned` -> `Enqueue_start` (the workstation, slot and pose have no field);
+- `CarrierCalled` -> `Enqueue_done`, `total_time` whole seconds since `Enqueue_start`
+  (no workstation field: `spice import` recovers it from the state sequences);
+- `TaskCompleted` -> `Task_done`, `total_time` whole seconds since `Task_start`
+  (`variant`, `steps` have no field);
 - `TaskAborted` -> `Error`, `total_time` 0 (RECORDINGS.md gives it no meaning);
 - `PlanEmitted` -> `/planned_paths`: a line strip per plan, namespace the
   carrier, text the planner and start step.
@@ -167,27 +169,35 @@ class Translator:
         self._started[e.carrier, e.task_id] = e.t_ns
         if e.task_id > 255:
             self.wrapped_task_ids += 1
-        self.lost_fields["TaskAssigned.variant, TaskAssigned.stages"] += 1
+        if e.variant or e.stages:
+            self.lost_fields["TaskAssigned.variant, TaskAssigned.stages"] += 1
         return [self._task_message(e.t_ns, "Task_start", e.carrier, e.task_id, 0)]
 
     def _on_queue_assigned(self, e: QueueAssigned) -> list[Message]:
         self._queued[e.carrier] = e.t_ns
+        self.lost_fields["QueueAssigned.workstation, .slot, .x, .y, .theta"] += 1
         task = self._task.get(e.carrier, 0)
         return [self._task_message(e.t_ns, "Enqueue_start", e.carrier, task, 0)]
 
     def _on_carrier_called(self, e: CarrierCalled) -> list[Message]:
+        if e.workstation:
+            self.lost_fields["CarrierCalled.workstation"] += 1
         since = self._queued.pop(e.carrier, e.t_ns)
         task = self._task.get(e.carrier, 0)
         total = (e.t_ns - since) // _NS
         return [self._task_message(e.t_ns, "Enqueue_done", e.carrier, task, total)]
 
     def _on_task_completed(self, e: TaskCompleted) -> list[Message]:
+        if e.variant or e.steps:
+            self.lost_fields["TaskCompleted.variant, TaskCompleted.steps"] += 1
         since = self._started.pop((e.carrier, e.task_id), e.t_ns)
         self._task.pop(e.carrier, None)
         total = (e.t_ns - since) // _NS
         return [self._task_message(e.t_ns, "Task_done", e.carrier, e.task_id, total)]
 
     def _on_task_aborted(self, e: TaskAborted) -> list[Message]:
+        if e.variant or e.reason:
+            self.lost_fields["TaskAborted.variant, TaskAborted.reason"] += 1
         self._started.pop((e.carrier, e.task_id), None)
         self._task.pop(e.carrier, None)
         self._queued.pop(e.carrier, None)

@@ -202,6 +202,11 @@ def test_what_the_format_cannot_carry_is_counted(run: Path, bag: tuple[Path, Exp
     assert report.not_exported == {k: n for k, n in sorted(kinds.items()) if k not in exported}
     moving = sum(isinstance(e, Pose) and (e.v != 0 or e.omega != 0) for e in events)
     assert report.lost_fields["Pose.v, Pose.omega"] == moving
+    assert report.lost_fields["TaskAssigned.variant, TaskAssigned.stages"] == kinds["TaskAssigned"]
+    assert (
+        report.lost_fields["TaskCompleted.variant, TaskCompleted.steps"] == kinds["TaskCompleted"]
+    )
+    assert report.lost_fields["CarrierCalled.workstation"] == kinds["CarrierCalled"]
 
 
 def test_the_same_log_gives_the_same_bag(run: Path, bag: tuple[Path, ExportReport]) -> None:
