@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import platform
 from collections.abc import Collection
+from functools import cache
 from pathlib import Path
 
 import msgspec
@@ -208,7 +209,11 @@ class ImportRun:
         report.window_s = ((start - t0) / _NS, (last - t0) / _NS)
         header = self._header(t0, carriers, last - start)
         metadata = self._metadata(header, t0, start)
-        with LogWriter(out, overwrite=overwrite, metadata=metadata, flush_wall_s=None) as log:
+        # Chunks of 10 s of bag time: an import is redone, not resumed, so fewer, larger
+        # chunks (each with its indexes) cost less than the 1 s a live run needs.
+        with LogWriter(
+            out, overwrite=overwrite, metadata=metadata, flush_wall_s=None, flush_run_ns=10 * _NS
+        ) as log:
             log.write(header)
             stream = Stream(
                 log,
@@ -264,9 +269,7 @@ class ImportRun:
 
     def _header(self, t0: int, carriers: list[str], duration_ns: int) -> RunStarted:
         from spice.runtime.simulation import RunConfig
-        from spice.scenario import load_scenario
 
-        scenario = load_scenario("lab")
         config = RunConfig(
             scenario="lab",
             strategy=self.strategy,
@@ -280,7 +283,7 @@ class ImportRun:
             source="import",
             run_id=self._run_id(),
             scenario="lab",
-            floor=str(scenario.floor),
+            floor=str(_lab_floor()),
             strategy=self.strategy,
             queues=config.queues if self.strategy != "unknown" else "",
             allocator="nearest",
@@ -345,6 +348,19 @@ class ImportRun:
             except Exception:  # a type the store cannot describe: its bytes stay as they are
                 continue
         return out
+
+
+@cache
+def _lab_floor() -> Path:
+    """The floor map of the shipped lab scenario, read from its TOML without loading the map
+    (`load_scenario` validates the whole floor, most of a short import's time)."""
+    import tomllib
+
+    import spice
+
+    path = Path(spice.__file__).parent / "data" / "scenarios" / "lab.toml"
+    floor: str = tomllib.loads(path.read_text())["floor"]
+    return (path.parent / floor).resolve()
 
 
 def _at(event: Event, t_ns: int) -> Event:

@@ -33,7 +33,7 @@ have an empty `carrier`.
 
 from __future__ import annotations
 
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -245,11 +245,17 @@ def _task(out: Control, m: ControlMessage, pending: list[tuple[ControlMessage, s
 
 def _match(visits: dict[str, list[_Visit]], cycles: dict[str, list[_Cycle]]) -> None:
     """Pair visits with cycles, closest first, each at most once."""
-    every_cycle = sorted((c for cs in cycles.values() for c in cs), key=lambda c: c.enter)
+    every_cycle = sorted(
+        (c for cs in cycles.values() for c in cs), key=lambda c: (c.enter, c.workstation)
+    )
+    enters = [c.enter for c in every_cycle]
     pairs: list[tuple[int, int, str, str, int, int]] = []
     for carrier, vs in sorted(visits.items()):
         for i, v in enumerate(vs):
-            for j, c in enumerate(every_cycle):
+            low = bisect_left(enters, v.enter - TOLERANCE_NS)
+            high = bisect_right(enters, v.enter + TOLERANCE_NS)
+            for j in range(low, high):
+                c = every_cycle[j]
                 cost = _cost(v, c)
                 if cost is not None:
                     pairs.append((cost, v.enter, c.workstation, carrier, i, j))

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+from rosbags.typesys.base import Nodetype  # type: ignore[attr-defined]
 
 from spice.ros2.types import spice_types
 
@@ -39,12 +40,27 @@ class BagTypes:
     """One line per definition that could not be used, and why."""
 
     def knows(self, msgtype: str) -> bool:
-        """Whether messages of `msgtype` can be deserialized (its definition and all it uses)."""
-        try:
-            self.store.get_msgdef(msgtype)
-        except Exception:  # rosbags raises KeyError or TypesysError for a gap
-            return False
+        """Whether messages of `msgtype` can be deserialized: it and every type it uses are
+        defined (checked on the definitions, without compiling a deserializer)."""
+        seen: set[str] = set()
+        todo = [msgtype]
+        while todo:
+            name = todo.pop()
+            if name in seen:
+                continue
+            seen.add(name)
+            definition = self.store.fielddefs.get(name)
+            if definition is None:
+                return False
+            todo += [ref for _, node in definition[1] if (ref := _referenced(node)) is not None]
         return True
+
+
+def _referenced(node: Any) -> str | None:
+    """The message type a field uses (directly or as its array's items), if any."""
+    while node[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        node = node[1][0]
+    return node[1] if node[0] == Nodetype.NAME else None
 
 
 def bag_types(definitions: Iterable[tuple[str, str, str]]) -> BagTypes:

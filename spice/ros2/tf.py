@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import re
 import struct
+from functools import cache
 from typing import TYPE_CHECKING, Any
 
 from rosbags.typesys import Stores, get_typestore
@@ -47,39 +48,46 @@ _BASE = re.compile(r"^(?P<robot>.+?)[_/]base_link$")
 
 def standard_tf(store: Typestore) -> bool:
     """Whether `store` defines TFMessage and its parts exactly as ROS 2 Humble does."""
-    humble = get_typestore(Stores.ROS2_HUMBLE).fielddefs
+    humble = _humble_tf()
     return all(store.fielddefs.get(name) == humble[name] for name in _TF_TYPES)
+
+
+@cache
+def _humble_tf() -> dict[str, Any]:
+    fielddefs = get_typestore(Stores.ROS2_HUMBLE).fielddefs
+    return {name: fielddefs[name] for name in _TF_TYPES}
 
 
 def decode_tf(raw: bytes) -> list[Transform]:
     """The transforms of a little-endian CDR TFMessage; ValueError if the bytes are not one."""
     if raw[:2] != b"\x00\x01":
         raise ValueError("not little-endian CDR")
+    unpack, seven, size = _U32.unpack_from, _SEVEN.unpack_from, len(raw)
     try:
-        (count,) = _U32.unpack_from(raw, 4)
+        (count,) = unpack(raw, 4)
         out: list[Transform] = []
-        at = 8  # payload offset 4; offsets below are absolute, alignment relative to 4
+        at = 8  # offsets are absolute; CDR aligns relative to the payload at byte 4
         for _ in range(count):
-            at += -(at - 4) % 4 + 8  # stamp: sec, nanosec
-            parent, at = _string(raw, at)
-            child, at = _string(raw, at)
-            at += -(at - 4) % 8
-            out.append((parent, child, *_SEVEN.unpack_from(raw, at)))
+            at += 8 + (-at % 4)  # the stamp: sec, nanosec
+            (n,) = unpack(raw, at)
+            end = at + 4 + n
+            if n == 0 or end > size:
+                raise ValueError("frame id beyond the message")
+            parent = raw[at + 4 : end - 1].decode()
+            at = end + (-end % 4)
+            (n,) = unpack(raw, at)
+            end = at + 4 + n
+            if n == 0 or end > size:
+                raise ValueError("child frame id beyond the message")
+            child = raw[at + 4 : end - 1].decode()
+            at = end + (-(end - 4) % 8)
+            out.append((parent, child, *seven(raw, at)))
             at += 56
     except struct.error as err:
         raise ValueError(f"TFMessage ends early: {err}") from err
-    if at + 3 < len(raw):  # CDR pads to 4 at most; more is not this type (as rosbags checks)
+    if at + 3 < size:  # CDR pads to 4 at most; more is not this type (as rosbags checks)
         raise ValueError("bytes left over after the TFMessage")
     return out
-
-
-def _string(raw: bytes, at: int) -> tuple[str, int]:
-    at += -(at - 4) % 4
-    (size,) = _U32.unpack_from(raw, at)
-    end = at + 4 + size
-    if size == 0 or end > len(raw):
-        raise ValueError("string beyond the message")
-    return raw[at + 4 : end - 1].decode(), end
 
 
 def from_message(message: Any) -> list[Transform]:
@@ -124,6 +132,8 @@ class TfTree:
         if edge is None:
             return None
         parent, pose = edge
+        if parent == "map":
+            return pose
         seen = {frame}
         while parent != "map":
             up = self._edges.get(parent)
