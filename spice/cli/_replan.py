@@ -16,8 +16,10 @@ def register(commands: Any) -> None:
     parser = commands.add_parser(
         "replan", help="re-run a recorded run's inputs with a strategy swapped"
     )
-    parser.add_argument("log", help="an MCAP run log")
-    parser.add_argument("--strategy", help="the traffic strategy to use instead")
+    parser.add_argument("log", help="an MCAP run log, simulated or imported (spice import)")
+    parser.add_argument(
+        "--strategy", help="the traffic strategy to use instead (required for an imported run)"
+    )
     parser.add_argument("--queues", help="the queue strategy to use instead")
     parser.add_argument("--allocator", help="the workstation allocator to use instead")
     parser.add_argument("--priority", help="FPSP's priority scheme to use instead")
