@@ -253,15 +253,24 @@ def _factors(
         if len(levels) == 1:
             constant[name] = levels[0]
             continue
-        before = [f"f_{f.name}" for f in kept]
-        combos = {tuple(row[k] for k in before) for row in rows}
-        with_it = {(*(row[k] for k in before), row[key]) for row in rows}
-        if before and len(with_it) == len(combos):  # its level follows from the others'
-            dropped[name] = ", ".join(f.name for f in kept)
+        determined_by = _determined_by(rows, [f.name for f in kept], name)
+        if determined_by is not None:
+            dropped[name] = ", ".join(determined_by)
             continue
         numeric = types.get(name, "VARCHAR").startswith(_NUMERIC)
         kept.append(Factor(name, tuple(levels), numeric))
     return tuple(kept), constant, dropped
+
+
+def _determined_by(rows: list[dict[str, Any]], kept: list[str], name: str) -> list[str] | None:
+    """The fewest leading factors of `kept` whose levels fix `name`'s level, or None."""
+    for k in range(1, len(kept) + 1):
+        keys = [f"f_{n}" for n in kept[:k]]
+        seen: dict[tuple[Any, ...], Any] = {}
+        if all(seen.setdefault(tuple(r[c] for c in keys), r[f"f_{name}"]) == r[f"f_{name}"]
+               for r in rows):  # fmt: skip
+            return kept[:k]
+    return None
 
 
 def level_key(level: Level) -> tuple[int, float, str]:

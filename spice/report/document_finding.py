@@ -23,11 +23,12 @@ def where_text(where: dict[str, Any]) -> str:
 
 
 def _with_holm(sentence: str, record: Record) -> str:
-    """The sentence with the comparison's Holm-adjusted p inside its closing parenthesis."""
+    """The sentence with the comparison's Holm-adjusted p beside its raw p (first bracket)."""
     holm_p = f"Holm-adjusted p {format_p(record['holm_p'])}"
-    if sentence.endswith(")."):
-        return f"{sentence[:-2]}, {holm_p})."
-    return f"{sentence[:-1]} ({holm_p})."
+    close = sentence.find(")")
+    if close < 0:
+        return f"{sentence[:-1]} ({holm_p})."
+    return f"{sentence[:close]}, {holm_p}{sentence[close:]}"
 
 
 def paragraph(

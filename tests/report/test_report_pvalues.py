@@ -36,7 +36,9 @@ Path_ = tuple[Any, ...]
 
 
 def runs_from_db(db: Path) -> list[dict[str, Any]]:
-    con = duckdb.connect(str(db), read_only=True)
+    # One thread, as the report reads it: DuckDB's parallel float sums (the average
+    # occupancy over workstations) otherwise differ in their last bits from query to query.
+    con = duckdb.connect(str(db), read_only=True, config={"threads": 1})
     try:
         cur = con.execute(
             "SELECT r.strategy, r.carriers, m.* FROM runs AS r "
@@ -241,7 +243,8 @@ def test_per_run_metrics_are_the_databases(report: dict[str, Any], campaign: Pat
         row = rows[run["run_id"]]
         assert run["levels"] == {"strategy": row["strategy"], "carriers": row["carriers"]}
         for name, value in run["metrics"].items():
-            assert value == row[name], (run["run_id"], name)
+            assert value == pytest.approx(row[name], rel=1e-12, abs=0), (run["run_id"], name)
+            assert isinstance(value, int) == isinstance(row[name], int)
         assert set(run["metrics"]) == {*FIVE, *EXTRA}
 
 
