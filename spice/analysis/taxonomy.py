@@ -118,7 +118,9 @@ def classify_errors(
                 both_stuck = not e.a_can_escape and not e.b_can_escape
                 counts["fatal collision" if both_stuck else "small collision"] += 1
         elif isinstance(e, CarrierCalled):
-            called[e.carrier], passed_entry[e.carrier] = e.workstation, False
+            # A workstation the scenario does not know (an imported run's) has no entry to judge.
+            called[e.carrier] = e.workstation
+            passed_entry[e.carrier] = e.workstation not in gantries
         elif isinstance(e, CarrierArrived) and e.at == "processing":
             if inside and spatial and not passed_entry.get(e.carrier, True):
                 counts["straight-line planner"] += 1

@@ -124,6 +124,17 @@ def test_the_straight_line_error_is_an_arrival_that_skipped_the_entry() -> None:
     assert count([header("stap"), *cut_in[1:]]) == {}  # STAP's lanes are cells, not poses
 
 
+def test_a_workstation_the_scenario_does_not_know_is_not_judged() -> None:
+    """An imported run may name cells the lab lacks: no entry to pass, so no straight-line error."""
+    called = CarrierCalled(t_ns=1, source="x", carrier="c", workstation="paint_cell")
+    arrived = CarrierArrived(
+        t_ns=9, source="c", carrier="c", workstation="paint_cell", at="processing"
+    )
+    assert count([header(), called, pose(2, "c", 4.5, 4.5), arrived, lift(12, "c")]) == {
+        "unable to move": 1
+    }
+
+
 def test_errors_outside_the_window_do_not_count() -> None:
     events: list[Event] = [
         header(),
