@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from spice.errors import ConfigError, SpiceError, UsageError
-from spice.runtime.simulation import RunConfig
+from spice.runtime.config import RunConfig
 
 __all__ = ["FACTORS", "Campaign", "Plan", "PlannedRun", "load_plan", "plan_runs", "run_seed"]
 

@@ -29,7 +29,7 @@ from spice.campaign._work import partials_of
 from spice.campaign.plan import Plan, PlannedRun
 from spice.errors import LogError, UsageError
 from spice.log.reader import LogReader
-from spice.runtime.simulation import RunConfig
+from spice.runtime.config import RunConfig
 
 if TYPE_CHECKING:
     from spice.analysis.ingest import IngestReport

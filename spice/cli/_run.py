@@ -53,7 +53,8 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.runtime.simulation import RunConfig, simulate
+    from spice.runtime.config import RunConfig
+    from spice.runtime.simulation import simulate
 
     config = RunConfig(
         scenario=args.scenario,

@@ -268,7 +268,7 @@ class ImportRun:
         return list(found)
 
     def _header(self, t0: int, carriers: list[str], duration_ns: int) -> RunStarted:
-        from spice.runtime.simulation import RunConfig
+        from spice.runtime.config import RunConfig
 
         config = RunConfig(
             scenario="lab",

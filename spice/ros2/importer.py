@@ -88,7 +88,7 @@ def import_bag(
 
     Raises BagError when the path is no bag or nothing in it could be imported.
     """
-    from spice.runtime.simulation import STRATEGIES
+    from spice.runtime.choices import STRATEGIES
 
     if strategy is not None and strategy not in STRATEGIES:
         raise UsageError(f"--strategy {strategy!r}: expected one of {', '.join(STRATEGIES)}")

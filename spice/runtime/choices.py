@@ -7,7 +7,7 @@ from here: one definition each).
 
 from __future__ import annotations
 
-__all__ = ["ALLOCATORS", "QUEUES", "SCOPES", "STRATEGIES"]
+__all__ = ["ALLOCATORS", "QUEUES", "SCHEMES", "SCOPES", "STRATEGIES"]
 
 #: Traffic strategies of the report: STAP, and FPSP with static or dynamic queue points.
 STRATEGIES = ("stap", "fpsp-sq", "fpsp-dq")
@@ -15,5 +15,7 @@ STRATEGIES = ("stap", "fpsp-sq", "fpsp-dq")
 QUEUES = ("static", "dynamic")
 #: Workstation allocators: the report's nearest, and one that weighs the queue.
 ALLOCATORS = ("nearest", "shortest-wait")
+#: FPSP's priority schemes (report 4.4.4): by id, shortest remaining path, promote on failure.
+SCHEMES = ("fixed", "shortest-remaining", "promote-on-fail")
 #: What a replay re-derives: everything, or the control system against the recorded plant.
 SCOPES = ("all", "control")

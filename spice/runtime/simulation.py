@@ -10,7 +10,6 @@ ones are visible to the later ones; the simulator moves the carriers last.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import platform
 import time
@@ -24,7 +23,6 @@ import msgspec
 import numpy as np
 
 from spice import __version__
-from spice.errors import UsageError
 from spice.events import Event, RunEnded, RunStarted, Version
 from spice.floor import FREE
 from spice.floor.costmap import build_costmap
@@ -33,14 +31,15 @@ from spice.production.carrier import Carriers, StationPoses
 from spice.production.workstation import StationSpec, Workstations
 from spice.runtime.choices import QUEUES, STRATEGIES
 from spice.runtime.component import Component
+from spice.runtime.config import RunConfig
 from spice.runtime.loop import Loop, Pace
 from spice.runtime.operator import Operator
 from spice.scenario import Scenario, load_scenario
 from spice.sim.simulator import Simulator, World
-from spice.swarm import ALLOCATORS, SwarmManager, TaskAllocator, WorkstationAllocator
+from spice.swarm import SwarmManager, TaskAllocator, WorkstationAllocator
 from spice.swarm.allocators import Station
 from spice.traffic.dynamic_queues import scenario_queue_floor
-from spice.traffic.fpsp import SCHEMES, FpspPlanner
+from spice.traffic.fpsp import FpspPlanner
 from spice.traffic.fpsp_component import FpspTraffic
 from spice.traffic.queue_component import DynamicQueues
 from spice.traffic.stap_component import StapTraffic
@@ -51,63 +50,6 @@ __all__ = ["QUEUES", "STRATEGIES", "RunConfig", "RunResult", "build", "simulate"
 _S = 1_000_000_000
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
 INPUT_SOURCES = ("operator", "faults")
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """Everything that decides a simulated run; the same config gives the same log."""
-
-    scenario: str = "lab"
-    strategy: str = "stap"
-    queues: str = ""
-    """`static` or `dynamic` queue points; empty: the strategy's (dynamic only for fpsp-dq)."""
-    allocator: str = "nearest"
-    priority: str = "fixed"
-    """FPSP's priority scheme: `fixed` (by id, the report's), `shortest-remaining` or
-    `promote-on-fail` (report 4.4.4: both oscillated; here to compare)."""
-    carriers: int | None = None
-    duration_s: float = 600.0
-    seed: int = 1
-    period_ms: int = 100
-
-    def __post_init__(self) -> None:
-        if not self.queues:
-            queues = "dynamic" if self.strategy == "fpsp-dq" else "static"
-            object.__setattr__(self, "queues", queues)
-
-    def check(self) -> None:
-        """Raise UsageError for values no run can have."""
-        if self.strategy not in STRATEGIES:
-            raise UsageError(
-                f"--strategy {self.strategy!r}: expected one of {', '.join(STRATEGIES)} "
-                "(stap: space-time A*; fpsp-sq, fpsp-dq: prioritised A*, static or dynamic queues)"
-            )
-        if self.queues not in QUEUES:
-            raise UsageError(f"--queues {self.queues!r}: expected one of {', '.join(QUEUES)}")
-        wanted = "dynamic" if self.strategy == "fpsp-dq" else "static"
-        if self.queues != wanted:
-            raise UsageError(
-                f"--queues {self.queues!r} with --strategy {self.strategy}: that strategy has "
-                f"{wanted} queue points (fpsp-dq is FPSP with dynamic ones)"
-            )
-        if self.allocator not in ALLOCATORS:
-            raise UsageError(
-                f"--allocator {self.allocator!r}: expected one of {', '.join(ALLOCATORS)}"
-            )
-        if self.priority not in SCHEMES:
-            raise UsageError(f"--priority {self.priority!r}: expected one of {', '.join(SCHEMES)}")
-        if self.carriers is not None and self.carriers < 1:
-            raise UsageError(f"--carriers {self.carriers}: expected at least 1 carrier")
-        if not self.duration_s > 0:
-            raise UsageError(f"--duration {self.duration_s}: expected a positive number of seconds")
-        if self.seed < 0:
-            raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
-        if not 10 <= self.period_ms <= 1000:
-            raise UsageError(f"period {self.period_ms} ms: expected 10 to 1000 ms")
-
-    def canonical(self) -> str:
-        """The config as canonical JSON (sorted keys, compact)."""
-        return json.dumps(dataclasses.asdict(self), sort_keys=True, separators=(",", ":"))
 
 
 @dataclass(frozen=True)

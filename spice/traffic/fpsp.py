@@ -33,12 +33,13 @@ import math
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 import numpy.typing as npt
 
 from spice.floor.costmap import Costmap
+from spice.runtime import choices
 from spice.traffic.errors import TrafficError
 from spice.traffic.fpsp_graph import CostGraph
 from spice.traffic.fpsp_mask import (
@@ -64,7 +65,7 @@ __all__ = [
 
 Outcome = Literal["path", "wait", "fail"]
 Scheme = Literal["fixed", "shortest-remaining", "promote-on-fail"]
-SCHEMES: tuple[Scheme, ...] = ("fixed", "shortest-remaining", "promote-on-fail")
+SCHEMES = cast(tuple[Scheme, ...], choices.SCHEMES)
 
 
 @dataclass(frozen=True, slots=True)
