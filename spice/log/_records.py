@@ -21,6 +21,7 @@ __all__ = [
     "MESSAGE_HEADER",
     "RECORD_HEADER",
     "Opcode",
+    "encode_message_index",
     "encode_record",
     "parse_record",
 ]
@@ -62,6 +63,17 @@ def encode_record(record: McapRecord) -> bytes:
     record.write(builder)
     data: bytes = builder.end()  # type: ignore[no-untyped-call]
     return data
+
+
+def encode_message_index(channel: int, entries: list[tuple[int, int]]) -> bytes:
+    """The bytes of a MessageIndex record: what `encode_record` gives, packed in one call.
+
+    A chunk has an index entry per message; mcap's record builder writes them one
+    field at a time, which was a tenth of a log's writing time.
+    """
+    flat = [v for entry in entries for v in entry]
+    body = struct.pack(f"<HI{len(flat)}Q", channel, 8 * len(flat), *flat)
+    return struct.pack("<BQ", Opcode.MESSAGE_INDEX, len(body)) + body
 
 
 def parse_record(opcode: int, body: bytes) -> McapRecord | None:

@@ -36,7 +36,6 @@ from mcap.records import (
     DataEnd,
     Footer,
     Header,
-    MessageIndex,
     Metadata,
     MetadataIndex,
     Schema,
@@ -47,7 +46,7 @@ from mcap.records import (
 from spice import __version__
 from spice.errors import LogError
 from spice.events import Event, EventType, schema_bytes
-from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_record
+from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_message_index, encode_record
 
 __all__ = ["PROFILE", "LogWriter"]
 
@@ -325,7 +324,7 @@ class LogWriter:
         index_records = []
         position = chunk_offset + len(chunk)
         for channel in sorted(index):
-            record = encode_record(MessageIndex(channel_id=channel, records=index[channel]))
+            record = encode_message_index(channel, index[channel])
             index_offsets[channel] = position
             position += len(record)
             index_records.append(record)

@@ -164,3 +164,18 @@ def test_wall_time_window_closes_chunks(tmp_path: Path) -> None:
     with LogReader(path) as reader:
         assert len(reader._chunk_indexes) >= 5
         assert list(reader.events()) == poses(20, step_ns=1)
+
+
+@given(
+    channel=st.integers(0, 0xFFFF),
+    entries=st.lists(st.tuples(st.integers(0, 2**64 - 1), st.integers(0, 2**64 - 1))),
+)
+def test_the_packed_message_index_is_mcaps_record(
+    channel: int, entries: list[tuple[int, int]]
+) -> None:
+    from mcap.records import MessageIndex
+
+    from spice.log._records import encode_message_index, encode_record
+
+    expected = encode_record(MessageIndex(channel_id=channel, records=entries))
+    assert encode_message_index(channel, entries) == expected
