@@ -3,7 +3,8 @@
 An imported run (`spice import`) has no simulator config of its own, so what
 a simulated run needs is derived from its events: the floor is the lab's,
 the carriers and their joins come from their first state transitions
-(`derive_joins`), the end is the recording's. The order stream cannot be
+(`derive_joins`; a join waits while its spot is taken, `RecordedJoins`), the
+end is the recording's. The order stream cannot be
 recovered (`TaskData` names no product variant), so the simulator's
 allocator hands out its own, the next of the four variants every 10 s, as
 the lab's allocator did; the testers' hand interventions were not recorded,
