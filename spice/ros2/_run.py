@@ -59,6 +59,14 @@ _CARRIER_EVENTS = (
 )
 
 
+def _recorded_strategy(bag: Bag) -> str:
+    """The strategy a bag names (`spice export` writes `spice.strategy`), else `unknown`."""
+    from spice.runtime.choices import STRATEGIES
+
+    named = bag.custom_data.get("spice.strategy", "")
+    return named if named in STRATEGIES else "unknown"
+
+
 class ImportRun:
     """The state of one import: the bag, its type store, the counts and the agents."""
 
@@ -72,7 +80,7 @@ class ImportRun:
     ) -> None:
         self.bag = bag
         self.types = bag_types((t.msgtype, t.definition_format, t.definition) for t in bag.topics)
-        self.strategy = strategy or "unknown"
+        self.strategy = strategy or _recorded_strategy(bag)
         self.last_s = last_s
         self.counts = [TopicCounts(t.msgtype, declared=t.declared) for t in bag.topics]
         self.roles = [self._role(i) for i in range(len(bag.topics))]

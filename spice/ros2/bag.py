@@ -64,6 +64,8 @@ class Bag:
     """One line per thing the reader had to work around (no metadata, a cut file)."""
     salvaged: bool = False
     """Read record by record from a cut or unreadable storage file."""
+    custom_data: dict[str, str] = field(default_factory=dict)
+    """`custom_data` of `metadata.yaml` (a bag from `spice export` names its strategy there)."""
     _readers: list[Any] = field(default_factory=list)
     _salvage: list[tuple[int, int, bytes]] = field(default_factory=list)
     _stack: ExitStack = field(default_factory=ExitStack)
@@ -133,7 +135,7 @@ def open_bag(path: str | Path) -> Bag:
         names = ", ".join(p.name for p in files)
         note = f"{path} has no metadata.yaml; reading its storage file {names} directly"
         return _open_files(path, files, declared={}, notes=[note])
-    declared, listed, why = _metadata(meta)
+    declared, listed, custom, why = _metadata(meta)
     if why:
         if not files:
             raise BagError(f"{meta}: {why}, and the folder holds no .db3 or .mcap file")
@@ -144,16 +146,21 @@ def open_bag(path: str | Path) -> Bag:
         raise BagError(f"{path}: metadata.yaml lists storage files that are missing: {missing}")
     stored = [path / name for name in listed]
     if any(_is_cut(p) for p in stored):
-        return _open_files(path, stored, declared=declared, notes=[])
-    try:
-        return _rosbags(path, [path], declared)
-    except Exception as err:  # rosbags' ReaderError and whatever its storage raises
-        note = f"rosbags cannot read {path} ({err}); reading its storage files record by record"
-        return _salvaged(path, stored, declared, [note])
+        bag = _open_files(path, stored, declared=declared, notes=[])
+    else:
+        try:
+            bag = _rosbags(path, [path], declared)
+        except Exception as err:  # rosbags' ReaderError and whatever its storage raises
+            note = f"rosbags cannot read {path} ({err}); reading its storage files record by record"
+            bag = _salvaged(path, stored, declared, [note])
+    bag.custom_data = custom
+    return bag
 
 
-def _metadata(meta: Path) -> tuple[dict[tuple[str, str], int], list[str], str]:
-    """Declared counts by (topic, type), the storage files, or why the file is unusable."""
+def _metadata(
+    meta: Path,
+) -> tuple[dict[tuple[str, str], int], list[str], dict[str, str], str]:
+    """Declared counts by (topic, type), the storage files, custom data, or why it is unusable."""
     from ruamel.yaml import YAML  # rosbags' own YAML library
 
     try:
@@ -163,9 +170,10 @@ def _metadata(meta: Path) -> tuple[dict[tuple[str, str], int], list[str], str]:
             for t in info["topics_with_message_count"]
         }
         listed = [Path(str(p)).name for p in info["relative_file_paths"]]
+        custom = {str(k): str(v) for k, v in (info.get("custom_data") or {}).items()}
     except Exception as err:  # YAML errors, missing keys, wrong types
-        return {}, [], f"not a rosbag2 metadata file ({type(err).__name__}: {err})"
-    return declared, listed, ""
+        return {}, [], {}, f"not a rosbag2 metadata file ({type(err).__name__}: {err})"
+    return declared, listed, custom, ""
 
 
 def _is_cut(path: Path) -> bool:

@@ -46,7 +46,8 @@ Metadata record `spice.run`: `run_id` (`real-<bag name>`, `-last<L>` with a
 window), `origin=real`, `imported_from` (the bag's absolute path),
 `t0_unix_ns` (bag time of run time 0), `inputs` (`tf` and every agent with
 state reports: the robots' poses and state reports), `scenario=lab`,
-`strategy` (`--strategy`, else `unknown`), `queues`, `allocator=nearest`
+`strategy` (`--strategy`, else the `spice.strategy` of the bag's custom data, as
+`spice export` writes it, else `unknown`), `queues`, `allocator=nearest`
 (report 4.4.3), `carriers`, `seed=0`, `duration_s` (the window), `config`
 (a `RunConfig` as canonical JSON), `created_at` (t0 as a UTC time),
 `window`, `robots`, `storage`, `spice_version`. Record `spice.import`: the

@@ -46,7 +46,7 @@ def trip(
     simulate(RunConfig(strategy=strategy, carriers=carriers, duration_s=duration, seed=seed), sim)
     export_rosbag2(sim, folder / "bag")
     imported = folder / "imported.mcap"
-    import_bag(folder / "bag", imported, strategy=strategy)
+    import_bag(folder / "bag", imported)  # the bag names its strategy in its custom data
     return sim, imported
 
 
@@ -88,3 +88,16 @@ def test_sql_sees_both_runs_by_origin(trip: tuple[Path, Path], tmp_path: Path) -
     (real, *real_metrics), (sim, *sim_metrics) = rows
     assert (real, sim) == ("real", "sim")
     assert real_metrics == sim_metrics
+
+
+def test_the_strategy_comes_back_from_the_bags_custom_data(trip: tuple[Path, Path]) -> None:
+    simulated, imported = (load_metadata(log) for log in trip)
+    assert imported["strategy"] == simulated["strategy"] != "unknown"
+
+
+def load_metadata(log: Path) -> dict[str, str]:
+    """The `spice.run` metadata record of a log."""
+    from spice.log import LogReader
+
+    with LogReader(log) as reader:
+        return reader.metadata()["spice.run"]
