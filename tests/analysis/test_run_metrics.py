@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -49,12 +48,8 @@ def run_ids(db: Path) -> dict[str, Path]:
 def assert_same(sql: dict[str, Any], python: dict[str, Any], where: str) -> None:
     for name in METRICS:
         got, want = sql[name], python[name]
-        if want is None or isinstance(want, int):
-            assert got == want and type(got) is type(want), f"{where}: {name} {got!r} != {want!r}"
-        else:
-            assert got is not None and math.isclose(got, want, rel_tol=1e-9, abs_tol=0), (
-                f"{where}: {name} {got!r} != {want!r}"
-            )
+        # Bit for bit: both sum exact integer ns, and occupancy in workstation order.
+        assert got == want and type(got) is type(want), f"{where}: {name} {got!r} != {want!r}"
 
 
 def test_the_view_has_the_seven_metrics_and_nothing_else(fixtures: Fixtures) -> None:

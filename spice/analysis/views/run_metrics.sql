@@ -62,7 +62,13 @@ per_workstation AS (
     WHERE w.end_ns > w.start_ns
     GROUP BY o.run_id, o.workstation, w.start_ns, w.end_ns
 ),
-occ AS (SELECT run_id, avg(pct) AS pct FROM per_workstation GROUP BY run_id),
+-- Summed in workstation order, as the Python fold does: avg() adds in whatever order
+-- DuckDB's threads finish, which changed the last bit from one query to the next.
+occ AS (
+    SELECT run_id, list_sum(list(pct ORDER BY workstation)) / count(*) AS pct
+    FROM per_workstation
+    GROUP BY run_id
+),
 con AS (
     SELECT c.run_id, count(*) AS n
     FROM sim_contact AS c JOIN w USING (run_id)
