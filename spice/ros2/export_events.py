@@ -17,7 +17,10 @@ message cannot carry is counted, never dropped unseen:
   (`variant`, `steps` have no field);
 - `TaskAborted` -> `Error`, `total_time` 0 (RECORDINGS.md gives it no meaning);
 - `PlanEmitted` -> `/planned_paths`: a line strip per plan, namespace the
-  carrier, text the planner and start step.
+  carrier, text the planner and start step (what `spice import` reads back);
+  and `/<carrier>/plan`: a `nav_msgs/msg/Path` of the same waypoints, as a
+  Nav2 planner publishes it, each pose facing along the path (the planner and
+  start step have no field there).
 
 `total_time` is cut to whole seconds (towards zero) as the real stack's
 integer field holds it; `task_id` is a uint8 there, so ids from 256 on wrap
@@ -47,7 +50,7 @@ from spice.events import (
 )
 from spice.ros2 import export_messages as m
 
-__all__ = ["TASK_DATA", "TF", "Message", "Translator", "transition_topic"]
+__all__ = ["TASK_DATA", "TF", "Message", "Translator", "plan_topic", "transition_topic"]
 
 TF = "/tf"
 TASK_DATA = "/task_data"
@@ -83,6 +86,11 @@ class Message:
 def transition_topic(agent: str) -> str:
     """The topic an agent publishes its state transitions on."""
     return f"/{agent}/robot_state_transition_event"
+
+
+def plan_topic(carrier: str) -> str:
+    """The topic a carrier's plan is published on as a `nav_msgs/msg/Path`."""
+    return f"/{carrier}/plan"
 
 
 class Translator:
@@ -208,8 +216,14 @@ class Translator:
         at = self.base_ns + e.t_ns
         points = [(w.x, w.y) for w in e.waypoints]
         text = f"{e.planner} {e.start_step}"
-        body = m.path_markers(at, e.carrier, points, color, text)
-        return [Message(PLANNED_PATHS, "visualization_msgs/msg/MarkerArray", at, body)]
+        markers = m.path_markers(at, e.carrier, points, color, text)
+        # Before its first move the path faces the way the carrier does (0 before any pose).
+        heading = self.last_pose.get(e.carrier, (0, 0.0, 0.0, 0.0))[3]
+        path = m.nav_path(at, points, heading)
+        return [
+            Message(PLANNED_PATHS, "visualization_msgs/msg/MarkerArray", at, markers),
+            Message(plan_topic(e.carrier), "nav_msgs/msg/Path", at, path),
+        ]
 
 
 _HANDLERS: dict[type[Event], Callable[[Translator, Any], list[Message]]] = {

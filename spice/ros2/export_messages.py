@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,9 @@ __all__ = [
     "CARRIER_STATE_NAMES",
     "ROBOT_TYPES",
     "base_frame",
+    "nav_path",
     "occupancy_grid",
+    "path_headings",
     "path_markers",
     "robot_id",
     "stamp",
@@ -201,6 +204,37 @@ def path_markers(
         mesh_use_embedded_materials=False,
     )
     return t["visualization_msgs/msg/MarkerArray"](markers=[marker])
+
+
+def path_headings(points: Sequence[tuple[float, float]], start: float = 0.0) -> list[float]:
+    """The yaw of each point of a path: along the segment that leaves it.
+
+    A point whose segment has no length (a STAP wait in place, a repeated
+    point) keeps the heading before it, the first ones `start` (the carrier's
+    heading when it got the plan): a robot turns when it moves, not when it
+    waits. The last point has no segment of its own and keeps the heading of
+    the one before it, so the path ends facing the way it arrives.
+    """
+    headings: list[float] = []
+    heading = start
+    for (x0, y0), (x1, y1) in pairwise(points):
+        if x1 != x0 or y1 != y0:
+            heading = math.atan2(y1 - y0, x1 - x0)
+        headings.append(heading)
+    if points:
+        headings.append(heading)
+    return headings
+
+
+def nav_path(t_ns: int, points: Sequence[tuple[float, float]], start: float = 0.0) -> Any:
+    """`nav_msgs/msg/Path` in `map`: one PoseStamped per point, all stamped `t_ns` (the plan's
+    time), each facing along the path (`path_headings`; `start` before the first move)."""
+    t = _types()
+    poses = [
+        t["geometry_msgs/msg/PoseStamped"](header=_header(t_ns), pose=_pose(x, y, yaw))
+        for (x, y), yaw in zip(points, path_headings(points, start), strict=True)
+    ]
+    return t["nav_msgs/msg/Path"](header=_header(t_ns), poses=poses)
 
 
 def occupancy_grid(

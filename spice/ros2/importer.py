@@ -26,7 +26,9 @@ What the log holds (times: bag time minus `t0_unix_ns`, integer ns):
 - `/planned_paths`: `PlanEmitted` per changed plan (`spice.ros2.paths`);
   source `planned_paths`.
 - everything else (`/tf_static`, costmaps, `/system_performance`, `/clock`,
-  types without a definition, a `/tf` message with frames besides the
+  `nav_msgs/msg/Path` plans such as the `/<carrier>/plan` that `spice export`
+  writes beside `/planned_paths` (the same plans again: mapping both would
+  emit each twice), types without a definition, a `/tf` message with frames besides the
   robots', undecodable messages): `RawMessage` with topic, type, CDR bytes
   and why; source `rosbag2`. `/tf_static` is kept whole (it is the floor's
   frames) whatever the window.

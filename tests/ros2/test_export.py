@@ -6,8 +6,9 @@ import math
 import subprocess
 import sys
 from collections import Counter
+from itertools import pairwise
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import pytest
 from hypothesis import given
@@ -15,6 +16,7 @@ from hypothesis import strategies as st
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability
 from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 
 from spice.errors import LogError, UsageError
@@ -24,15 +26,18 @@ from spice.events import (
     PlanEmitted,
     Pose,
     QueueAssigned,
+    RawMessage,
     RunEnded,
     StateChanged,
     TaskAssigned,
     TaskCompleted,
+    Waypoint,
 )
 from spice.log import read_events
 from spice.ros2.export import ExportReport, export_rosbag2
 from spice.ros2.export_events import Translator
 from spice.ros2.export_messages import CARRIER_STATE_NAMES
+from spice.ros2.importer import import_bag
 from spice.runtime.simulation import RunConfig, simulate
 from spice.scenario import load_scenario
 
@@ -85,6 +90,7 @@ def test_the_bag_is_mcap_with_every_definition_embedded(bag: tuple[Path, ExportR
     assert types["/tf"] == types["/tf_static"] == "tf2_msgs/msg/TFMessage"
     assert types["/map"] == "nav_msgs/msg/OccupancyGrid"
     assert types["/planned_paths"] == "visualization_msgs/msg/MarkerArray"
+    assert {types[f"/polybot0{i}/plan"] for i in (1, 2, 3)} == {"nav_msgs/msg/Path"}
     assert types["/task_data"] == "spice_msgs/msg/TaskData"
     assert types["/polybot01/robot_state_transition_event"] == (
         "spice_msgs/msg/RobotStateTransition"
@@ -191,6 +197,124 @@ def test_plans_as_one_line_strip_per_carrier(run: Path, bag: tuple[Path, ExportR
         assert marker.ns == plan.carrier and marker.type == 4  # LINE_STRIP
         assert [(p.x, p.y) for p in marker.points] == [(w.x, w.y) for w in plan.waypoints]
         assert marker.text == f"{plan.planner} {plan.start_step}"
+
+
+def test_plans_as_a_nav_path_per_carrier(run: Path, bag: tuple[Path, ExportReport]) -> None:
+    events = read_events(run)
+    base = _base(bag[0], events)
+    humble = get_typestore(Stores.ROS2_HUMBLE)  # the standard type, not the bag's copy of it
+    with Reader(bag[0]) as reader:
+        paths = [
+            (c.topic, t, cast(Any, humble.deserialize_cdr(raw, c.msgtype)))
+            for c, t, raw in reader.messages()
+            if c.msgtype == "nav_msgs/msg/Path"
+        ]
+    plans = [e for e in events if isinstance(e, PlanEmitted)]
+    assert {topic for topic, *_ in paths} == {f"/{p.carrier}/plan" for p in plans}
+    assert len(paths) == len(plans) > 0
+    heading: dict[str, float] = {}  # each carrier's latest pose, as the path starts facing
+    plan_index = 0
+    for event in events:
+        if isinstance(event, Pose):
+            heading[event.carrier] = event.theta
+        if not isinstance(event, PlanEmitted):
+            continue
+        topic, t, path = paths[plan_index]
+        plan_index += 1
+        assert topic == f"/{event.carrier}/plan"
+        assert t == stamp_ns(path.header.stamp) == base + event.t_ns
+        assert path.header.frame_id == "map"
+        assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [
+            (w.x, w.y) for w in event.waypoints
+        ]
+        assert all(p.header.frame_id == "map" and p.header.stamp == path.header.stamp
+                   for p in path.poses)  # fmt: skip
+        want = _headings([(w.x, w.y) for w in event.waypoints], heading.get(event.carrier, 0.0))
+        got = [yaw(p.pose.orientation) for p in path.poses]
+        assert [math.remainder(a - b, math.tau) for a, b in zip(got, want, strict=True)] == (
+            pytest.approx([0.0] * len(want), abs=1e-12)
+        )
+
+
+def _headings(points: list[tuple[float, float]], start: float) -> list[float]:
+    """Each point faces the last move made up to it: the segment leaving it, or for the last
+    point and a wait the latest segment with a length before it; `start` before any move."""
+    moves = [
+        (i, math.atan2(y1 - y0, x1 - x0))
+        for i, ((x0, y0), (x1, y1)) in enumerate(pairwise(points))
+        if (x0, y0) != (x1, y1)
+    ]
+    last = len(points) - 1
+    return [
+        next((h for j, h in reversed(moves) if j <= min(i, last - 1)), start)
+        for i in range(len(points))
+    ]
+
+
+@given(
+    points=st.lists(
+        st.tuples(st.integers(-3, 3), st.integers(-3, 3)).map(lambda p: (p[0] / 2, p[1] / 2)),
+        min_size=1,
+        max_size=12,
+    ),
+    start=st.floats(-math.pi, math.pi),
+)
+def test_a_path_faces_along_its_segments_and_keeps_its_heading_while_waiting(
+    points: list[tuple[float, float]], start: float
+) -> None:
+    translator = Translator(7 * _NS)
+    translator.messages(Pose(t_ns=0, source="c", carrier="c", x=0.0, y=0.0, theta=start))
+    plan = PlanEmitted(t_ns=_NS, source="stap", carrier="c", planner="stap", start_step=3,
+                       waypoints=tuple(Waypoint(x=x, y=y) for x, y in points))  # fmt: skip
+    markers, path = translator.messages(plan)
+    assert markers.topic == "/planned_paths" and path.topic == "/c/plan"
+    assert path.msgtype == "nav_msgs/msg/Path" and path.t_ns == 8 * _NS
+    poses = [p.pose for p in path.body.poses]
+    assert [(p.position.x, p.position.y) for p in poses] == points
+    headings = [yaw(p.orientation) for p in poses]
+    for i, (p, q) in enumerate(pairwise(points)):
+        if p == q:  # a wait: the heading it had
+            before = headings[i - 1] if i else start
+            assert math.remainder(headings[i] - before, math.tau) == pytest.approx(0, abs=1e-12)
+        else:  # facing the next point: the segment is along the heading, none of it across
+            dx, dy = q[0] - p[0], q[1] - p[1]
+            c, s = math.cos(headings[i]), math.sin(headings[i])
+            assert c * dx + s * dy > 0 and c * dy - s * dx == pytest.approx(0, abs=1e-9)
+    arrives = headings[-2] if len(points) > 1 else start  # the last faces the way it arrives
+    assert math.remainder(headings[-1] - arrives, math.tau) == pytest.approx(0, abs=1e-12)
+    assert all(p.orientation.z**2 + p.orientation.w**2 == pytest.approx(1.0) for p in poses)
+
+
+def test_the_importer_keeps_the_paths_raw_and_reads_plans_once(
+    run: Path, bag: tuple[Path, ExportReport], tmp_path: Path
+) -> None:
+    """`/<carrier>/plan` repeats `/planned_paths`: kept raw and counted, not a second plan."""
+    report = import_bag(bag[0], tmp_path / "imported.mcap")
+    imported = read_events(tmp_path / "imported.mcap")
+    paths = {t: n for t, n in bag[1].topics.items() if t.endswith("/plan")}
+    assert len(paths) == 3
+    for topic, n in paths.items():
+        counts = report.topics[topic]
+        assert (counts.msgtype, counts.raw, counts.mapped, counts.unreadable) == (
+            "nav_msgs/msg/Path",
+            n,
+            0,
+            0,
+        )
+    kept = Counter(e.ros_topic for e in imported if isinstance(e, RawMessage))
+    assert {t: kept[t] for t in paths} == paths
+    latest: dict[str, tuple[Any, ...]] = {}
+    plans = []  # the simulator's plans; the importer, as ever, drops a repeat of the latest
+    for e in read_events(run):
+        if not isinstance(e, PlanEmitted):
+            continue
+        plan = (e.planner, e.start_step, e.waypoints)
+        if latest.get(e.carrier) != plan:
+            latest[e.carrier] = plan
+            plans.append((e.t_ns, e.carrier, *plan))
+    again = [(e.t_ns, e.carrier, e.planner, e.start_step, e.waypoints) for e in imported
+             if isinstance(e, PlanEmitted)]  # fmt: skip
+    assert again == plans
 
 
 def test_what_the_format_cannot_carry_is_counted(run: Path, bag: tuple[Path, ExportReport]) -> None:
