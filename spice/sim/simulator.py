@@ -35,6 +35,7 @@ from spice.events import (
     GoalReached,
     GoalSet,
     PlanEmitted,
+    PlanFailed,
     Pose,
     StateChanged,
     StepAdvanced,
@@ -211,6 +212,18 @@ class Simulator(Component):
         # STAP plans are stepped cell by cell; any other planner's are paths to follow.
         self.following[event.carrier] = event.planner != "stap"
         self.progress[event.carrier] = 0
+
+    @applies(PlanFailed)
+    def _wait(self, event: Event) -> None:
+        # The wait condition (report 4.4.4): a spatial planner's "wait" (or "no
+        # path") withdraws the carrier's plan, and the robot waits in place until
+        # a new plan comes. Following the old path instead drove waiting carriers
+        # into the very carrier that blocked it (71 s of such driving in a 5-carrier
+        # FPSP run; see bench/RESULTS.md). STAP's failures come between plans.
+        assert isinstance(event, PlanFailed)
+        if event.planner != "stap" and self.following.get(event.carrier):
+            self.paths.pop(event.carrier, None)
+            self.following[event.carrier] = False
 
     @applies(StepAdvanced)
     def _step(self, event: Event) -> None:

@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from spice.events import CarrierCalled, CarrierJoined, Contact, GoalSet, PlanEmitted, Pose, Waypoint
+from spice.events import (
+    CarrierCalled,
+    CarrierJoined,
+    Contact,
+    GoalSet,
+    PlanEmitted,
+    PlanFailed,
+    Pose,
+    Waypoint,
+)
 from spice.floor import workstation_geometry
 from spice.sim.contacts import disc_hits_polygon
 from spice.sim.simulator import Simulator, World
@@ -96,3 +105,24 @@ def test_a_spatial_plan_is_followed_and_a_carrier_ahead_stops_it() -> None:
     assert max(p.x for p in c1) > 2.0  # but it drove
     assert all(abs(p.y - 1.0) < 0.05 for p in c1)
     assert h.of(Contact) == []
+
+
+def test_a_carrier_told_to_wait_stops_instead_of_following_its_old_path() -> None:
+    world, _ = open_floor()
+    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000)])
+    h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=0.5, y=1.0, theta=0.0))
+    path = tuple(Waypoint(x=0.5 + 0.05 * i, y=1.0) for i in range(71))  # to (4.0, 1.0)
+    h.emit(GoalSet(t_ns=0, source="c1", carrier="c1", x=4.0, y=1.0, theta=0.0, purpose="queue"))
+    h.emit(
+        PlanEmitted(
+            t_ns=0, source="fpsp", carrier="c1", planner="fpsp", start_step=0, waypoints=path
+        )
+    )
+    h.run_until(3 * _S)
+    h.emit(PlanFailed(t_ns=3 * _S, source="fpsp", carrier="c1", planner="fpsp", reason="wait"))
+    at_wait = h.of(Pose)[-1].x  # type: ignore[attr-defined]
+    h.run_until(10 * _S)
+    last = h.of(Pose)[-1]
+    assert 1.0 < at_wait < 2.0  # it was under way
+    assert last.x - at_wait < 0.2  # braked to a stop within its braking distance
+    assert abs(last.v) < 1e-9  # type: ignore[attr-defined]
