@@ -302,11 +302,16 @@ class Simulator(Component):
         if target is not None and self.following.get(cid):
             nx, ny, nt = self._loc[cid].draw(tick)
             x, y, theta = body.x + nx, body.y + ny, body.theta + nt
-            others = [(b.x, b.y) for c, b in sorted(self.bodies.items()) if c != cid]
-            if not blocked_ahead(x, y, theta, others):
-                path = self.paths[cid][1]
-                goal = self.goal_theta.get(cid)
-                v_cmd, omega_cmd, _ = follow(x, y, theta, path, self.progress.get(cid, 0), goal)
+            others = [
+                (b.x, b.y, b.v * math.cos(b.theta), b.v * math.sin(b.theta))
+                for c, b in sorted(self.bodies.items())
+                if c != cid
+            ]
+            path = self.paths[cid][1]
+            goal = self.goal_theta.get(cid)
+            v_cmd, omega_cmd, _ = follow(x, y, theta, path, self.progress.get(cid, 0), goal)
+            if blocked_ahead(x, y, theta, v_cmd, omega_cmd, others):
+                v_cmd = 0.0  # stop; turning on the spot towards the path cannot touch anyone
         elif target is not None:
             gx, gy, gtheta = target
             nx, ny, nt = self._loc[cid].draw(tick)
