@@ -17,6 +17,17 @@ ascending, PolyBot01 highest; the one the report kept), `shortest-remaining`
 plan failed goes to the top). The report found the dynamic two oscillate;
 they are here to compare.
 
+Other robots are kept off by their 0.25 m disk *plus the planning carrier's
+own radius* (`FpspPlanner.robot_keep_out`, 0.47 m centre to centre). Nav2's
+inflation layer gives every lethal cell an inscribed band of the robot's
+radius that its planners do not enter, as `spice.floor.costmap` does for
+walls and gantries; planning the bare 0.25 m disk instead let paths pass
+0.26 m from a carrier's centre, through its body, so the follower stopped
+on them and the carriers deadlocked (bench/RESULTS.md, "FPSP error
+profile"). The replanning check of `spice.traffic.fpsp_component` already
+used 0.47 m. Higher plans keep the report's 0.35 m: the follower stops
+carriers that meet on near paths, and the plan is replanned around them.
+
 Start and goal cells are exempt from the *static* lethal cost, not from the
 dynamic one: a workstation's entry pose lies on its lethal footprint's edge
 (report 4.5.1) and a carrier leaving the exit may be localised a hair inside
@@ -39,6 +50,7 @@ import numpy as np
 import numpy.typing as npt
 
 from spice.floor.costmap import Costmap
+from spice.floor.grid import CARRIER_RADIUS
 from spice.traffic.errors import TrafficError
 from spice.traffic.fpsp_graph import CostGraph
 from spice.traffic.fpsp_mask import (
@@ -87,10 +99,17 @@ class FpspPlanner:
     costmap: Costmap
     plan_radius: float = PLAN_RADIUS
     robot_radius: float = ROBOT_DISK_RADIUS
+    inscribed_radius: float = CARRIER_RADIUS
+    """How far beyond another robot's lethal disk the planning carrier's centre stays off."""
     graph: CostGraph = field(init=False, repr=False)
 
+    @property
+    def robot_keep_out(self) -> float:
+        """Centre to centre, how close a plan may pass another robot (disk + inscribed)."""
+        return self.robot_radius + self.inscribed_radius
+
     def __post_init__(self) -> None:
-        for name in ("plan_radius", "robot_radius"):
+        for name in ("plan_radius", "robot_radius", "inscribed_radius"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise TrafficError(f"{name} must be a non-negative number of metres, not {value}")
@@ -118,7 +137,7 @@ class FpspPlanner:
             [path for who, path in sorted(plans_of_higher.items()) if who != agent and path],
             [xy for who, xy in sorted(robots.items()) if who != agent],
             self.plan_radius,
-            self.robot_radius,
+            self.robot_keep_out,
         )
         path = self._route(start, goal, closed)
         return _WAIT if path is None else FpspResult("path", path)

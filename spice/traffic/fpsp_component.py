@@ -160,7 +160,7 @@ class FpspTraffic(TracksPositions):
     def _blocked(self, carrier: str) -> bool:
         """Whether another carrier now stands on this carrier's remaining path."""
         ahead = self._remaining(carrier)[1:]
-        limit = self.planner.robot_radius + 0.22
+        limit = self.planner.robot_keep_out
         for other, (ox, oy) in sorted(self.xy.items()):
             if other == carrier:
                 continue

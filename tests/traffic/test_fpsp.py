@@ -379,3 +379,23 @@ def test_path_is_clear_checks_points_and_the_segments_between_them() -> None:
     lethal[2, 2] = False
     assert path_is_clear([c[1, 1], c[2, 2]], lethal, frame)  # ... only touches their corner
     assert not path_is_clear([(-0.01, 0.02), c[0, 0]], lethal, frame)  # off the map
+
+
+def test_plans_keep_a_carriers_radius_beyond_other_robots_disks() -> None:
+    planner = FpspPlanner(corridor_costmap())
+    start, goal = (1.0, 1.2), (6.2, 1.2)
+    standing = (3.6, 1.2)  # in the middle of the 0.8 m corridor, 0.4 m from either wall
+    free = planner.plan("polybot02", start, goal, plans_of_higher={}, robots={})
+    assert free.outcome == "path"
+    assert min(math.dist(p, standing) for p in free.path) < 0.1  # straight through it
+    # The corridor has no 0.47 m to spare beside the standing carrier: wait, not squeeze by.
+    result = planner.plan("polybot02", start, goal, plans_of_higher={}, robots={"x": standing})
+    assert result.outcome == "wait"
+    # In the open room, the detour keeps the keep-out, and the keep-out is disk + radius.
+    in_room = (1.5, 1.0)
+    around = planner.plan(
+        "polybot02", (0.6, 1.0), (2.4, 1.0), plans_of_higher={}, robots={"x": in_room}
+    )
+    assert around.outcome == "path"
+    assert planner.robot_keep_out == pytest.approx(0.25 + 0.22)
+    assert min(math.dist(p, in_room) for p in around.path) >= planner.robot_keep_out - 0.036
