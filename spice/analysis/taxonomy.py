@@ -3,19 +3,39 @@
 The testers noted collisions, deadlocks and bugs by hand. Here each category
 is a rule over the events of the metrics window (see `spice.analysis.metrics`):
 
-- **fatal collision**: a `Contact` between two carriers in which neither can
-  move away (`a_can_escape` and `b_can_escape` both false).
-- **small collision**: a `Contact` between two carriers in which one can.
+- **Collisions** are counted once per *encounter* of two carriers, as a
+  tester watching them would: from the pair's first `Contact` until they
+  have been apart (centres more than 2 radii + 5 cm, the simulator's own
+  separation distance plus a cell) for `MERGE_S`. A pair that parts by a
+  millimetre through localisation noise and touches again, or scrapes
+  twice while passing, is one collision, not several. An encounter counts
+  when its first contact is in the window.
+- **fatal collision**: an encounter the carriers could not end themselves
+  (report: "unable to move further ... one robot would manually be moved
+  away"): one of them was lifted clear by the operator while the two still
+  touched, or they stayed together for `HELD_S` (the operator's 20 s of
+  patience, `spice.runtime.operator.STUCK_NS`; STAP runs have no operator).
+  One still open at the window's end, shorter than that, is judged by its
+  first contact's flags: fatal when neither could move away
+  (`a_can_escape` and `b_can_escape` both false).
+- **small collision**: an encounter the carriers ended themselves ("would
+  scrape each other but would be able to continue moving").
+
+  Why by outcome and not by the first contact's flags alone: a carrier that
+  stands (v = 0) cannot "escape", so the flags called a carrier brushing
+  past a waiting one fatal although the two parted by themselves seconds
+  later (6 of 13 carrier contacts of six 5-carrier FPSP runs). The flags
+  stay in the log, and in the `contacts` SQL view, for who wants them.
 - **system error**: a carrier entering ERROR (a goal not reached in time,
   dropped by its workstation), or a restart of its state manager
   (`FaultInjected` kind `reconnect`).
 - The operator's rescues (`FaultInjected` kind `moved_clear`, what the
   testers did by hand) are classified by where the carrier was when it was
   lifted, its last pose before the lift:
+  - while in an encounter with another carrier: part of that (fatal)
+    collision, not counted again;
   - **stuck in workstation**: its disc was within 5 cm of a workstation
     gantry other than the one that called it in;
-  - otherwise, when it was in contact with another carrier: part of that
-    collision, already counted (not counted again);
   - **deadlock (no collision)**: its last answer from the planner was to
     wait (`PlanFailed` reason `wait`), or another carrier stood within
     0.6 m of it;
@@ -34,6 +54,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -52,7 +73,7 @@ from spice.events import (
 from spice.floor import Pose2D
 from spice.sim.contacts import disc_hits_polygon
 
-__all__ = ["CATEGORIES", "TOPICS", "classify_errors"]
+__all__ = ["CATEGORIES", "HELD_S", "MERGE_S", "TOPICS", "classify_errors"]
 
 CATEGORIES = (
     "straight-line planner",
@@ -77,10 +98,83 @@ TOPICS = tuple(
         CarrierArrived,
     )
 )
+#: Apart this long, a pair's next contact is a new collision (module docstring).
+MERGE_S = 2.0
+#: Together this long without parting, a collision is fatal (the operator's 20 s).
+HELD_S = 20.0
 _RADIUS = 0.22
+_PARTED = 2 * _RADIUS + 0.05
 _GANTRY_MARGIN = 0.05
 _NEAR = 0.6
 _ENTRY = 0.15
+_NS = 1_000_000_000
+
+
+@dataclass(slots=True)
+class _Encounter:
+    """Two carriers from their first contact until they have been apart for MERGE_S."""
+
+    first_ns: int
+    counted: bool
+    """Its first contact was in the window."""
+    flags_fatal: bool
+    parted_ns: int | None = None
+
+
+class _Encounters:
+    """The open encounters of carrier pairs, closed into fatal or small collisions."""
+
+    def __init__(self, counts: Counter[str]) -> None:
+        self.counts = counts
+        self.open: dict[frozenset[str], _Encounter] = {}
+
+    def contact(self, e: Contact, inside: bool) -> None:
+        pair = frozenset((e.a, e.b))
+        known = self.open.get(pair)
+        if known is not None and (
+            known.parted_ns is None or e.t_ns - known.parted_ns <= MERGE_S * _NS
+        ):
+            known.parted_ns = None  # the same encounter goes on
+            return
+        if known is not None:
+            self._close(pair, fatal=False)
+        fatal = not e.a_can_escape and not e.b_can_escape
+        self.open[pair] = _Encounter(e.t_ns, inside, fatal)
+
+    def pose(self, t_ns: int, carrier: str, xy: Mapping[str, tuple[float, float]]) -> None:
+        for pair in sorted(p for p in self.open if carrier in p):
+            enc = self.open[pair]
+            a, b = sorted(pair)
+            apart = math.dist(xy[a], xy[b]) > _PARTED
+            if not apart:
+                enc.parted_ns = None
+            elif enc.parted_ns is None:
+                enc.parted_ns = t_ns
+                if t_ns - enc.first_ns >= HELD_S * _NS:
+                    self._close(pair, fatal=True)  # stuck together until something freed them
+            elif t_ns - enc.parted_ns > MERGE_S * _NS:
+                self._close(pair, fatal=False)
+
+    def rescue(self, carrier: str) -> bool:
+        """Close the carrier's encounters; whether it was lifted out of one (a fatal collision)."""
+        lifted_out = False
+        for pair in sorted(p for p in self.open if carrier in p):
+            together = self.open[pair].parted_ns is None
+            self._close(pair, fatal=together)
+            lifted_out = lifted_out or together
+        return lifted_out
+
+    def finish(self, end_ns: int) -> None:
+        for pair in sorted(self.open):
+            enc = self.open[pair]
+            if enc.parted_ns is not None:
+                self._close(pair, fatal=False)
+            else:
+                self._close(pair, fatal=enc.flags_fatal or end_ns - enc.first_ns >= HELD_S * _NS)
+
+    def _close(self, pair: frozenset[str], fatal: bool) -> None:
+        if self.open.pop(pair).counted:
+            self.counts["fatal collision" if fatal else "small collision"] += 1
 
 
 def classify_errors(
@@ -94,11 +188,11 @@ def classify_errors(
     """
     start, end = window
     counts: Counter[str] = Counter({c: 0 for c in CATEGORIES})
+    encounters = _Encounters(counts)
     xy: dict[str, tuple[float, float]] = {}
     called: dict[str, str] = {}
     passed_entry: dict[str, bool] = {}
     waiting: set[str] = set()
-    touching: set[frozenset[str]] = set()
     spatial = False
     for e in events:
         if e.t_ns > end:
@@ -108,15 +202,13 @@ def classify_errors(
             spatial = e.strategy != "stap"
         elif isinstance(e, Pose) and e.source != "operator":
             xy[e.carrier] = (e.x, e.y)
+            encounters.pose(e.t_ns, e.carrier, xy)
             ws = called.get(e.carrier)
             if ws is not None and not passed_entry[e.carrier]:
                 entry = gantries[ws][0]
                 passed_entry[e.carrier] = math.hypot(e.x - entry.x, e.y - entry.y) <= _ENTRY
-        elif isinstance(e, Contact) and e.b in xy:
-            touching.add(frozenset((e.a, e.b)))
-            if inside:
-                both_stuck = not e.a_can_escape and not e.b_can_escape
-                counts["fatal collision" if both_stuck else "small collision"] += 1
+        elif isinstance(e, Contact) and e.b in xy and e.a in xy:
+            encounters.contact(e, inside)
         elif isinstance(e, CarrierCalled):
             called[e.carrier], passed_entry[e.carrier] = e.workstation, False
         elif isinstance(e, CarrierArrived) and e.at == "processing":
@@ -134,10 +226,9 @@ def classify_errors(
         elif isinstance(e, FaultInjected) and inside:
             if e.kind == "reconnect":
                 counts["system error"] += 1
-            elif e.kind == "moved_clear" and e.target in xy:
-                category = _rescue(e.target, xy, called, waiting, touching, gantries)
-                if category is not None:
-                    counts[category] += 1
+            elif e.kind == "moved_clear" and e.target in xy and not encounters.rescue(e.target):
+                counts[_rescue(e.target, xy, called, waiting, gantries)] += 1
+    encounters.finish(end)
     return dict(counts)
 
 
@@ -146,20 +237,14 @@ def _rescue(
     xy: Mapping[str, tuple[float, float]],
     called: Mapping[str, str],
     waiting: set[str],
-    touching: set[frozenset[str]],
     gantries: Mapping[str, tuple[Pose2D, np.ndarray]],
-) -> str | None:
+) -> str:
     x, y = xy[carrier]
     for ws, (_, corners) in sorted(gantries.items()):
         if ws != called.get(carrier) and disc_hits_polygon(x, y, _RADIUS + _GANTRY_MARGIN, corners):
             return "stuck in workstation"
-    others = {c: p for c, p in xy.items() if c != carrier}
-    limit = (2 * _RADIUS + 0.05) ** 2
-    for other, (ox, oy) in others.items():
-        in_contact = frozenset((carrier, other)) in touching
-        if in_contact and (x - ox) ** 2 + (y - oy) ** 2 < limit:
-            return None  # the collision it is part of is counted already
-    near = any(math.hypot(x - ox, y - oy) < _NEAR for ox, oy in others.values())
+    others = [p for c, p in xy.items() if c != carrier]
+    near = any(math.hypot(x - ox, y - oy) < _NEAR for ox, oy in others)
     if carrier in waiting or near:
         return "deadlock (no collision)"
     return "unable to move"

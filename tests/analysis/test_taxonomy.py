@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spice.analysis.taxonomy import CATEGORIES, classify_errors
+from spice.analysis.taxonomy import CATEGORIES, HELD_S, MERGE_S, classify_errors
 from spice.cli import main
 from spice.events import (
     CarrierArrived,
@@ -60,42 +60,71 @@ def count(events: list[Event], window: tuple[int, int] = (0, 1000 * _S)) -> dict
     return {k: v for k, v in result.items() if v}
 
 
-def test_collisions_are_fatal_when_neither_can_move_away() -> None:
-    events: list[Event] = [header(), pose(1, "a", 0.0, 0.0), pose(1, "b", 0.44, 0.0)]
-    events.append(
-        Contact(
-            t_ns=2,
-            source="sim",
-            a="a",
-            b="b",
-            relative_speed=0.1,
-            a_can_escape=False,
-            b_can_escape=False,
-        )
+def touch(t: int, escape: bool = False, b: str = "b") -> Contact:
+    return Contact(
+        t_ns=t,
+        source="sim",
+        a="a",
+        b=b,
+        relative_speed=0.1,
+        a_can_escape=escape,
+        b_can_escape=False,
     )
-    events.append(
-        Contact(
-            t_ns=3,
-            source="sim",
-            a="a",
-            b="b",
-            relative_speed=0.1,
-            a_can_escape=True,
-            b_can_escape=False,
-        )
-    )
-    events.append(
-        Contact(
-            t_ns=4,
-            source="sim",
-            a="a",
-            b="wall",
-            relative_speed=0.1,
-            a_can_escape=True,
-            b_can_escape=False,
-        )
-    )
-    assert count(events) == {"fatal collision": 1, "small collision": 1}
+
+
+def apart(t: int, gap: float = 0.6) -> list[Event]:
+    return [pose(t, "a", 0.0, 0.0), pose(t, "b", gap, 0.0)]
+
+
+def together(t: int) -> list[Event]:
+    return apart(t, 0.44)
+
+
+def test_a_pair_parting_by_a_hair_and_touching_again_is_one_collision() -> None:
+    events: list[Event] = [header(), *together(0), touch(1 * _S)]
+    events += [*apart(2 * _S), *together(3 * _S), touch(3 * _S)]  # apart 1 s: the same one
+    events += [*apart(4 * _S)]
+    assert count(events) == {"small collision": 1}  # they parted by themselves
+
+
+def test_a_pair_touching_again_after_parting_for_a_while_is_a_second_collision() -> None:
+    events: list[Event] = [header(), *together(0), touch(1 * _S), *apart(2 * _S)]
+    events += [*apart(2 * _S + round(MERGE_S * _S) + 1), *together(9 * _S), touch(9 * _S)]
+    events += [*apart(10 * _S), *apart(13 * _S)]
+    assert count(events) == {"small collision": 2}
+
+
+def test_a_collision_the_operator_ends_is_fatal_and_not_counted_again_as_a_rescue() -> None:
+    events: list[Event] = [header(), *together(0), touch(1 * _S, escape=True)]
+    events += [lift(21 * _S, "a"), *apart(22 * _S), *apart(30 * _S)]
+    assert count(events) == {"fatal collision": 1}
+
+
+def test_neither_able_to_escape_but_parting_by_themselves_is_small() -> None:
+    events: list[Event] = [header(), *together(0), touch(1 * _S), *apart(4 * _S)]
+    assert count(events) == {"small collision": 1}
+
+
+def test_stuck_together_for_the_operators_patience_is_fatal_without_an_operator() -> None:
+    held = round(HELD_S * _S)
+    events: list[Event] = [header("stap"), *together(0), touch(1 * _S, escape=True)]
+    events += [*together(held), *apart(held + 2 * _S)]
+    assert count(events) == {"fatal collision": 1}
+
+
+def test_a_collision_open_at_the_window_end_is_judged_by_its_flags() -> None:
+    window = (0, 10 * _S)
+    pinned: list[Event] = [header(), *together(0), touch(5 * _S)]
+    grazing: list[Event] = [header(), *together(0), touch(5 * _S, escape=True)]
+    assert count(pinned, window) == {"fatal collision": 1}
+    assert count(grazing, window) == {"small collision": 1}
+
+
+def test_walls_and_collisions_before_the_window_are_not_counted() -> None:
+    events: list[Event] = [header(), *together(0), touch(1 * _S, b="wall"), touch(2 * _S)]
+    events += [*apart(3 * _S), *apart(8 * _S)]
+    assert count(events, (0, 10 * _S)) == {"small collision": 1}
+    assert count(events, (3 * _S, 10 * _S)) == {}
 
 
 def test_rescues_are_classified_by_where_the_carrier_was() -> None:
