@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/error_profile.py [--strategies fpsp-sq fpsp-dq stap]
         [--carriers 3 4 5] [--seeds 3] [--first-seed 1] [--duration 600] [--jobs 1]
-        [--json OUT.json]
+        [--json OUT.json] [--keep DIR]
 
 For each strategy and carrier count, runs seeds first-seed .. first-seed + seeds - 1
 through the real `spice run` path (logs in a temporary folder), classifies the errors of
@@ -50,9 +50,9 @@ REPORT: dict[tuple[str, int], tuple[int | None, ...]] = {
 _SHORT = ("straight", "stuck ws", "deadlock", "fatal", "small", "sys err", "unable")
 
 
-def one_run(job: tuple[str, int, int, float, str]) -> dict[str, Any]:
+def one_run(job: tuple[str, int, int, float, str, bool]) -> dict[str, Any]:
     """Simulate one run and return its error categories, tasks, rescues and contacts."""
-    strategy, carriers, seed, duration, folder = job
+    strategy, carriers, seed, duration, folder, keep = job
     path = Path(folder) / f"{strategy}-{carriers}-{seed}.mcap"
     config = RunConfig(strategy=strategy, carriers=carriers, duration_s=duration, seed=seed)
     simulate(config, path, overwrite=True)
@@ -70,7 +70,8 @@ def one_run(job: tuple[str, int, int, float, str]) -> dict[str, Any]:
                 rescues += 1
             elif isinstance(e, Contact) and e.b.startswith("polybot"):
                 contacts += 1
-    path.unlink()
+    if not keep:
+        path.unlink()
     return {
         "strategy": strategy,
         "carriers": carriers,
@@ -125,6 +126,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=600.0)
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--json", type=Path, help="also write every run's figures here")
+    parser.add_argument("--keep", type=Path, help="keep the logs in this folder")
     args = parser.parse_args()
     print(
         f"error profile, lab, {args.duration:.0f} s, seeds {args.first_seed}.."
@@ -135,8 +137,11 @@ def main() -> None:
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     )
     with tempfile.TemporaryDirectory() as tmp:
+        folder = str(args.keep or tmp)
+        if args.keep:
+            args.keep.mkdir(parents=True, exist_ok=True)
         jobs = [
-            (s, n, seed, args.duration, tmp)
+            (s, n, seed, args.duration, folder, args.keep is not None)
             for s in args.strategies
             for n in args.carriers
             for seed in range(args.first_seed, args.first_seed + args.seeds)
