@@ -25,7 +25,13 @@ walls and gantries; planning the bare 0.25 m disk instead let paths pass
 0.26 m from a carrier's centre, through its body, so the follower stopped
 on them and the carriers deadlocked (bench/RESULTS.md, "FPSP error
 profile"). The replanning check of `spice.traffic.fpsp_component` already
-used 0.47 m. Higher plans keep the report's 0.35 m: the follower stops
+used 0.47 m. A carrier that already stands inside another's keep-out (the
+follower stops them 0.46 m apart) has its own cell left open, so it can
+plan a way out: closing it made both carriers wait for each other until the
+operator lifted one, most deadlocks of the 3-carrier runs. Only its cell:
+opening the whole neighbourhood (planning no closer than it is) let carriers
+squeeze past each other and doubled the collisions with 5 carriers.
+Higher plans keep the report's 0.35 m: the follower stops
 carriers that meet on near paths, and the plan is replanned around them.
 
 Start and goal cells are exempt from the *static* lethal cost, not from the
@@ -132,13 +138,14 @@ class FpspPlanner:
         """
         if self._route(start, goal, None) is None:
             return _FAIL
-        closed = prioritised_mask(
-            self.costmap,
-            [path for who, path in sorted(plans_of_higher.items()) if who != agent and path],
-            [xy for who, xy in sorted(robots.items()) if who != agent],
-            self.plan_radius,
-            self.robot_keep_out,
-        )
+        plans = [path for who, path in sorted(plans_of_higher.items()) if who != agent and path]
+        others = [xy for who, xy in sorted(robots.items()) if who != agent]
+        closed = prioritised_mask(self.costmap, plans, [], self.plan_radius)
+        near = prioritised_mask(self.costmap, [], others, 0.0, self.robot_keep_out)
+        (ix,), (iy,) = self.costmap.world_to_cell([start[0]], [start[1]])
+        if 0 <= iy < near.shape[0] and 0 <= ix < near.shape[1] and not closed[iy, ix]:
+            near[iy, ix] = False  # already within another's keep-out: it may leave it (docstring)
+        closed |= near
         path = self._route(start, goal, closed)
         return _WAIT if path is None else FpspResult("path", path)
 

@@ -399,3 +399,20 @@ def test_plans_keep_a_carriers_radius_beyond_other_robots_disks() -> None:
     assert around.outcome == "path"
     assert planner.robot_keep_out == pytest.approx(0.25 + 0.22)
     assert min(math.dist(p, in_room) for p in around.path) >= planner.robot_keep_out - 0.036
+
+
+def test_a_carrier_inside_anothers_keep_out_can_plan_its_way_out_but_not_closer() -> None:
+    planner = FpspPlanner(corridor_costmap())
+    here, other = (1.5, 1.2), (1.96, 1.2)  # 0.46 m apart: where the follower stops them
+    robots = {"a": here, "b": other}
+    away = planner.plan("a", here, (0.6, 1.2), plans_of_higher={}, robots=robots)
+    assert away.outcome == "path"
+    assert all(math.dist(p, other) >= planner.robot_keep_out - 0.036 for p in away.path[1:])
+    # Past it, the way leads round it at the keep-out, not squeezing by.
+    past = planner.plan("a", here, (2.8, 1.2), plans_of_higher={}, robots=robots)
+    assert past.outcome == "path"
+    assert all(math.dist(p, other) >= planner.robot_keep_out - 0.036 for p in past.path[1:])
+    # A higher plan over its cell still makes it wait (the report's wait condition).
+    high = {"b": ((1.5, 0.4), (1.5, 2.0))}
+    held = planner.plan("a", here, (0.6, 1.2), plans_of_higher=high, robots=robots)
+    assert held.outcome == "wait"
