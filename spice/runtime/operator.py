@@ -14,7 +14,8 @@ that made it (the rest stay off, and the run's end says how many).
 With `rescue` set (the FPSP strategies), the operator also does what the
 testers did by hand (report 5.2.2): a carrier that has a goal but has not
 moved 5 cm in `STUCK_NS` (a deadlock, a carrier pinned against a gantry) is
-lifted to the nearest free spot of `rescue`, and the lift is logged as an
+lifted to the nearest free spot of `rescue` at least `LIFT_MIN` away (the
+testers moved it *clear*), and the lift is logged as an
 intervention (`FaultInjected` kind `moved_clear`, then the new `Pose`).
 
 The carriers it switches on, and its interventions, are the run's inputs: a re-planned run keeps
@@ -38,11 +39,13 @@ from spice.events import (
 from spice.floor import Pose2D
 from spice.runtime.component import Component, Emitted, applies
 
-__all__ = ["CLEAR_DISTANCE", "JOIN_LIMIT_NS", "STUCK_NS", "Operator"]
+__all__ = ["CLEAR_DISTANCE", "JOIN_LIMIT_NS", "LIFT_MIN", "STUCK_NS", "Operator"]
 
 CLEAR_DISTANCE = 1.0
 JOIN_LIMIT_NS = 600_000_000_000
 STUCK_NS = 20_000_000_000
+#: A lift takes a carrier at least this far (m), off the spot it was stuck on.
+LIFT_MIN = 0.5
 _MOVED = 0.05
 
 
@@ -140,10 +143,13 @@ class Operator(Component):
     def _lift(self, t_ns: int, cid: str) -> Emitted:
         x, y = self.xy[cid]
         others = [xy for c, xy in self.xy.items() if c != cid]
+        # Somewhere else: lifted onto the spot it is stuck on, a carrier stays stuck and is
+        # lifted again every 20 s (20 "unable to move" in one 3-carrier run).
         free = [
             s
             for s in self.rescue
             if all(math.hypot(s[0] - ox, s[1] - oy) > 0.8 for ox, oy in others)
+            and math.hypot(s[0] - x, s[1] - y) >= LIFT_MIN
         ]
         if not free:
             return ()
