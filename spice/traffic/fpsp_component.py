@@ -32,7 +32,7 @@ from spice.events import (
     PlanFailed,
     Waypoint,
 )
-from spice.floor import WorkstationGeometry
+from spice.floor import CARRIER_RADIUS, WorkstationGeometry
 from spice.runtime.component import Emitted, applies, reacts
 from spice.runtime.positions import TracksPositions
 from spice.traffic.fpsp import FpspPlanner, Scheme, priority_order, promote
@@ -41,8 +41,11 @@ from spice.traffic.fpsp_mask import Path, straight_line
 __all__ = ["GOAL_TOLERANCE", "REPLAN_PERIOD_NS", "FpspTraffic"]
 
 GOAL_TOLERANCE = 0.15
-#: How far past its exit pose a carrier leaving a workstation drives (its radius and a bit).
-EXIT_CLEARANCE = 0.3
+#: How far past its exit pose a carrier leaving a workstation drives: so far that having
+#: reached it (within GOAL_TOLERANCE) its disc is clear of the gantry, 5 cm to spare. With
+#: 0.3 m a carrier the follower stopped short could count as out while 2 cm inside, and the
+#: next workstation's call made that gantry solid around it.
+EXIT_CLEARANCE = CARRIER_RADIUS + GOAL_TOLERANCE + 0.05
 REPLAN_PERIOD_NS = 1_000_000_000
 
 
@@ -196,6 +199,11 @@ class FpspTraffic(TracksPositions):
 
     def _path_for(self, carrier: str, goal: GoalSet) -> tuple[Path | None, str]:
         here = self.xy[carrier]
+        if goal.purpose == "exit" and self.waiting.get(carrier) == "moved clear":
+            # Lifted clear of the gantry by the operator: the exit is done where it landed.
+            # Driving back to the exit from the spot it was lifted to put it where it had
+            # been stuck, to be lifted again every 20 s (5 times in one 5-carrier run).
+            return (here,), ""
         if goal.purpose == "exit":
             # On through the exit until clear of the gantry: a carrier stopping
             # on the exit pose stands on the lethal footprint's edge, where no
