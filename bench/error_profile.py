@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/error_profile.py [--strategies fpsp-sq fpsp-dq stap]
         [--carriers 3 4 5] [--seeds 3] [--first-seed 1] [--duration 600] [--jobs 1]
-        [--json OUT.json] [--keep DIR]
+        [--json OUT.json] [--keep DIR] [--from-json OUT.json]
 
 For each strategy and carrier count, runs seeds first-seed .. first-seed + seeds - 1
 through the real `spice run` path (logs in a temporary folder), classifies the errors of
@@ -127,7 +127,14 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--json", type=Path, help="also write every run's figures here")
     parser.add_argument("--keep", type=Path, help="keep the logs in this folder")
+    parser.add_argument("--from-json", type=Path, help="print the table of a --json file, no runs")
     args = parser.parse_args()
+    if args.from_json:
+        runs = json.loads(args.from_json.read_text())
+        seeds = len({r["seed"] for r in runs})
+        print(f"errors per 10 runs as ours/report's, {seeds} seeds, from {args.from_json}")
+        print_table(runs, seeds)
+        return
     print(
         f"error profile, lab, {args.duration:.0f} s, seeds {args.first_seed}.."
         f"{args.first_seed + args.seeds - 1}; errors per 10 runs as ours/report's "
