@@ -210,7 +210,9 @@ def classify_errors(
         elif isinstance(e, Contact) and e.b in xy and e.a in xy:
             encounters.contact(e, inside)
         elif isinstance(e, CarrierCalled):
-            called[e.carrier], passed_entry[e.carrier] = e.workstation, False
+            # A workstation the scenario does not know (an imported run's) has no entry to judge.
+            called[e.carrier] = e.workstation
+            passed_entry[e.carrier] = e.workstation not in gantries
         elif isinstance(e, CarrierArrived) and e.at == "processing":
             if inside and spatial and not passed_entry.get(e.carrier, True):
                 counts["straight-line planner"] += 1

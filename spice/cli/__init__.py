@@ -24,12 +24,14 @@ def _parser() -> argparse.ArgumentParser:
         _diff,
         _events,
         _export,
+        _import,
         _info,
         _ingest,
         _metrics,
         _plot,
         _replan,
         _replay,
+        _report,
         _run,
         _sql,
         _state,
@@ -53,7 +55,9 @@ def _parser() -> argparse.ArgumentParser:
         _ingest,
         _sql,
         _export,
+        _import,
         _campaign,
+        _report,
     ):
         module.register(commands)
     return parser

@@ -7,8 +7,6 @@ from pathlib import Path
 from typing import Any
 
 from spice.errors import UsageError
-from spice.runtime.replan import replan
-from spice.runtime.replay import load_recording
 
 __all__ = ["register"]
 
@@ -18,8 +16,10 @@ def register(commands: Any) -> None:
     parser = commands.add_parser(
         "replan", help="re-run a recorded run's inputs with a strategy swapped"
     )
-    parser.add_argument("log", help="an MCAP run log")
-    parser.add_argument("--strategy", help="the traffic strategy to use instead")
+    parser.add_argument("log", help="an MCAP run log, simulated or imported (spice import)")
+    parser.add_argument(
+        "--strategy", help="the traffic strategy to use instead (required for an imported run)"
+    )
     parser.add_argument("--queues", help="the queue strategy to use instead")
     parser.add_argument("--allocator", help="the workstation allocator to use instead")
     parser.add_argument("--priority", help="FPSP's priority scheme to use instead")
@@ -36,12 +36,14 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spice.runtime.replan import replan_log
+
     names = ("strategy", "queues", "allocator", "priority")
     swap = {k: v for k in names if (v := getattr(args, k))}
     if Path(args.output).resolve() == Path(args.log).resolve():
         raise UsageError(f"-o {args.output}: the new log must not replace the run it re-plans")
-    recording = load_recording(args.log)
-    result = replan(recording, args.output, swap=swap, from_s=args.from_s, overwrite=args.force)
+    # A simulated run or an imported recording (`spice.runtime.replan_real`).
+    result = replan_log(args.log, args.output, swap=swap, from_s=args.from_s, overwrite=args.force)
     print(
         f"wrote {result.events} events to {args.output}: {result.end_ns / 1e9:.1f} s of run "
         f"time in {result.wall_s:.2f} s"
