@@ -35,6 +35,7 @@ from spice.events import (
     GoalReached,
     GoalSet,
     PlanEmitted,
+    PlanFailed,
     Pose,
     StateChanged,
     StepAdvanced,
@@ -212,6 +213,18 @@ class Simulator(Component):
         self.following[event.carrier] = event.planner != "stap"
         self.progress[event.carrier] = 0
 
+    @applies(PlanFailed)
+    def _wait(self, event: Event) -> None:
+        # The wait condition (report 4.4.4): a spatial planner's "wait" (or "no
+        # path") withdraws the carrier's plan, and the robot waits in place until
+        # a new plan comes. Following the old path instead drove waiting carriers
+        # into the very carrier that blocked it (71 s of such driving in a 5-carrier
+        # FPSP run; see bench/RESULTS.md). STAP's failures come between plans.
+        assert isinstance(event, PlanFailed)
+        if event.planner != "stap" and self.following.get(event.carrier):
+            self.paths.pop(event.carrier, None)
+            self.following[event.carrier] = False
+
     @applies(StepAdvanced)
     def _step(self, event: Event) -> None:
         assert isinstance(event, StepAdvanced)
@@ -289,11 +302,16 @@ class Simulator(Component):
         if target is not None and self.following.get(cid):
             nx, ny, nt = self._loc[cid].draw(tick)
             x, y, theta = body.x + nx, body.y + ny, body.theta + nt
-            others = [(b.x, b.y) for c, b in sorted(self.bodies.items()) if c != cid]
-            if not blocked_ahead(x, y, theta, others):
-                path = self.paths[cid][1]
-                goal = self.goal_theta.get(cid)
-                v_cmd, omega_cmd, _ = follow(x, y, theta, path, self.progress.get(cid, 0), goal)
+            others = [
+                (b.x, b.y, b.v * math.cos(b.theta), b.v * math.sin(b.theta))
+                for c, b in sorted(self.bodies.items())
+                if c != cid
+            ]
+            path = self.paths[cid][1]
+            goal = self.goal_theta.get(cid)
+            v_cmd, omega_cmd, _ = follow(x, y, theta, path, self.progress.get(cid, 0), goal)
+            if blocked_ahead(x, y, theta, v_cmd, omega_cmd, others):
+                v_cmd = 0.0  # stop; turning on the spot towards the path cannot touch anyone
         elif target is not None:
             gx, gy, gtheta = target
             nx, ny, nt = self._loc[cid].draw(tick)
