@@ -9,9 +9,11 @@ Factors are columns of the `runs` table (and `origin`: `real` for runs
 imported from a recording, else `sim`), keyed by name, never by their levels:
 a factor is any candidate whose value differs between runs. One whose levels
 follow from the factors before it (`queues` from `strategy`) is not a factor
-of its own and is named in `Dataset.dropped`. Text factors are compared pair
-by pair (the report's tables A.1-A.3); numeric ones (carriers) across all
-their levels at once (table A.4).
+of its own and is named in `Dataset.dropped`. `duration_s` is a setting of
+simulated runs only: a real run has no level of it (None), as a recording's
+length is not chosen and differs in every one (each would be a group of its
+own). Text factors are compared pair by pair (the report's tables A.1-A.3);
+numeric ones (carriers) across all their levels at once (table A.4).
 
 Metrics are numeric columns of `run_metrics_over(last_s)` (the SQL view of
 `spice/analysis/views/run_metrics.sql`, the report's 5.2.1 definitions).
@@ -63,6 +65,8 @@ CANDIDATES: tuple[tuple[str, str], ...] = (
     ("floor", "r.floor"),
     ("duration_s", "r.duration_s"),
 )
+#: Candidates that are settings of simulated runs only: None for a real run.
+_SIM_ONLY = frozenset({"duration_s"})
 
 _NUMERIC = ("BIGINT", "INTEGER", "DOUBLE", "FLOAT", "HUGEINT", "SMALLINT", "DECIMAL", "REAL")
 DB_NAME = "runs.duckdb"
@@ -208,11 +212,15 @@ def load_dataset(
 
 def _candidates(con: Any) -> list[tuple[str, str]]:
     columns = {row[0] for row in _fetch(con, "SELECT column_name FROM (DESCRIBE runs)")}
+    real: str | None = "r.origin = 'real'" if "origin" in columns else "r.imported_from IS NOT NULL"
+    real = real if {"origin", "imported_from"} & columns else None
     out = []
     for name, sql in CANDIDATES:
         derived = name == "origin" and "imported_from" in columns
         derived |= sql.startswith("json_") and "config" in columns
-        if name in columns:  # a real column (a future `origin`) wins over a derivation
+        if name in _SIM_ONLY and name in columns and real is not None:
+            out.append((name, f"CASE WHEN {real} THEN NULL ELSE r.{name} END"))
+        elif name in columns:  # a real column (a future `origin`) wins over a derivation
             out.append((name, f"r.{name}"))
         elif derived or (sql.startswith("r.") and sql[2:] in columns):
             out.append((name, sql))
