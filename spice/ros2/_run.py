@@ -39,6 +39,7 @@ from spice.ros2.bag import Bag
 from spice.ros2.control import Control, ControlMessage, build_control
 from spice.ros2.definitions import bag_types
 from spice.ros2.importer import created_at
+from spice.ros2.markers import standard_markers
 from spice.ros2.report import ImportReport, TopicCounts
 from spice.ros2.states import CARRIER
 from spice.ros2.tf import base_robot, decode_tf, standard_tf
@@ -233,6 +234,7 @@ class ImportRun:
                 kinds=self.kinds,
                 wanted=self.wanted,
                 fast_tf=standard_tf(self.types.store),
+                fast_markers=standard_markers(self.types.store),
                 planner=_PLANNERS.get(self.strategy, "recorded"),
             )
             pending: list[Event] = [_at(e, t - t0) for t, e in events]

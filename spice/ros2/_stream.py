@@ -27,6 +27,8 @@ from spice.events import (
 )
 from spice.log import LogWriter
 from spice.ros2.bag import Bag
+from spice.ros2.markers import Marker, decode_markers
+from spice.ros2.markers import from_message as markers_from_message
 from spice.ros2.paths import plans_of
 from spice.ros2.report import TopicCounts
 from spice.ros2.states import CARRIER
@@ -54,12 +56,14 @@ class Stream:
         wanted: set[str] | None,
         fast_tf: bool,
         planner: str,
+        fast_markers: bool = False,
     ) -> None:
         self.log, self.bag, self.store, self.roles, self.counts = log, bag, store, roles, counts
         self.t0, self.kinds, self.wanted, self.planner = t0, kinds, wanted, planner
         self.decode: Callable[[bytes], list[Transform]] = (
             decode_tf if fast_tf else self._decode_tf_with_store
         )
+        self.fast_markers = fast_markers
         self.tree = TfTree()
         self.registered: set[str] = set()
         self.raw_types: set[str] = set()
@@ -119,6 +123,13 @@ class Stream:
         for tf in transforms:
             self.tree.set(tf)
         return True
+
+    def decode_markers(self, data: bytes, msgtype: str) -> list[Marker]:
+        """The markers of a MarkerArray: by `decode_markers` where the store's types are
+        Humble's, else by the store."""
+        if self.fast_markers:
+            return decode_markers(data)
+        return markers_from_message(self.store.deserialize_cdr(data, msgtype))
 
     # -- writing -------------------------------------------------------------
 
@@ -234,8 +245,8 @@ class Stream:
     def _paths(self, i: int, t: int, data: bytes) -> None:
         counts = self.counts[i]
         try:
-            message = self.store.deserialize_cdr(data, self.bag.topics[i].msgtype)
-        except Exception:  # rosbags' SerdeError and whatever the bytes make it raise
+            markers = self.decode_markers(data, self.bag.topics[i].msgtype)
+        except Exception:  # ValueError, rosbags' SerdeError and whatever the bytes make it raise
             counts.unreadable += 1
             self.write(self.raw(t, i, data, "undecodable"))
             return
@@ -244,7 +255,7 @@ class Stream:
             known = self._known(ns)
             return known if known is not None and self.kinds[known] == CARRIER else None
 
-        plans, every = plans_of(message, carrier_of, self.planner)
+        plans, every = plans_of(markers, carrier_of, self.planner)
         made = 0
         for carrier, planner, step, waypoints in plans:
             if self.wanted is not None and carrier not in self.wanted:
@@ -263,7 +274,7 @@ class Stream:
                 )
             )
             made += 1
-        if every and message.markers:
+        if every and markers:
             counts.mapped += 1
         else:
             counts.raw += 1

@@ -102,6 +102,15 @@ class Bag:
             return len(self._salvage)
         return sum(r.message_count for r, _ in self._readers)
 
+    def recorded_custom(self) -> dict[str, Any] | None:
+        """The `custom_data` rosbags read from `metadata.yaml`, if it opened the bag."""
+        if not self._readers:
+            return None
+        # rosbags' Reader keeps what it read in its version's reader (`storage`).
+        metadata = getattr(getattr(self._readers[0][0], "storage", None), "metadata", None)
+        custom: dict[str, Any] | None = getattr(metadata, "custom", None)
+        return custom
+
     def close(self) -> None:
         """Close the storage files."""
         self._stack.close()
@@ -135,6 +144,16 @@ def open_bag(path: str | Path) -> Bag:
         names = ", ".join(p.name for p in files)
         note = f"{path} has no metadata.yaml; reading its storage file {names} directly"
         return _open_files(path, files, declared={}, notes=[note])
+    if files and not any(_is_cut(p) for p in files):
+        # The usual bag: rosbags reads metadata.yaml itself (YAML parsing is slow enough
+        # to show in an import), so it is parsed here only when rosbags cannot open it.
+        try:
+            bag = _rosbags(path, [path], {})
+        except Exception:
+            pass
+        else:
+            bag.custom_data = {str(k): str(v) for k, v in (bag.recorded_custom() or {}).items()}
+            return bag
     declared, listed, custom, why = _metadata(meta)
     if why:
         if not files:

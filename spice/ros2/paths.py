@@ -15,9 +15,9 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
-from typing import Any
 
 from spice.events import Waypoint
+from spice.ros2.markers import Marker
 from spice.ros2.tf import yaw
 
 __all__ = ["Plan", "plans_of"]
@@ -31,14 +31,14 @@ Plan = tuple[str, str, int, tuple[Waypoint, ...]]
 
 
 def plans_of(
-    message: Any, carrier_of: Callable[[str], str | None], default: str
+    markers: list[Marker], carrier_of: Callable[[str], str | None], default: str
 ) -> tuple[list[Plan], bool]:
-    """The plans in a MarkerArray, and whether every marker in it was one."""
+    """The plans among a MarkerArray's markers, and whether every marker in it was one."""
     out: list[Plan] = []
     every = True
-    for marker in message.markers:
+    for marker in markers:
         carrier = carrier_of(marker.ns)
-        frame = marker.header.frame_id.lstrip("/")
+        frame = marker.frame_id.lstrip("/")
         if (
             carrier is None
             or marker.type != _LINE_STRIP
@@ -53,12 +53,10 @@ def plans_of(
     return out, every
 
 
-def _waypoints(marker: Any) -> tuple[Waypoint, ...]:
-    p, q = marker.pose.position, marker.pose.orientation
-    if (q.x, q.y, q.z) == (0.0, 0.0, 0.0) and p.x == p.y == 0.0:
-        return tuple(Waypoint(x=pt.x, y=pt.y) for pt in marker.points)
-    theta = yaw(q.x, q.y, q.z, q.w) if (q.x, q.y, q.z, q.w) != (0.0, 0.0, 0.0, 0.0) else 0.0
+def _waypoints(marker: Marker) -> tuple[Waypoint, ...]:
+    px, py, _, qx, qy, qz, qw = marker.pose
+    if (qx, qy, qz) == (0.0, 0.0, 0.0) and px == py == 0.0:
+        return tuple(Waypoint(x=x, y=y) for x, y in marker.points)
+    theta = yaw(qx, qy, qz, qw) if (qx, qy, qz, qw) != (0.0, 0.0, 0.0, 0.0) else 0.0
     c, s = math.cos(theta), math.sin(theta)
-    return tuple(
-        Waypoint(x=p.x + c * pt.x - s * pt.y, y=p.y + s * pt.x + c * pt.y) for pt in marker.points
-    )
+    return tuple(Waypoint(x=px + c * x - s * y, y=py + s * x + c * y) for x, y in marker.points)
