@@ -12,10 +12,9 @@ A property test holds the two to the same result on messages rosbags writes.
 from __future__ import annotations
 
 import struct
-from functools import cache
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from rosbags.typesys import Stores, get_typestore
+from spice.ros2.types import defines_as_humble
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -58,14 +57,7 @@ class Marker(NamedTuple):
 
 def standard_markers(store: Typestore) -> bool:
     """Whether `store` defines MarkerArray and its parts exactly as ROS 2 Humble does."""
-    humble = _humble()
-    return all(store.fielddefs.get(name) == humble[name] for name in _TYPES)
-
-
-@cache
-def _humble() -> dict[str, Any]:
-    fielddefs = get_typestore(Stores.ROS2_HUMBLE).fielddefs
-    return {name: fielddefs[name] for name in _TYPES}
+    return defines_as_humble(store, _TYPES)
 
 
 class _Cursor:

@@ -19,10 +19,9 @@ from __future__ import annotations
 import math
 import re
 import struct
-from functools import cache
 from typing import TYPE_CHECKING, Any
 
-from rosbags.typesys import Stores, get_typestore
+from spice.ros2.types import defines_as_humble
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -48,14 +47,7 @@ _BASE = re.compile(r"^(?P<robot>.+?)[_/]base_link$")
 
 def standard_tf(store: Typestore) -> bool:
     """Whether `store` defines TFMessage and its parts exactly as ROS 2 Humble does."""
-    humble = _humble_tf()
-    return all(store.fielddefs.get(name) == humble[name] for name in _TF_TYPES)
-
-
-@cache
-def _humble_tf() -> dict[str, Any]:
-    fielddefs = get_typestore(Stores.ROS2_HUMBLE).fielddefs
-    return {name: fielddefs[name] for name in _TF_TYPES}
+    return defines_as_humble(store, _TF_TYPES)
 
 
 def decode_tf(raw: bytes) -> list[Transform]:

@@ -10,14 +10,14 @@ importer registers them over a copy of it.
 from __future__ import annotations
 
 from functools import cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
-__all__ = ["SPICE_MSGS", "spice_types", "typestore"]
+__all__ = ["SPICE_MSGS", "defines_as_humble", "spice_types", "typestore"]
 
 #: `spice_msgs` definitions by full type name, in `.msg` syntax.
 SPICE_MSGS: dict[str, str] = {
@@ -79,6 +79,21 @@ def spice_types() -> dict[str, object]:
     for name, text in SPICE_MSGS.items():
         types.update(get_types_from_msg(text, name))
     return types
+
+
+def defines_as_humble(store: Typestore, names: tuple[str, ...]) -> bool:
+    """Whether `store` defines every type in `names` exactly as ROS 2 Humble does.
+
+    The importer's struct decoders (tf, markers) read Humble's layouts; a bag that
+    carries other definitions of these types is deserialized by the store instead.
+    """
+    humble = _humble_fielddefs()
+    return all(store.fielddefs.get(name) == humble.get(name) for name in names)
+
+
+@cache
+def _humble_fielddefs() -> dict[str, Any]:
+    return dict(get_typestore(Stores.ROS2_HUMBLE).fielddefs)
 
 
 @cache
