@@ -24,7 +24,8 @@ def register(commands: Any) -> None:
         "as Parquet under DIR/<table>/strategy=<s>/carriers=<n>/, for DuckDB, Spark or any "
         "engine that reads hive-partitioned Parquet. --rosbag2 DIR: one run as a rosbag2 "
         "folder (MCAP storage, CDR, message definitions embedded) with /tf, /tf_static, /map, "
-        "/planned_paths, /task_data and each agent's robot_state_transition_event, as the "
+        "/planned_paths, a nav_msgs/Path per carrier on /<carrier>/plan, /task_data and each "
+        "agent's robot_state_transition_event, as the "
         "PolyBot stack published them; `ros2 bag play DIR` feeds it to RViz or a ROS 2 stack.",
     )
     parser.add_argument("runs", nargs="+", metavar="RUNS", help="MCAP files or folders of them")
