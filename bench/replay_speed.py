@@ -5,8 +5,10 @@
 For each size: simulate a run (the `spice run` path, log written), then
 replay it (read the log, re-derive and check every event) in both scopes -
 `all` re-simulates the world too, `control` takes the simulator's events as
-recorded and checks the control system's decisions - and fold it to its
-middle (`spice state`). Replay times include reading the log. Prints events
+recorded and checks the control system's decisions - and seek to its middle
+and its end: folding from the start, and as `spice state` does, from
+snapshots (the first seek takes them: "snap take"; "snap end" is a later
+seek to the end). Replay times include reading the log. Prints events
 per second of each and the ratio of simulation time to replay time. Targets
 (issue 5): replay at least 5x faster than the simulation took, and at least
 100,000 events/s.
@@ -23,7 +25,7 @@ from pathlib import Path
 
 from spice.runtime.replay import SCOPES, load_recording, replay
 from spice.runtime.simulation import RunConfig, simulate
-from spice.runtime.state import system_state
+from spice.runtime.state import state_at, system_state
 
 
 def main() -> None:
@@ -35,7 +37,10 @@ def main() -> None:
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     )
     head = f"{'carriers':>8} {'scope':>8} {'events':>8} {'sim s':>7} {'replay s':>8} "
-    print(head + f"{'replay ev/s':>12} {'sim/replay':>10} {'state mid s':>11} {'end s':>6}")
+    print(
+        head + f"{'replay ev/s':>12} {'sim/replay':>10} {'state mid s':>11} {'end s':>6} "
+        f"{'snap take s':>11} {'snap end s':>10}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.carriers:
             path = Path(tmp) / f"stap-{n}.mcap"
@@ -46,6 +51,12 @@ def main() -> None:
                 started = time.perf_counter()
                 system_state(load_recording(path, until_ns=at_ns + 1), at_ns)
                 seek.append(time.perf_counter() - started)
+            # With snapshots (spice state): the first seek takes them, later ones use them.
+            os.environ["SPICE_CACHE_DIR"] = str(Path(tmp) / "cache")
+            for at_ns in (made.end_ns // 2, made.end_ns):
+                started = time.perf_counter()
+                state_at(path, at_ns)
+                seek.append(time.perf_counter() - started)
             for scope in SCOPES:
                 started = time.perf_counter()
                 result = replay(load_recording(path), scope)
@@ -53,7 +64,7 @@ def main() -> None:
                 print(
                     f"{n:>8} {scope:>8} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
                     f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
-                    f"{seek[0]:>11.2f} {seek[1]:>6.2f}"
+                    f"{seek[0]:>11.2f} {seek[1]:>6.2f} {seek[2]:>11.2f} {seek[3]:>10.2f}"
                 )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from spice.errors import UsageError
@@ -22,8 +23,7 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.runtime.replay import load_recording
-    from spice.runtime.state import system_state
+    from spice.runtime.state import state_at
 
     with LogReader(args.log) as log:
         span = log.time_range()
@@ -31,8 +31,8 @@ def _run(args: argparse.Namespace) -> int:
     if not 0 <= args.at <= end:
         raise UsageError(f"--at {args.at}: expected a time between 0 and {end:.1f} s")
     at_ns = round(args.at * 1e9)
-    # Only the chunks up to T are read and decoded: seeking costs what came before.
-    state = system_state(load_recording(args.log, until_ns=at_ns + 1), at_ns)
+    # From the snapshot before T (taken on the first seek in this log), or folded from 0.
+    state = state_at(Path(args.log), at_ns)
     if args.json:
         print(json.dumps(state, indent=2))
         return 0

@@ -2,26 +2,49 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from spice.production.carrier import Carriers
 from spice.production.workstation import Workstations
 from spice.runtime.component import Component
-from spice.runtime.replay import Recording, fold
+from spice.runtime.replay import Recording, fold, load_recording
+from spice.runtime.snapshots import fold_from_snapshots, snapshots_of
 from spice.sim.simulator import Simulator
 from spice.traffic.fpsp_component import FpspTraffic
 from spice.traffic.stap_component import StapTraffic
 
-__all__ = ["system_state"]
+__all__ = ["state_at", "system_state"]
 
 
 def _one(components: list[Component], kind: Any) -> Any:
     return next(c for c in components if isinstance(c, kind))
 
 
+def state_at(log: Path, at_ns: int) -> dict[str, Any]:
+    """`system_state` of the log at `at_ns`, from the nearest snapshot where there is one.
+
+    The first seek in a log takes its snapshots (a fold to its end), later ones
+    fold only from the snapshot before `at_ns` (see `spice.runtime.snapshots`).
+    """
+    header = load_recording(log, until_ns=1)  # the RunStarted alone: config and run id
+    snapshots = snapshots_of(log, lambda: load_recording(log))
+    components = None
+    if snapshots is not None:
+        components = fold_from_snapshots(log, header.config, snapshots, at_ns + 1)
+    if components is None:
+        components, _ = fold(load_recording(log, until_ns=at_ns + 1), at_ns + 1)
+    return describe(components, header.header.run_id, at_ns)
+
+
 def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
     """Carriers (pose, state, task, plan), workstations (state, queue points) at `at_ns`."""
     components, _ = fold(recording, at_ns + 1)
+    return describe(components, recording.header.run_id, at_ns)
+
+
+def describe(components: list[Component], run_id: str, at_ns: int) -> dict[str, Any]:
+    """The state a run's folded components hold, as plain JSON-ready data."""
     carriers: Carriers = _one(components, Carriers)
     stations: Workstations = _one(components, Workstations)
     traffic = _one(components, StapTraffic | FpspTraffic)
@@ -53,7 +76,7 @@ def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
             ],
         }
     return {
-        "run_id": recording.header.run_id,
+        "run_id": run_id,
         "t_s": at_ns / 1e9,
         "stap_step": getattr(traffic, "step", None),
         "carriers": out_carriers,
