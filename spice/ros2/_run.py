@@ -41,6 +41,7 @@ from spice.ros2.definitions import bag_types
 from spice.ros2.importer import created_at
 from spice.ros2.markers import standard_markers
 from spice.ros2.report import ImportReport, TopicCounts
+from spice.ros2.sim_topics import ROLES as SIM_ROLES
 from spice.ros2.states import CARRIER
 from spice.ros2.tf import base_robot, decode_tf, standard_tf
 
@@ -106,7 +107,7 @@ class ImportRun:
             return "tf_static" if topic.name.rstrip("/").endswith("tf_static") else "tf"
         if topic.msgtype == _MARKERS and topic.name.rstrip("/").endswith("planned_paths"):
             return "paths"
-        return "raw"
+        return SIM_ROLES.get(topic.msgtype, "raw")  # SPICE's own topics, where a bag has them
 
     # -- the control topics --------------------------------------------------
 

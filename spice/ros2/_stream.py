@@ -1,10 +1,14 @@
 """Pass 2 of an import: every message that is not a control message, streamed in bag order.
 
-Each message becomes `Pose`s (`/tf`), `PlanEmitted`s (`/planned_paths`) or
-a `RawMessage`, and is counted; the control events (pass 1, already on the
-run clock) are merged in by time, first at equal times. Before an agent's
-first event a `Registered` is written, and before a carrier's first pose a
-`CarrierJoined` at that pose.
+Each message becomes `Pose`s (`/tf`), `PlanEmitted`s (`/planned_paths`),
+the events of SPICE's own topics (`spice.ros2.sim_topics`: `Contact`,
+`FaultInjected` and the `Pose` a lift set, `PlanFailed`) or a `RawMessage`,
+and is counted; the control events (pass 1, already on the run clock) are
+merged in by time, first at equal times. One stream in bag order keeps the
+order the exporter wrote at equal times (a lift's pose right after its fault,
+a contact after the poses of its tick). Before an agent's first event a
+`Registered` is written, and before a carrier's first pose a `CarrierJoined`
+at that pose.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from spice.ros2.markers import Marker, decode_markers
 from spice.ros2.markers import from_message as markers_from_message
 from spice.ros2.paths import plans_of
 from spice.ros2.report import TopicCounts
+from spice.ros2.sim_topics import events_of, parties
 from spice.ros2.states import CARRIER
 from spice.ros2.tf import TfTree, Transform, base_robot, decode_tf, from_message, yaw
 
@@ -69,6 +74,8 @@ class Stream:
         self.raw_types: set[str] = set()
         self._frames: dict[str, str | None] = {}  # child frame -> carrier, None: not a pose
         self._plans: dict[str, tuple[str, int, tuple[Any, ...]]] = {}
+        self._lifted: dict[str, int] = {}
+        """Carrier -> run time of a lift whose pose a `Fault` gave (its `/tf` maps to nothing)."""
         self._pending: list[Event] = []
         self._next = 0
         self._next_t = _NEVER
@@ -104,6 +111,8 @@ class Stream:
                     self._tf(i, t - t0, data)
                 elif role == "paths":
                     self._paths(i, t - t0, data)
+                elif role in ("contacts", "faults", "plan_failed"):
+                    self._sim(i, t - t0, data)
                 else:
                     counts[i].raw += 1
                     self.write(
@@ -204,6 +213,9 @@ class Stream:
             if pose is None:
                 other += 1
                 continue
+            if self._lifted and self._lifted.pop(carrier, None) == t:
+                poses += 1  # the lift's pose: its `Fault` gave it, with the operator as source
+                continue
             x, y, _, qx, qy, qz, qw = pose
             event = Pose(t_ns=t, source="tf", carrier=carrier, x=x, y=y, theta=yaw(qx, qy, qz, qw))
             if carrier not in self.registered:
@@ -279,6 +291,35 @@ class Stream:
         else:
             counts.raw += 1
             self.write(self.raw(t, i, data, "partly mapped" if made else "unmapped"))
+
+    # -- SPICE's own topics ---------------------------------------------------
+
+    def _sim(self, i: int, t: int, data: bytes) -> None:
+        """A `spice_sim_msgs` message: its events, unless `--robots` leaves a carrier out."""
+        msgtype = self.bag.topics[i].msgtype
+        try:
+            events = events_of(msgtype, self.store.deserialize_cdr(data, msgtype), t)
+        except Exception:  # rosbags' SerdeError and whatever the bytes make it raise
+            self.counts[i].unreadable += 1
+            self.write(self.raw(t, i, data, "undecodable"))
+            return
+        if any(self._left_out(party) for e in events for party in parties(e)):
+            self.counts[i].skipped += 1
+            return
+        for event in events:
+            if isinstance(event, Pose):
+                if event.carrier not in self.registered:
+                    continue  # no pose yet to be lifted from: its `/tf` gives the first one
+                self._lifted[event.carrier] = t
+            self.write(event)
+        self.counts[i].mapped += 1
+
+    def _left_out(self, agent: str) -> bool:
+        """Whether `agent` is a carrier `--robots` leaves out."""
+        if self.wanted is None or agent in self.wanted:
+            return False
+        known = self._known(agent)
+        return known is not None and self.kinds[known] == CARRIER
 
     def _decode_tf_with_store(self, data: bytes) -> list[Transform]:
         try:

@@ -4,9 +4,11 @@ The bag holds what the PolyBot stack published in the lab
 (`spice.ros2.export_events` has the table), plus the floor and the
 workstations: `/map` (`nav_msgs/msg/OccupancyGrid`) and `/tf_static` (each
 workstation a frame under `map`), both transient local so a late subscriber
-(RViz) still gets them. Every message type's definition is embedded in the
-MCAP file's schemas, the `spice_msgs` ones included, so `ros2 bag play` and
-`spice import` need nothing else.
+(RViz) still gets them, and what only a simulated run knows (contacts, faults
+and the operator's rescues, the planners' refusals) on SPICE's own topics
+(`spice.ros2.sim_topics`). Every message type's definition is embedded in the
+MCAP file's schemas, the `spice_msgs` and `spice_sim_msgs` ones included, so
+`ros2 bag play` and `spice import` need nothing else.
 
 Bag time is the run clock plus the run's `created_at` (its wall-clock start,
 from the log's metadata; 0 if it has none): a bag starts where its run

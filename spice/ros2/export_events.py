@@ -20,13 +20,19 @@ message cannot carry is counted, never dropped unseen:
   carrier, text the planner and start step (what `spice import` reads back);
   and `/<carrier>/plan`: a `nav_msgs/msg/Path` of the same waypoints, as a
   Nav2 planner publishes it, each pose facing along the path (the planner and
-  start step have no field there).
+  start step have no field there);
+- `Contact`, `FaultInjected`, `PlanFailed` -> `/spice/contacts`, `/spice/faults`,
+  `/spice/plan_failed`: SPICE's own `spice_sim_msgs` (`spice.ros2.sim_topics`), for
+  what the lab's topics do not carry. The operator's lift (a fault, then at the
+  same time its target's `Pose` from the same source) is one `Fault` with the
+  pose, written before the lift's `/tf`; a fault is held until the next event
+  shows whether a lift follows.
 
 `total_time` is cut to whole seconds (towards zero) as the real stack's
 integer field holds it; `task_id` is a uint8 there, so ids from 256 on wrap
 (counted in `wrapped_task_ids`); pairing a completion with its start goes by
 carrier and id, which a wrap does not confuse. Every other event type has no
-message in the real recordings and is counted in `not_exported`.
+message in the recordings (nor in `spice_sim_msgs`) and is counted in `not_exported`.
 """
 
 from __future__ import annotations
@@ -38,8 +44,11 @@ from typing import Any
 
 from spice.events import (
     CarrierCalled,
+    Contact,
     Event,
+    FaultInjected,
     PlanEmitted,
+    PlanFailed,
     Pose,
     QueueAssigned,
     Registered,
@@ -49,6 +58,7 @@ from spice.events import (
     TaskCompleted,
 )
 from spice.ros2 import export_messages as m
+from spice.ros2 import sim_topics
 
 __all__ = ["TASK_DATA", "TF", "Message", "Translator", "plan_topic", "transition_topic"]
 
@@ -114,14 +124,24 @@ class Translator:
         self._started: dict[tuple[str, int], int] = {}
         self._queued: dict[str, int] = {}
         self._colors: dict[str, tuple[float, float, float]] = {}
+        self._fault: FaultInjected | None = None
+        """A fault not yet written: the next event may be the pose it set (a lift)."""
 
     def messages(self, event: Event) -> list[Message]:
-        """The messages `event` stands for (after the events before it)."""
+        """The messages `event` stands for (after the events before it), after those of a
+        held fault."""
+        out: list[Message] = []
+        if self._fault is not None:
+            fault, self._fault = self._fault, None
+            if sim_topics.is_lift(fault, event):
+                assert isinstance(event, Pose)
+                return [self._sim(fault, event), *self._on_pose(event)]
+            out.append(self._sim(fault))
         handler = _HANDLERS.get(type(event))
         if handler is None:
             self.not_exported[type(event).__name__] += 1
-            return []
-        return handler(self, event)
+            return out
+        return out + handler(self, event)
 
     def closing(self, end_ns: int) -> list[Message]:
         """Each carrier's last pose on `/tf` at the run's end, where its last one was earlier.
@@ -130,12 +150,24 @@ class Translator:
         stops; the simulator logs poses up to its last tick, and the run ends
         one period later. Without these the bag would end before the run.
         """
+        held = [] if self._fault is None else [self._sim(self._fault)]
+        self._fault = None
         frames = [
             (m.base_frame(c), x, y, theta)
             for c, (t, x, y, theta) in sorted(self.last_pose.items())
             if t < end_ns
         ]
-        return [self._tf(end_ns, [frame]) for frame in frames]
+        return held + [self._tf(end_ns, [frame]) for frame in frames]
+
+    def _sim(
+        self, event: Contact | FaultInjected | PlanFailed, lift: Pose | None = None
+    ) -> Message:
+        """The `spice_sim_msgs` message of an event (and of the pose a fault set)."""
+        at = self.base_ns + event.t_ns
+        made = sim_topics.message_of(event, at, lift)
+        assert made is not None
+        msgtype, body = made
+        return Message(sim_topics.TOPICS[msgtype], msgtype, at, body)
 
     def _tf(self, t_ns: int, frames: list[tuple[str, float, float, float]]) -> Message:
         at = self.base_ns + t_ns
@@ -225,6 +257,13 @@ class Translator:
             Message(plan_topic(e.carrier), "nav_msgs/msg/Path", at, path),
         ]
 
+    def _on_fault(self, e: FaultInjected) -> list[Message]:
+        self._fault = e  # written with the next event: that may be the pose it set
+        return []
+
+    def _on_sim(self, e: Contact | PlanFailed) -> list[Message]:
+        return [self._sim(e)]
+
 
 _HANDLERS: dict[type[Event], Callable[[Translator, Any], list[Message]]] = {
     Pose: Translator._on_pose,
@@ -236,4 +275,7 @@ _HANDLERS: dict[type[Event], Callable[[Translator, Any], list[Message]]] = {
     TaskCompleted: Translator._on_task_completed,
     TaskAborted: Translator._on_task_aborted,
     PlanEmitted: Translator._on_plan,
+    Contact: Translator._on_sim,
+    FaultInjected: Translator._on_fault,
+    PlanFailed: Translator._on_sim,
 }

@@ -1,10 +1,13 @@
-"""The `spice_msgs` message definitions and a type store that knows them.
+"""The `spice_msgs` and `spice_sim_msgs` message definitions and a type store that knows them.
 
 A Humble `.db3` bag carries no message definitions, so the custom types of the
 PolyBot stack ship here, in ROS 2 `.msg` syntax exactly as the lab's package
-declared them. `typestore()` is rosbags' Humble store with these registered;
-definitions found inside a bag (MCAP storage) take precedence when an
-importer registers them over a copy of it.
+declared them (`SPICE_MSGS`). `SPICE_SIM_MSGS` is SPICE's own package, not the
+lab's: what a simulated run knows and the lab's topics do not carry (contacts,
+faults and the operator's rescues, the planners' refusals), so that a run
+exported with `spice export --rosbag2` imports back whole. `typestore()` is
+rosbags' Humble store with both registered; definitions found inside a bag
+(MCAP storage) take precedence when an importer registers them over a copy of it.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
 
-__all__ = ["SPICE_MSGS", "defines_as_humble", "spice_types", "typestore"]
+__all__ = ["SPICE_MSGS", "SPICE_SIM_MSGS", "defines_as_humble", "spice_types", "typestore"]
 
 #: `spice_msgs` definitions by full type name, in `.msg` syntax.
 SPICE_MSGS: dict[str, str] = {
@@ -72,11 +75,47 @@ uint32 packets_received_dropped
 """,
 }
 
+#: `spice_sim_msgs` definitions by full type name: SPICE's own, for simulated runs only.
+#: `source` is the component that emitted the event (`sim`, `operator`, a planner).
+SPICE_SIM_MSGS: dict[str, str] = {
+    "spice_sim_msgs/msg/Contact": """\
+# Two bodies touched: two carriers, or a carrier (a) and a wall or workstation (b).
+builtin_interfaces/Time stamp
+string source
+string a
+string b
+float64 relative_speed
+bool a_can_escape
+bool b_can_escape
+""",
+    "spice_sim_msgs/msg/Fault": """\
+# Something outside the system broke, or the operator stepped in (kind moved_clear).
+# has_pose: the fault set the target's pose (x, y, theta in map), as a lift does.
+builtin_interfaces/Time stamp
+string source
+string target
+string kind
+string detail
+bool has_pose
+float64 x
+float64 y
+float64 theta
+""",
+    "spice_sim_msgs/msg/PlanFailed": """\
+# A planner found no path for now (reason wait: the carrier waits and asks again).
+builtin_interfaces/Time stamp
+string source
+string carrier
+string planner
+string reason
+""",
+}
+
 
 def spice_types() -> dict[str, object]:
-    """The `spice_msgs` types parsed into rosbags' form, ready for `register`."""
+    """The `spice_msgs` and `spice_sim_msgs` types parsed into rosbags' form, for `register`."""
     types: dict[str, object] = {}
-    for name, text in SPICE_MSGS.items():
+    for name, text in (SPICE_MSGS | SPICE_SIM_MSGS).items():
         types.update(get_types_from_msg(text, name))
     return types
 
@@ -104,7 +143,7 @@ def _store() -> Typestore:
 
 
 def typestore() -> Typestore:
-    """rosbags' Humble type store with the `spice_msgs` types registered.
+    """rosbags' Humble type store with the `spice_msgs` and `spice_sim_msgs` types registered.
 
     The store is shared; callers that register further types (definitions read
     from a bag) must do so on their own `get_typestore(Stores.ROS2_HUMBLE)`.

@@ -323,6 +323,7 @@ def test_what_the_format_cannot_carry_is_counted(run: Path, bag: tuple[Path, Exp
     kinds = Counter(type(e).__name__ for e in events)
     exported = {"Pose", "StateChanged", "TaskAssigned", "QueueAssigned", "CarrierCalled"}
     exported |= {"TaskCompleted", "TaskAborted", "PlanEmitted"}
+    exported |= {"Contact", "FaultInjected", "PlanFailed"}  # SPICE's own topics
     assert report.not_exported == {k: n for k, n in sorted(kinds.items()) if k not in exported}
     moving = sum(isinstance(e, Pose) and (e.v != 0 or e.omega != 0) for e in events)
     assert report.lost_fields["Pose.v, Pose.omega"] == moving

@@ -1,11 +1,10 @@
 """A simulated run exported to rosbag2 and imported back gives the same `spice metrics`.
 
-What cannot survive, because no topic of the real recordings carries it: the
-simulator's contacts (so `contacts` is 0 after the trip, and the collision
-categories of the error taxonomy with it) and the operator's rescues (a lift
-is a jump of the carrier's `/tf`, nothing says why; so the taxonomy's
-rescue-based categories are 0 too). Everything else the metrics read is
-compared exactly, in Python and in SQL.
+Every key, exactly, in Python and in SQL: the lab's topics carry the tasks,
+states, poses and plans, and SPICE's own `spice_sim_msgs` topics what the lab
+recorded nowhere (the contacts, the operator's rescues, the planners' waits),
+which the error taxonomy reads. A real-style bag, without those topics,
+imports with no contacts and no faults.
 """
 
 from __future__ import annotations
@@ -19,21 +18,15 @@ import pytest
 
 from spice.analysis.ingest import ingest_runs
 from spice.cli import main
+from spice.events import Contact, Event, FaultInjected, PlanFailed, Pose
+from spice.log import LogReader
 from spice.ros2.export import export_rosbag2
+from spice.ros2.fixtures import Fixture
 from spice.ros2.importer import import_bag
 from spice.runtime.simulation import RunConfig, simulate
 
 #: (strategy, carriers, duration, seed): STAP longer than the 600 s window.
 CASES = (("stap", 5, 620.0, 3), ("fpsp-sq", 4, 300.0, 2), ("fpsp-dq", 4, 300.0, 3))
-#: What the recordings have no message for, and so what the trip loses.
-LOST = ("contacts",)
-LOST_CATEGORIES = (
-    "fatal collision",  # from contacts
-    "small collision",
-    "stuck in workstation",  # from the operator's rescues
-    "deadlock (no collision)",
-    "unable to move",
-)
 
 
 @pytest.fixture(scope="module", params=CASES, ids=[c[0] for c in CASES])
@@ -63,16 +56,42 @@ def test_the_metrics_survive_the_trip(
 ) -> None:
     simulated, imported = (metrics(log, window, capsys) for log in trip)
     assert simulated["tasks_completed"] > 0 and simulated["errors_by_category"]
-    for key in LOST:
-        assert imported.pop(key) == 0
-        simulated.pop(key)
-    sim_categories = simulated.pop("errors_by_category")
-    real_categories = imported.pop("errors_by_category")
-    assert imported == simulated  # the five metrics, errors, window, per workstation: exactly
-    for category in LOST_CATEGORIES:
-        assert real_categories.pop(category) == 0
-        sim_categories.pop(category)
-    assert real_categories == sim_categories  # system errors, straight-line planner
+    assert imported == simulated  # every key, contacts and errors_by_category included
+
+
+def test_contacts_faults_and_waits_come_back_as_the_simulator_logged_them(
+    trip: tuple[Path, Path],
+) -> None:
+    simulated, imported = (sim_only(log) for log in trip)
+    assert simulated["Contact"]  # every case has contacts to carry
+    assert imported == simulated
+
+
+def test_a_lift_is_its_fault_then_the_operators_pose(trip: tuple[Path, Path]) -> None:
+    simulated, imported = (lifts(log) for log in trip)
+    assert imported == simulated
+
+
+def sim_only(log: Path) -> dict[str, list[Event]]:
+    """The events of the types only SPICE's own topics carry, and the operator's poses."""
+    kinds = (Contact, FaultInjected, PlanFailed)
+    events = read_events(log)
+    out: dict[str, list[Event]] = {
+        k.__name__: [e for e in events if isinstance(e, k)] for k in kinds
+    }
+    out["Pose"] = [e for e in events if isinstance(e, Pose) and e.source == "operator"]
+    return out
+
+
+def lifts(log: Path) -> list[tuple[Event, Event]]:
+    """Each `FaultInjected` with the event logged right after it."""
+    events = read_events(log)
+    return [(e, events[i + 1]) for i, e in enumerate(events) if isinstance(e, FaultInjected)]
+
+
+def read_events(log: Path) -> list[Event]:
+    with LogReader(log) as reader:
+        return list(reader.events())
 
 
 def test_sql_sees_both_runs_by_origin(trip: tuple[Path, Path], tmp_path: Path) -> None:
@@ -81,7 +100,7 @@ def test_sql_sees_both_runs_by_origin(trip: tuple[Path, Path], tmp_path: Path) -
     assert not report.failed and len(report.added) == 2
     con = duckdb.connect(str(db), read_only=True)
     rows = con.execute(
-        "SELECT r.origin, m.* EXCLUDE (run_id, contacts) FROM run_metrics AS m "
+        "SELECT r.origin, m.* EXCLUDE (run_id) FROM run_metrics AS m "
         "JOIN runs AS r USING (run_id) ORDER BY r.origin"
     ).fetchall()
     con.close()
@@ -95,9 +114,28 @@ def test_the_strategy_comes_back_from_the_bags_custom_data(trip: tuple[Path, Pat
     assert imported["strategy"] == simulated["strategy"] != "unknown"
 
 
+@pytest.mark.parametrize("which", ["short_bag", "mcap_bag"])
+def test_a_real_style_bag_imports_with_no_contacts_and_no_faults(
+    which: str,
+    request: pytest.FixtureRequest,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    fixture: Fixture = request.getfixturevalue(which)
+    log = tmp_path / "real.mcap"
+    report = import_bag(fixture.path, log)
+    assert set(report.topics) == set(fixture.counts)  # no topic of SPICE's own
+    assert all(not found for found in sim_only(log).values())
+    assert {e.source for e in read_events(log) if isinstance(e, Pose)} == {"tf"}
+    result = metrics(log, [], capsys)
+    assert result["tasks_completed"] > 0
+    assert result["contacts"] == 0
+    rescues = ("fatal collision", "small collision", "stuck in workstation")
+    rescues += ("deadlock (no collision)", "unable to move")
+    assert all(result["errors_by_category"][c] == 0 for c in rescues)
+
+
 def load_metadata(log: Path) -> dict[str, str]:
     """The `spice.run` metadata record of a log."""
-    from spice.log import LogReader
-
     with LogReader(log) as reader:
         return reader.metadata()["spice.run"]
