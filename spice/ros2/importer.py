@@ -25,6 +25,15 @@ What the log holds (times: bag time minus `t0_unix_ns`, integer ns):
   `CarrierJoined` at it; sources `tf` and `import`.
 - `/planned_paths`: `PlanEmitted` per changed plan (`spice.ros2.paths`);
   source `planned_paths`.
+- SPICE's own `spice_sim_msgs` (`spice.ros2.sim_topics`), which only a bag of
+  `spice export` has, found by type: `Contact` (`/spice/contacts`) a `Contact`,
+  `PlanFailed` (`/spice/plan_failed`) a `PlanFailed`, `Fault` (`/spice/faults`)
+  a `FaultInjected`, and with `has_pose` (the operator's lift) the `Pose` it set
+  right after it; sources as the message names them (`sim`, `operator`, the
+  planner), so the error taxonomy reads them as it read the simulated run. The
+  lift's own `/tf` (same carrier, same time, next) maps to nothing: the `Fault`
+  gave the pose. `--robots` skips those about a carrier it leaves out. A real
+  recording has none of these topics and imports without them.
 - everything else (`/tf_static`, costmaps, `/system_performance`, `/clock`,
   `nav_msgs/msg/Path` plans such as the `/<carrier>/plan` that `spice export`
   writes beside `/planned_paths` (the same plans again: mapping both would

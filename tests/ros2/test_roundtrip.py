@@ -72,6 +72,29 @@ def test_a_lift_is_its_fault_then_the_operators_pose(trip: tuple[Path, Path]) ->
     assert imported == simulated
 
 
+def test_robots_keeps_only_what_is_about_the_named_carriers(
+    trip: tuple[Path, Path], tmp_path: Path
+) -> None:
+    simulated = sim_only(trip[0])
+    contacts = simulated["Contact"]
+    keep = contacts[0].a  # a carrier with at least one contact
+    cut = tmp_path / "one.mcap"
+    report = import_bag(trip[1].parent / "bag", cut, robots=[keep])
+    carriers = {e.carrier for e in read_events(trip[0]) if isinstance(e, Pose)}
+
+    def about(e: Event) -> set[str]:
+        names = {getattr(e, n) for n in ("a", "b", "target", "carrier") if hasattr(e, n)}
+        return names & carriers
+
+    expected = {k: [e for e in es if about(e) <= {keep}] for k, es in simulated.items()}
+    assert sim_only(cut) == expected
+    counts = report.topics["/spice/contacts"]
+    assert (counts.mapped, counts.skipped) == (
+        len(expected["Contact"]),
+        len(contacts) - len(expected["Contact"]),
+    )
+
+
 def sim_only(log: Path) -> dict[str, list[Event]]:
     """The events of the types only SPICE's own topics carry, and the operator's poses."""
     kinds = (Contact, FaultInjected, PlanFailed)
