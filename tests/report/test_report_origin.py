@@ -17,7 +17,6 @@ from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
-import duckdb
 import pytest
 
 from spice.analysis.ingest import ingest_runs
@@ -25,7 +24,7 @@ from spice.cli import main
 from spice.ros2.fixtures import write_bag
 from spice.ros2.importer import import_bag
 from spice.runtime.simulation import RunConfig, simulate
-from tests.report.test_report_pvalues import FIVE, Oracle, Path_, close, p_paths
+from tests.report.test_report_pvalues import FIVE, Oracle, Path_, close, p_paths, runs_from_db
 
 CARRIERS = 6  # the fixtures' default: the lab's six PolyBots
 DURATION_S = 240.0
@@ -65,16 +64,7 @@ def report(made: tuple[Path, Path]) -> dict[str, Any]:
 
 def rows_from_db(db: Path) -> list[dict[str, Any]]:
     """Each run's origin, settings and metrics over the report's window, by this test's SQL."""
-    con = duckdb.connect(str(db), read_only=True, config={"threads": 1})
-    try:
-        cur = con.execute(
-            "SELECT r.origin, r.strategy, r.carriers, r.duration_s, m.* FROM runs AS r "
-            "JOIN run_metrics_over(600) AS m USING (run_id) ORDER BY run_id"
-        )
-        names = [d[0] for d in cur.description]
-        return [dict(zip(names, row, strict=True)) for row in cur.fetchall()]
-    finally:
-        con.close()
+    return runs_from_db(db, "r.origin, r.strategy, r.carriers, r.duration_s")
 
 
 def test_origin_is_the_one_factor_with_both_levels(

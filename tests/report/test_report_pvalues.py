@@ -35,13 +35,12 @@ ALPHA = 0.05
 Path_ = tuple[Any, ...]
 
 
-def runs_from_db(db: Path) -> list[dict[str, Any]]:
-    # One thread, as the report reads it: DuckDB's parallel float sums (the average
-    # occupancy over workstations) otherwise differ in their last bits from query to query.
-    con = duckdb.connect(str(db), read_only=True, config={"threads": 1})
+def runs_from_db(db: Path, settings: str = "r.strategy, r.carriers") -> list[dict[str, Any]]:
+    """Each run's `settings` (columns of `runs AS r`) and metrics over 600 s, by this SQL."""
+    con = duckdb.connect(str(db), read_only=True, config={"threads": 1})  # as the report
     try:
         cur = con.execute(
-            "SELECT r.strategy, r.carriers, m.* FROM runs AS r "
+            f"SELECT {settings}, m.* FROM runs AS r "
             "JOIN run_metrics_over(600) AS m USING (run_id) ORDER BY run_id"
         )
         names = [d[0] for d in cur.description]
