@@ -242,8 +242,9 @@ def test_per_run_metrics_are_the_databases(report: dict[str, Any], campaign: Pat
         row = rows[run["run_id"]]
         assert run["levels"] == {"strategy": row["strategy"], "carriers": row["carriers"]}
         for name, value in run["metrics"].items():
-            assert value == pytest.approx(row[name], rel=1e-12, abs=0), (run["run_id"], name)
-            assert isinstance(value, int) == isinstance(row[name], int)
+            # Exactly: floats survive JSON, and a metric with nothing to average is None in both.
+            assert value == row[name], (run["run_id"], name)
+            assert type(value) is type(row[name]), (run["run_id"], name)
         assert set(run["metrics"]) == {*FIVE, *EXTRA}
 
 
