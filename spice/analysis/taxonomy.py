@@ -55,6 +55,7 @@ import math
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -73,7 +74,18 @@ from spice.events import (
 from spice.floor import Pose2D
 from spice.sim.contacts import disc_hits_polygon
 
-__all__ = ["CATEGORIES", "HELD_S", "MERGE_S", "TOPICS", "classify_errors"]
+if TYPE_CHECKING:
+    from spice.scenario import Scenario
+
+__all__ = [
+    "CATEGORIES",
+    "HELD_S",
+    "MERGE_S",
+    "TOPICS",
+    "Gantries",
+    "classify_errors",
+    "gantries_of",
+]
 
 CATEGORIES = (
     "straight-line planner",
@@ -175,6 +187,19 @@ class _Encounters:
     def _close(self, pair: frozenset[str], fatal: bool) -> None:
         if self.open.pop(pair).counted:
             self.counts["fatal collision" if fatal else "small collision"] += 1
+
+
+#: Each workstation's entry pose and gantry footprint (4 x 2 corners), by workstation id.
+Gantries = dict[str, tuple[Pose2D, np.ndarray]]
+
+
+def gantries_of(scenario: Scenario) -> Gantries:
+    """The gantries the rules judge by, from a scenario's workstations."""
+    out: Gantries = {}
+    for ws in scenario.workstations:
+        g = ws.geometry()
+        out[ws.id] = (g.entry, np.asarray(g.footprint))
+    return out
 
 
 def classify_errors(

@@ -7,8 +7,6 @@ import json
 import sys
 from typing import Any
 
-import numpy as np
-
 from spice.analysis import Metrics, metrics_of_reader
 from spice.errors import SpiceError, UsageError
 from spice.log import LogReader
@@ -99,7 +97,7 @@ def _print_table(metrics: Metrics) -> None:
 
 def _taxonomy(log: LogReader, metrics: Metrics) -> dict[str, int] | None:
     """The error categories of report 5.2.2 in the metrics window; None without a scenario."""
-    from spice.analysis.taxonomy import TOPICS, classify_errors
+    from spice.analysis.taxonomy import TOPICS, classify_errors, gantries_of
     from spice.events import RunStarted
     from spice.scenario import load_scenario
 
@@ -110,9 +108,5 @@ def _taxonomy(log: LogReader, metrics: Metrics) -> dict[str, int] | None:
         scenario = load_scenario(json.loads(header.config)["scenario"])
     except (SpiceError, KeyError, ValueError):
         return None  # e.g. an imported recording: no simulated gantries to judge by
-    gantries = {}
-    for ws in scenario.workstations:
-        g = ws.geometry()
-        gantries[ws.id] = (g.entry, np.asarray(g.footprint))
     start, end = (round(t * 1e9) for t in metrics.window_s)
-    return classify_errors(log.events(list(TOPICS)), (start, end), gantries)
+    return classify_errors(log.events(list(TOPICS)), (start, end), gantries_of(scenario))

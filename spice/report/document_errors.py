@@ -16,17 +16,14 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
 from spice.analysis.ingest import file_digest
-from spice.analysis.taxonomy import CATEGORIES, TOPICS, classify_errors
+from spice.analysis.taxonomy import CATEGORIES, TOPICS, Gantries, classify_errors, gantries_of
 from spice.errors import SpiceError
 from spice.report.document_data import Dataset, Level, Run, level_key
 
 __all__ = ["categories", "error_tables", "fold_errors"]
-
-Gantries = dict[str, tuple[Any, np.ndarray]]
 
 
 def fold_errors(
@@ -91,11 +88,7 @@ def _gantries(scenario: str | None, cache: dict[str, Gantries | str]) -> Gantrie
         except SpiceError as err:
             cache[scenario] = f"its scenario cannot be loaded ({err})"
         else:
-            floor: Gantries = {}
-            for ws in loaded.workstations:
-                g = ws.geometry()
-                floor[ws.id] = (g.entry, np.asarray(g.footprint))
-            cache[scenario] = floor
+            cache[scenario] = gantries_of(loaded)
     return cache[scenario]
 
 
