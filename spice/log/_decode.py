@@ -7,7 +7,7 @@ payloads that still fail are counted, never dropped silently.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import msgspec
@@ -36,44 +36,50 @@ class BatchDecoder:
             decoder = self.decoders[channel] = msgspec.json.Decoder(list[cls])  # type: ignore[valid-type]
         return decoder
 
-    def decode(self, batch: MessageBatch) -> list[Event]:
+    def decode(self, batch: MessageBatch) -> tuple[list[Event], list[bytes]]:
+        """The batch's events in file order, with the payload each was decoded from."""
+        channels, payloads = batch.channels, batch.payloads
         by_channel: dict[int, list[bytes]] = {}
-        for channel, payload in zip(batch.channels, batch.payloads, strict=True):
+        for channel, payload in zip(channels, payloads, strict=True):
             by_channel.setdefault(channel, []).append(payload)
-        decoded: dict[int, Iterator[Event]] = {}
-        for channel, payloads in by_channel.items():
-            decoded[channel] = iter(self._decode_channel(channel, payloads))
         if len(by_channel) == 1:
-            return list(next(iter(decoded.values())))
-        out: list[Event] = []
-        skip = {c for c in by_channel if self.channels[c].event_type is None}
-        for channel in batch.channels:
-            if channel in skip:
-                continue
-            event = next(decoded[channel], None)
-            if event is not None:
-                out.append(event)
-        return out
+            (channel,) = by_channel
+            flat = self._decode_channel(channel, payloads)
+        else:
+            # Decode channel by channel (ascending id), then put every event
+            # back at its message's place: `order` lists the messages grouped
+            # as `flat` holds them, its inverse where each one goes.
+            flat = []
+            for channel in sorted(by_channel):
+                flat += self._decode_channel(channel, by_channel[channel])
+            order = sorted(range(len(channels)), key=channels.__getitem__)
+            flat = [flat[i] for i in sorted(range(len(order)), key=order.__getitem__)]
+        if None not in flat:
+            return flat, payloads  # type: ignore[return-value]
+        kept = [(e, p) for e, p in zip(flat, payloads, strict=True) if e is not None]
+        return [e for e, _ in kept], [p for _, p in kept]
 
-    def _decode_channel(self, channel: int, payloads: list[bytes]) -> list[Event]:
+    def _decode_channel(self, channel: int, payloads: list[bytes]) -> list[Event | None]:
+        """One event per payload; None for those that are unknown or unreadable (counted)."""
         info = self.channels[channel]
         decoder = self._decoder(channel)
         if decoder is None:
             self.report.unknown[info.topic] += len(payloads)
-            return []
+            return [None] * len(payloads)
         try:
-            events: list[Event] = decoder.decode(b"[" + b",".join(payloads) + b"]")
+            events: list[Event | None] = decoder.decode(b"[" + b",".join(payloads) + b"]")
             return events
         except (msgspec.DecodeError, msgspec.ValidationError):
             return self._decode_each(info, payloads)
 
-    def _decode_each(self, info: ChannelInfo, payloads: list[bytes]) -> list[Event]:
+    def _decode_each(self, info: ChannelInfo, payloads: list[bytes]) -> list[Event | None]:
         assert info.event_type is not None
         decode: Callable[[bytes], Event] = msgspec.json.Decoder(info.event_type).decode
-        out: list[Event] = []
+        out: list[Event | None] = []
         for payload in payloads:
             try:
                 out.append(decode(payload))
             except (msgspec.DecodeError, msgspec.ValidationError):
                 self.report.unreadable[info.topic] += 1
+                out.append(None)
         return out

@@ -134,7 +134,22 @@ class LogReader:
         `report.unknown`, payloads that fail to decode in `report.unreadable`.
         """
         for batch in self._batches(topics, start_ns, end_ns):
-            yield from self._decoder.decode(batch)
+            yield from self._decoder.decode(batch)[0]
+
+    @guarded
+    def event_batches(
+        self,
+        topics: list[str] | None = None,
+        start_ns: int | None = None,
+        end_ns: int | None = None,
+    ) -> Iterator[tuple[list[Event], list[bytes]]]:
+        """What `events` yields, a chunk at a time, with the JSON payload of each event.
+
+        The payloads are the bytes as recorded, for checks that must be byte
+        for byte (a replay's digest) without encoding every event again.
+        """
+        for batch in self._batches(topics, start_ns, end_ns):
+            yield self._decoder.decode(batch)
 
     @guarded
     def raw(

@@ -26,9 +26,10 @@ import hashlib
 import json
 import os
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from itertools import groupby
+from operator import attrgetter
 from pathlib import Path
-from typing import Any
 
 import msgspec
 
@@ -89,6 +90,8 @@ class Recording:
     metadata: dict[str, dict[str, str]]
     clean: bool
     end_reason: str
+    digest: str = ""
+    """The decision digest of the events read, over their payloads as recorded."""
 
     @property
     def header(self) -> RunStarted:
@@ -115,8 +118,15 @@ def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) ->
     LogError if it cannot be replayed.
     """
     with LogReader(path) as log:
-        events = tuple(log.events(end_ns=until_ns))
         metadata = log.metadata()
+        run = metadata.get("spice.run", {})
+        inputs = frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
+        events: list[Event] = []
+        digest = hashlib.sha256()
+        topics: dict[type[Event], bytes] = {}
+        for batch, payloads in log.event_batches(end_ns=until_ns):
+            events += batch
+            digest.update(b"".join(_decision_bytes(batch, payloads, inputs, topics)))
         report = log.report
     if report.unknown or report.unreadable:
         counts = {**report.unknown, **report.unreadable}
@@ -127,9 +137,34 @@ def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) ->
         config = RunConfig(**json.loads(events[0].config))
     except (TypeError, ValueError) as err:
         raise LogError(f"{path}: RunStarted.config is not a run configuration: {err}") from err
-    run = metadata.get("spice.run", {})
-    inputs = frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
-    return Recording(Path(path), config, inputs, events, metadata, report.clean, report.end_reason)
+    return Recording(
+        Path(path),
+        config,
+        inputs,
+        tuple(events),
+        metadata,
+        report.clean,
+        report.end_reason,
+        digest.hexdigest(),
+    )
+
+
+def _decision_bytes(
+    events: Sequence[Event],
+    payloads: Sequence[bytes],
+    inputs: frozenset[str],
+    topics: dict[type[Event], bytes],
+) -> Iterator[bytes]:
+    """Topic and payload of each decision among `events`: what the digest covers."""
+    for event, payload in zip(events, payloads, strict=True):
+        kind = type(event)
+        if event.source in inputs or kind is RunStarted or kind is RunEnded:
+            continue
+        topic = topics.get(kind)
+        if topic is None:
+            topic = topics[kind] = event.topic.encode()
+        yield topic
+        yield payload
 
 
 class InputFeed(Component):
@@ -139,12 +174,19 @@ class InputFeed(Component):
 
     def __init__(self, inputs: Sequence[Event]) -> None:
         self._by_time: dict[int, list[Event]] = {}
-        for event in inputs:
-            self._by_time.setdefault(event.t_ns, []).append(event)
+        # Recorded events come in time order, so each period's are one run of equal times.
+        for t_ns, group in groupby(inputs, _T_NS):
+            if t_ns in self._by_time:
+                self._by_time[t_ns] += group
+            else:
+                self._by_time[t_ns] = list(group)
 
     def tick(self, t_ns: int) -> Emitted:
         """The inputs recorded at this period's start."""
         return self._by_time.pop(t_ns, ())
+
+
+_T_NS = attrgetter("t_ns")
 
 
 class PlantFeed(InputFeed):
@@ -170,30 +212,34 @@ class _End(Exception):
     """The recorded events are exhausted: stop the loop."""
 
 
-@dataclass
 class _Checker:
-    recorded: Sequence[Event]
-    is_input: Callable[[Event], bool]
-    index: int = 0
-    decisions: int = 0
-    digest: Any = field(default_factory=hashlib.sha256)
+    """The loop's sink in a replay: every event must be the recorded one at its index."""
+
+    def __init__(self, recorded: Sequence[Event]) -> None:
+        self.recorded = recorded
+        self.index = 0
+        self._encode = msgspec.json.Encoder().encode
 
     def __call__(self, event: Event) -> None:
-        if self.index >= len(self.recorded):
-            raise _End
-        expected = self.recorded[self.index]
-        # A fed input comes back as the very object recorded; only derived ones need comparing.
-        if event is not expected and (event != expected or type(event) is not type(expected)):
-            raise Divergence(self.index, expected, event)
-        if not self.is_input(event):
-            self.decisions += 1
-            self.digest.update(event.topic.encode())
-            self.digest.update(msgspec.json.encode(event))
-        self.index += 1
+        index = self.index
+        try:
+            expected = self.recorded[index]
+        except IndexError:
+            raise _End from None
+        # A fed input comes back as the very object recorded; a re-derived
+        # event must encode to the same bytes (which `==` alone would not
+        # hold to: 0.0 == -0.0).
+        if event is not expected and (
+            type(event) is not type(expected) or self._encode(event) != self._encode(expected)
+        ):
+            raise Divergence(index, expected, event)
+        self.index = index + 1
 
 
 def decision_digest(recording: Recording) -> str:
     """SHA-256 over a run's decision events (topic and JSON of each, in order)."""
+    if recording.digest:
+        return recording.digest
     digest = hashlib.sha256()
     for event in recording.events:
         if not recording.is_input(event):
@@ -215,31 +261,43 @@ def replay(recording: Recording, scope: str = "all") -> ReplayResult:
         raise SpiceError(f"replay scope {scope!r}: expected one of {', '.join(SCOPES)}")
     plant = scope == "control"
     fork_ns, parent = recording.fork()
-    check = _Checker(recording.events, recording.is_input)
-    ended = next((e for e in recording.events if isinstance(e, RunEnded)), None)
-    last = recording.events[-1].t_ns
-    end = last + 1 if ended is None else ended.t_ns
-    inputs = [
-        e for e in recording.events[1:] if recording.is_input(e) and not isinstance(e, RunEnded)
-    ]
-    if plant:
-        inputs += [e for e in recording.events if e.source == PLANT]
+    events = recording.events
+    check = _Checker(events)
+    ended = next((e for e in reversed(events) if isinstance(e, RunEnded)), None)
+    end = events[-1].t_ns + 1 if ended is None else ended.t_ns
+    inputs, simulated = _fed(recording, plant)
     try:
-        loop = system(parent or recording.config, inputs, check, plant=plant)
+        loop = system(parent or recording.config, inputs, check, plant=simulated)
         loop.emit([recording.header])
         if parent is not None:
             loop.run(lambda: min(fork_ns, end))
-            history = recording.events[: check.index]
-            loop = continue_as(recording.config, history, inputs, check, plant=plant)
+            history = events[: check.index]
+            loop = continue_as(recording.config, history, inputs, check, plant=simulated)
         loop.run(lambda: end)
         if ended is not None:
             loop.emit([ended])
     except _End:
         pass
-    if check.index < len(recording.events):
-        raise Divergence(check.index, recording.events[check.index], None)
-    digest = check.digest.hexdigest()
-    return ReplayResult(check.index, check.decisions, digest, ended is not None, scope)
+    if check.index < len(events):
+        raise Divergence(check.index, events[check.index], None)
+    decisions = sum(1 for e in events if not recording.is_input(e))
+    return ReplayResult(
+        check.index, decisions, decision_digest(recording), ended is not None, scope
+    )
+
+
+def _fed(recording: Recording, plant: bool) -> tuple[list[Event], list[Event] | None]:
+    """The recorded inputs after the header, and with `plant` the simulator's events."""
+    inputs, simulated = recording.inputs, []
+    fed = []
+    for event in recording.events[1:]:
+        source = event.source
+        if source in inputs:
+            fed.append(event)
+        elif source == PLANT:
+            simulated.append(event)
+    fed = [e for e in fed if type(e) is not RunEnded]
+    return fed, (simulated if plant else None)
 
 
 def system(
@@ -248,22 +306,20 @@ def system(
     sink: Callable[[Event], None],
     *,
     counterfactual: bool = False,
-    plant: bool = False,
+    plant: Sequence[Event] | None = None,
 ) -> Loop:
     """A loop over the components of `config` fed the recorded inputs instead of an operator.
 
     In a replay every recorded input is fed back. In a `counterfactual` the
     external inputs are (the carriers' joins and the faults), but not the
     operator's rescues of the parent run: the new run's operator decides its
-    own, as the testers would have. With `plant`, the inputs include the
-    simulator's recorded events, and a feed of them takes the simulator's place.
+    own, as the testers would have. With `plant` (the simulator's recorded
+    events), a feed of them takes the simulator's place.
     """
     components, operator = build(config, load_scenario(config.scenario))
-    if plant:
+    if plant is not None:
         assert not counterfactual, "a counterfactual re-simulates its world"
-        simulated = [e for e in inputs if e.source == PLANT]
-        inputs = [e for e in inputs if e.source != PLANT]
-        components = [PlantFeed(simulated) if c.name == PLANT else c for c in components]
+        components = [PlantFeed(plant) if c.name == PLANT else c for c in components]
     if counterfactual:
         external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
         components[0] = Operator(
@@ -287,14 +343,16 @@ def continue_as(
     sink: Callable[[Event], None],
     *,
     counterfactual: bool = False,
-    plant: bool = False,
+    plant: Sequence[Event] | None = None,
 ) -> Loop:
     """Components of `config` with `history` folded in, positioned to go on after it.
 
-    The recorded inputs after the history are fed at their times.
+    The recorded inputs (and `plant` events) after the history are fed at their times.
     """
     after = history[-1].t_ns if history else 0
     later = [e for e in inputs if e.t_ns > after]
+    if plant is not None:
+        plant = [e for e in plant if e.t_ns > after]
     loop = system(config, later, sink, counterfactual=counterfactual, plant=plant)
     for event in history:
         for apply in loop.appliers.get(type(event), ()):
