@@ -1,6 +1,6 @@
 """Replay speed against the simulation that made the run, in the same process.
 
-    .venv/bin/python bench/replay_speed.py [--carriers 5 50] [--duration 600]
+    .venv/bin/python bench/replay_speed.py [--carriers 5 50] [--duration 600] [--jobs 2]
 
 For each size: simulate a run (the `spice run` path, log written), then
 replay it (read the log, re-derive and check every event) in both scopes -
@@ -8,7 +8,9 @@ replay it (read the log, re-derive and check every event) in both scopes -
 recorded and checks the control system's decisions - and seek to its middle
 and its end: folding from the start, and as `spice state` does, from
 snapshots (the first seek takes them: "snap take"; "snap end" is a later
-seek to the end). Replay times include reading the log. Prints events
+seek to the end). Replay times include reading the log. `control/N` is
+the control scope checked in N time segments at once, one per core
+(`spice replay -j N`; --jobs picks N, default the machine's cores). Prints events
 per second of each and the ratio of simulation time to replay time. Targets
 (issue 5): replay at least 5x faster than the simulation took, and at least
 100,000 events/s.
@@ -32,11 +34,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--carriers", type=int, nargs="+", default=[5, 50])
     parser.add_argument("--duration", type=float, default=600.0)
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        nargs="*",
+        default=[os.cpu_count() or 1],
+        help="also replay the control scope in this many segments at once (default: cores)",
+    )
     args = parser.parse_args()
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     )
-    head = f"{'carriers':>8} {'scope':>8} {'events':>8} {'sim s':>7} {'replay s':>8} "
+    head = f"{'carriers':>8} {'scope':>10} {'events':>8} {'sim s':>7} {'replay s':>8} "
     print(
         head + f"{'replay ev/s':>12} {'sim/replay':>10} {'state mid s':>11} {'end s':>6} "
         f"{'snap take s':>11} {'snap end s':>10}"
@@ -57,12 +66,15 @@ def main() -> None:
                 started = time.perf_counter()
                 state_at(path, at_ns)
                 seek.append(time.perf_counter() - started)
-            for scope in SCOPES:
+            runs = [(scope, 1) for scope in SCOPES]
+            runs += [("control", jobs) for jobs in args.jobs if jobs > 1]
+            for scope, jobs in runs:
                 started = time.perf_counter()
-                result = replay(load_recording(path), scope)
+                result = replay(load_recording(path), scope, jobs=jobs)
                 replay_s = time.perf_counter() - started
+                label = scope if result.segments == 1 else f"{scope}/{result.segments}"
                 print(
-                    f"{n:>8} {scope:>8} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
+                    f"{n:>8} {label:>10} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
                     f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
                     f"{seek[0]:>11.2f} {seek[1]:>6.2f} {seek[2]:>11.2f} {seek[3]:>10.2f}"
                 )

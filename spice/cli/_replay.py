@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from typing import Any
 
 # The command line is built before any command runs: only light modules at the top.
+from spice.errors import SpiceError
 from spice.runtime.choices import SCOPES
 
 __all__ = ["register"]
@@ -25,21 +27,36 @@ def register(commands: Any) -> None:
         "simulator's poses and contacts as recorded, as a real robot's, and check every "
         "decision of the control system against them (several times faster)",
     )
+    parser.add_argument(
+        "-j",
+        "--jobs",
+        type=int,
+        default=0,
+        metavar="N",
+        help="with --scope control: check the run in N time segments at once, one per core, "
+        "each later one starting from the fold of the log before it (default: the cores this "
+        "process may use; 1: one sequence)",
+    )
     parser.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     from spice.runtime.replay import Divergence, load_recording, replay
 
+    if args.jobs < 0:
+        raise SpiceError(f"--jobs {args.jobs}: expected a number of cores, 1 or more (0: all)")
+    jobs = args.jobs or _cores()
     started = time.perf_counter()
     recording = load_recording(args.log)
     try:
-        result = replay(recording, args.scope)
+        result = replay(recording, args.scope, jobs=jobs)
     except Divergence as err:
         print(f"spice: {args.log}: diverges at {err}", file=sys.stderr)
         return 1
     wall = time.perf_counter() - started
     what = "" if result.scope == "all" else ", the simulator's taken as recorded"
+    if result.segments > 1:
+        what += f"; {result.segments} segments at once"
     print(
         f"{args.log}: {result.events} events checked ({result.decisions} decisions{what}) "
         f"in {wall:.2f} s"
@@ -50,3 +67,10 @@ def _run(args: argparse.Namespace) -> int:
             f"note: the log ends before the run did ({recording.end_reason}); checked up to its end"
         )
     return 0
+
+
+def _cores() -> int:
+    """The cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1

@@ -92,6 +92,8 @@ class Recording:
     end_reason: str
     digest: str = ""
     """The decision digest of the events read, over their payloads as recorded."""
+    decisions: int = -1
+    """How many of the events are decisions (not inputs); -1 when not counted."""
 
     @property
     def header(self) -> RunStarted:
@@ -124,9 +126,12 @@ def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) ->
         events: list[Event] = []
         digest = hashlib.sha256()
         topics: dict[type[Event], bytes] = {}
+        decisions = 0
         for batch, payloads in log.event_batches(end_ns=until_ns):
             events += batch
-            digest.update(b"".join(_decision_bytes(batch, payloads, inputs, topics)))
+            parts = list(_decision_bytes(batch, payloads, inputs, topics))
+            decisions += len(parts) // 2
+            digest.update(b"".join(parts))
         report = log.report
     if report.unknown or report.unreadable:
         counts = {**report.unknown, **report.unreadable}
@@ -146,6 +151,7 @@ def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) ->
         report.clean,
         report.end_reason,
         digest.hexdigest(),
+        decisions,
     )
 
 
@@ -206,6 +212,8 @@ class ReplayResult:
     """False when the log ended before the run did (a crashed run, checked up to its end)."""
     scope: str = "all"
     """`all`: every event re-derived; `control`: the plant's events taken as recorded."""
+    segments: int = 1
+    """In how many time segments (cores) the run was checked."""
 
 
 class _End(Exception):
@@ -248,17 +256,21 @@ def decision_digest(recording: Recording) -> str:
     return digest.hexdigest()
 
 
-def replay(recording: Recording, scope: str = "all") -> ReplayResult:
+def replay(recording: Recording, scope: str = "all", *, jobs: int = 1) -> ReplayResult:
     """Re-derive every decision of a recorded run from its inputs; Divergence at the first mismatch.
 
     A forked run (`spice replan --from T`) is replayed as it was made: its
     parent's configuration up to the fork, its own from there on. With
     `scope="control"` the simulator's events are fed as recorded instead of
     re-simulated (see the module docstring); the digest is the same either way,
-    since it covers the same recorded events.
+    since it covers the same recorded events. With `jobs` > 1 a control-scope
+    replay is checked in time segments on that many cores (see
+    `spice.runtime.segments`); it finds the same divergence, at the same event.
     """
     if scope not in SCOPES:
         raise SpiceError(f"replay scope {scope!r}: expected one of {', '.join(SCOPES)}")
+    if jobs < 1:
+        raise SpiceError(f"replay jobs {jobs}: expected at least 1")
     plant = scope == "control"
     fork_ns, parent = recording.fork()
     events = recording.events
@@ -266,24 +278,57 @@ def replay(recording: Recording, scope: str = "all") -> ReplayResult:
     ended = next((e for e in reversed(events) if isinstance(e, RunEnded)), None)
     end = events[-1].t_ns + 1 if ended is None else ended.t_ns
     inputs, simulated = _fed(recording, plant)
+    segments = 1
     try:
-        loop = system(parent or recording.config, inputs, check, plant=simulated)
-        loop.emit([recording.header])
-        if parent is not None:
-            loop.run(lambda: min(fork_ns, end))
-            history = events[: check.index]
-            loop = continue_as(recording.config, history, inputs, check, plant=simulated)
-        loop.run(lambda: end)
-        if ended is not None:
-            loop.emit([ended])
+        if simulated is not None and parent is None and jobs > 1:
+            segments = _check_in_segments(recording, inputs, simulated, check, jobs, end)
+        else:
+            loop = system(parent or recording.config, inputs, check, plant=simulated)
+            loop.emit([recording.header])
+            if parent is not None:
+                loop.run(lambda: min(fork_ns, end))
+                history = events[: check.index]
+                loop = continue_as(recording.config, history, inputs, check, plant=simulated)
+            loop.run(lambda: end)
+            if ended is not None:
+                loop.emit([ended])
     except _End:
         pass
     if check.index < len(events):
         raise Divergence(check.index, events[check.index], None)
-    decisions = sum(1 for e in events if not recording.is_input(e))
     return ReplayResult(
-        check.index, decisions, decision_digest(recording), ended is not None, scope
+        check.index,
+        _decisions(recording),
+        decision_digest(recording),
+        ended is not None,
+        scope,
+        segments,
     )
+
+
+def _decisions(recording: Recording) -> int:
+    if recording.decisions >= 0:
+        return recording.decisions
+    return sum(1 for e in recording.events if not recording.is_input(e))
+
+
+def _check_in_segments(
+    recording: Recording,
+    inputs: Sequence[Event],
+    plant: Sequence[Event],
+    check: _Checker,
+    jobs: int,
+    end_ns: int,
+) -> int:
+    """Check in segments on `jobs` cores where workers can be forked; the segments used."""
+    from spice.runtime import segments  # it builds on this module
+
+    period = recording.config.period_ms * 1_000_000
+    parts = segments.segments_of(recording.events, jobs, period, end_ns)
+    if len(parts) == 1 or not segments.can_fork():
+        parts = [segments.Segment(0, len(recording.events), 0, end_ns)]
+    segments.check_in_segments(recording, inputs, plant, parts, check)
+    return len(parts)
 
 
 def _fed(recording: Recording, plant: bool) -> tuple[list[Event], list[Event] | None]:
@@ -307,6 +352,7 @@ def system(
     *,
     counterfactual: bool = False,
     plant: Sequence[Event] | None = None,
+    built: tuple[list[Component], Operator] | None = None,
 ) -> Loop:
     """A loop over the components of `config` fed the recorded inputs instead of an operator.
 
@@ -314,9 +360,10 @@ def system(
     external inputs are (the carriers' joins and the faults), but not the
     operator's rescues of the parent run: the new run's operator decides its
     own, as the testers would have. With `plant` (the simulator's recorded
-    events), a feed of them takes the simulator's place.
+    events), a feed of them takes the simulator's place. `built` is what
+    `build(config, ...)` gave, when the caller built the components already.
     """
-    components, operator = build(config, load_scenario(config.scenario))
+    components, operator = built or build(config, load_scenario(config.scenario))
     if plant is not None:
         assert not counterfactual, "a counterfactual re-simulates its world"
         components = [PlantFeed(plant) if c.name == PLANT else c for c in components]
@@ -344,6 +391,7 @@ def continue_as(
     *,
     counterfactual: bool = False,
     plant: Sequence[Event] | None = None,
+    built: tuple[list[Component], Operator] | None = None,
 ) -> Loop:
     """Components of `config` with `history` folded in, positioned to go on after it.
 
@@ -353,7 +401,7 @@ def continue_as(
     later = [e for e in inputs if e.t_ns > after]
     if plant is not None:
         plant = [e for e in plant if e.t_ns > after]
-    loop = system(config, later, sink, counterfactual=counterfactual, plant=plant)
+    loop = system(config, later, sink, counterfactual=counterfactual, plant=plant, built=built)
     for event in history:
         for apply in loop.appliers.get(type(event), ()):
             apply(event)

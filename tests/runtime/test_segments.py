@@ -1,0 +1,120 @@
+"""A control-scope replay checked in time segments on several cores (issue 5)."""
+
+from __future__ import annotations
+
+from itertools import pairwise
+from pathlib import Path
+
+import msgspec
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from spice.events import GoalSet, Pose, TaskAssigned, WorkstationAssigned
+from spice.log import LogReader, LogWriter
+from spice.runtime.replay import Divergence, load_recording, replay
+from spice.runtime.segments import can_fork, segments_of
+from spice.runtime.simulation import RunConfig, simulate
+
+_S = 1_000_000_000
+_PERIOD = 100_000_000
+
+pytestmark = pytest.mark.skipif(not can_fork(), reason="segments need fork (Linux)")
+
+
+@pytest.fixture(scope="module", params=["stap", "fpsp-sq", "fpsp-dq"])
+def run(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    config = RunConfig(carriers=5, duration_s=240, seed=3, strategy=request.param)
+    path = tmp_path_factory.mktemp("segments") / f"{request.param}.mcap"
+    simulate(config, path)
+    return path
+
+
+def copy_with(run: Path, out: Path, index: int, change: dict[str, object]) -> None:
+    """A copy of the log with one event's fields changed."""
+    with LogReader(run) as log:
+        events = list(log.events())
+        metadata = log.metadata()
+    events[index] = msgspec.structs.replace(events[index], **change)
+    with LogWriter(out, metadata=metadata["spice.run"], flush_wall_s=None) as w:
+        w.write_all(events)
+
+
+def test_segments_give_what_one_sequence_gives(run: Path) -> None:
+    recording = load_recording(run)
+    alone = replay(recording, "control")
+    split = replay(recording, "control", jobs=2)
+    assert split.segments == 2 and alone.segments == 1
+    assert (split.events, split.decisions, split.digest, split.complete) == (
+        alone.events,
+        alone.decisions,
+        alone.digest,
+        alone.complete,
+    )
+    assert split.events == len(recording.events)
+
+
+@pytest.mark.parametrize("where", ["first", "later"])
+def test_a_flipped_decision_is_found_at_the_same_event_in_either_segment(
+    run: Path, tmp_path: Path, where: str
+) -> None:
+    recording = load_recording(run)
+    cut = segments_of(recording.events, 2, _PERIOD, recording.events[-1].t_ns)[1].start
+    chosen = [
+        i
+        for i, e in enumerate(recording.events)
+        if isinstance(e, WorkstationAssigned | TaskAssigned) and (i < cut) == (where == "first")
+    ]
+    index = chosen[len(chosen) // 2]
+    event = recording.events[index]
+    if isinstance(event, WorkstationAssigned):
+        change: dict[str, object] = {"score": event.score + 1.0}
+    else:
+        assert isinstance(event, TaskAssigned)
+        change = {"task_id": event.task_id + 1}
+    bad = tmp_path / "flipped.mcap"
+    copy_with(run, bad, index, change)
+    flipped = load_recording(bad)
+    with pytest.raises(Divergence) as alone:
+        replay(flipped, "control")
+    with pytest.raises(Divergence) as split:
+        replay(flipped, "control", jobs=2)
+    assert alone.value.index == split.value.index == index
+    assert str(alone.value) == str(split.value)
+
+
+def test_a_decision_differing_only_in_the_sign_of_zero_diverges(tmp_path: Path) -> None:
+    """0.0 == -0.0, but a replay is byte for byte: the recorded bytes must come out again."""
+    path = tmp_path / "run.mcap"
+    simulate(RunConfig(carriers=2, duration_s=60, seed=1), path)
+    events = load_recording(path).events
+    index = next(i for i, e in enumerate(events) if isinstance(e, GoalSet) and e.theta == 0.0)
+    bad = tmp_path / "signed.mcap"
+    copy_with(path, bad, index, {"theta": -0.0})
+    with pytest.raises(Divergence) as caught:
+        replay(load_recording(bad), "control")
+    assert caught.value.index == index
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    periods=st.lists(st.integers(0, 40), min_size=1, max_size=300),
+    jobs=st.integers(1, 6),
+    extra=st.integers(0, 30),
+)
+def test_segments_cover_the_run_once_and_cut_on_periods(
+    periods: list[int], jobs: int, extra: int
+) -> None:
+    # Events at sorted period times, several per period, as a loop records them.
+    times = sorted(periods)
+    events = [Pose(t_ns=t * _PERIOD, source="sim", carrier="c", x=0, y=0, theta=0) for t in times]
+    end_ns = (times[-1] + 1 + extra) * _PERIOD
+    parts = segments_of(events, jobs, _PERIOD, end_ns)
+    assert 1 <= len(parts) <= jobs
+    assert parts[0].start == 0 and parts[0].start_ns == 0
+    assert parts[-1].stop == len(events) and parts[-1].stop_ns == end_ns
+    for before, after in pairwise(parts):
+        assert before.stop == after.start and before.stop_ns == after.start_ns
+    for part in parts:
+        assert part.start < part.stop and part.start_ns % _PERIOD == 0
+        assert all(part.start_ns <= e.t_ns < part.stop_ns for e in events[part.start : part.stop])
