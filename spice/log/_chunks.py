@@ -8,6 +8,7 @@ the content size they declare (the zstd library would otherwise allocate it).
 from __future__ import annotations
 
 import struct
+import threading
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -31,6 +32,16 @@ _CHUNK_FIXED = struct.Struct("<QQQII")  # start, end, uncompressed size, crc, co
 _U64 = struct.Struct("<Q")
 _MESSAGE_FIELDS = struct.Struct("<HIQQ")  # channel, sequence, log time, publish time
 assert MESSAGE_HEADER.size == RECORD_HEADER.size + _MESSAGE_FIELDS.size
+# One zstd context per thread (a context is not safe to share between threads):
+# making a new one for each chunk was a quarter of the decompression time.
+_LOCAL = threading.local()
+
+
+def _zstd() -> zstandard.ZstdDecompressor:
+    zstd: zstandard.ZstdDecompressor | None = getattr(_LOCAL, "zstd", None)
+    if zstd is None:
+        zstd = _LOCAL.zstd = zstandard.ZstdDecompressor()
+    return zstd
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,7 +102,7 @@ def decompress(body: bytes, header: ChunkHeader, limit: int, where: str) -> byte
             declared = zstandard.frame_content_size(data)
             if declared > size:
                 raise LogError(f"{where}: zstd frame declares {declared} bytes, chunk says {size}")
-            raw = zstandard.ZstdDecompressor().decompress(data, max_output_size=max(size, 1))
+            raw = _zstd().decompress(data, max_output_size=max(size, 1))
         elif header.compression == "lz4":
             raw = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size + 1)
         elif header.compression == "":

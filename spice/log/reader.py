@@ -25,7 +25,8 @@ from spice.errors import LogError
 from spice.events import CATALOG, Event
 from spice.log._chunks import MessageBatch, decompress, merged, parse_chunk_header, split_chunk
 from spice.log._decode import BatchDecoder
-from spice.log._guard import guarded
+from spice.log._guard import BAD_BYTES, guarded
+from spice.log._index import IndexedChunk, split_indexed
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode, parse_record
 from spice.log._types import ChannelInfo, ReadReport
 
@@ -34,6 +35,7 @@ __all__ = ["DEFAULT_LIMIT", "ChannelInfo", "LogReader", "ReadReport", "read_even
 DEFAULT_LIMIT = 64 << 20
 _FOOTER_SIZE = RECORD_HEADER.size + 20
 _NO_END = 1 << 64
+_AHEAD_BYTES = 1 << 20  # uncompressed chunk data split through the indexes at once
 
 
 class LogReader:
@@ -312,8 +314,8 @@ class LogReader:
         ]
         group: list[MessageBatch] = []
         group_end = -1
-        for index in chosen:
-            batch = self._chunk_batch(index.chunk_start_offset, wanted, start, end)
+        batches = self._chunk_batches(chosen, wanted, start, end)
+        for index, batch in zip(chosen, batches, strict=True):
             if group and index.message_start_time < group_end:
                 group.append(batch)  # chunks overlap in time: merge them
             else:
@@ -322,9 +324,74 @@ class LogReader:
             group_end = max(group_end, index.message_end_time)
         yield from merged(group)
 
-    def _chunk_batch(
-        self, offset: int, wanted: set[int] | None, start: int, end: int
-    ) -> MessageBatch:
+    #: Split chunks through their message indexes where they check out (False:
+    #: walk every record of every chunk; the batches are the same, only slower).
+    use_message_index = True
+
+    def _chunk_batches(
+        self, chosen: list[ChunkIndex], wanted: set[int] | None, start: int, end: int
+    ) -> Iterator[MessageBatch]:
+        """One batch per chunk of `chosen`, in order.
+
+        Chunks are read ahead up to `_AHEAD_BYTES` of data and split together
+        through their message indexes. A chunk that cannot be read ends the
+        read-ahead: the chunks before it are yielded first, then it fails just
+        as it does on the sequential path.
+        """
+        if not self.use_message_index:
+            for index in chosen:
+                yield self._chunk_batch(index.chunk_start_offset, wanted, start, end)
+            return
+        ahead: list[tuple[int, bytes, IndexedChunk | None]] = []
+        size = 0
+        for index in chosen:
+            try:
+                item = self._unpack(index)
+            except (LogError, *BAD_BYTES):
+                yield from self._split_ahead(ahead, wanted, start, end)
+                ahead, size = [], 0
+                yield self._chunk_batch(index.chunk_start_offset, wanted, start, end)
+                continue
+            ahead.append(item)
+            size += len(item[1])
+            if size >= _AHEAD_BYTES:
+                yield from self._split_ahead(ahead, wanted, start, end)
+                ahead, size = [], 0
+        yield from self._split_ahead(ahead, wanted, start, end)
+
+    def _unpack(self, index: ChunkIndex) -> tuple[int, bytes, IndexedChunk | None]:
+        """(offset, uncompressed data, message indexes or None) of an indexed chunk."""
+        offset = index.chunk_start_offset
+        body = self._chunk_body(offset)
+        where = self._where(offset)
+        raw = decompress(body, parse_chunk_header(body, where), self._max_chunk, where)
+        offsets = index.message_index_offsets
+        length = index.message_index_length
+        if not offsets or length > self._max_record:
+            return offset, raw, None
+        base = min(offsets.values())  # all of a chunk's indexes, in one read
+        return offset, raw, IndexedChunk(raw, self._read(base, length), base, offsets)
+
+    def _split_ahead(
+        self,
+        ahead: list[tuple[int, bytes, IndexedChunk | None]],
+        wanted: set[int] | None,
+        start: int,
+        end: int,
+    ) -> Iterator[MessageBatch]:
+        indexed = [chunk for _, _, chunk in ahead if chunk is not None]
+        split = iter(split_indexed(indexed, wanted, start, end) if indexed else [])
+        for offset, raw, chunk in ahead:
+            self._at = offset
+            batch = None if chunk is None else next(split)
+            if batch is None:  # no index, or one that does not match the data
+                batch = split_chunk(raw, wanted, start, end, self._where(offset))
+            for opcode, record_body in batch.records:
+                self._on_record(opcode, record_body, offset)
+            yield batch
+
+    def _chunk_body(self, offset: int) -> bytes:
+        """The body of the chunk record at `offset`, which the chunk index points at."""
         self._at = offset
         head = self._read(offset, RECORD_HEADER.size)
         if len(head) < RECORD_HEADER.size:
@@ -335,8 +402,12 @@ class LogReader:
         if opcode != Opcode.CHUNK or length > self.report.file_size - offset:
             raise LogError(f"{self._where(offset)}: the chunk index points at no chunk")
         self._check_record_size(opcode, length, offset)
-        body = self._read(offset + RECORD_HEADER.size, length)
-        return self._split(body, offset, wanted, start, end)
+        return self._read(offset + RECORD_HEADER.size, length)
+
+    def _chunk_batch(
+        self, offset: int, wanted: set[int] | None, start: int, end: int
+    ) -> MessageBatch:
+        return self._split(self._chunk_body(offset), offset, wanted, start, end)
 
     def _split(
         self, body: bytes, offset: int, wanted: set[int] | None, start: int, end: int
