@@ -310,7 +310,12 @@ class LogReader:
             )
             if index.message_start_time < end
             and index.message_end_time >= start
-            and (wanted is None or not wanted.isdisjoint(index.message_index_offsets))
+            # Without message indexes (allowed by MCAP) the chunk's channels are unknown.
+            and (
+                wanted is None
+                or not index.message_index_offsets
+                or not wanted.isdisjoint(index.message_index_offsets)
+            )
         ]
         group: list[MessageBatch] = []
         group_end = -1
