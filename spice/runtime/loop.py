@@ -23,6 +23,10 @@ __all__ = ["CascadeError", "Loop", "Pace"]
 
 _CASCADE_LIMIT = 100_000
 
+_Reactors = tuple[Callable[[Event], Emitted], ...]
+_Handlers = tuple[tuple[Callable[[Event], None], ...], _Reactors]
+"""An event type's `apply` handlers and its `react` handlers, in component order."""
+
 
 class CascadeError(SpiceError):
     """Components kept emitting events in reply to each other within one period."""
@@ -60,6 +64,17 @@ class Loop:
                 self._appliers.setdefault(t, []).extend(handlers)
             for t, reactors in component.reactors().items():
                 self._reactors.setdefault(t, []).extend(reactors)
+        # Built once, because a run delivers hundreds of thousands of events and
+        # ticks every component thousands of times: one dict lookup per event
+        # gives both its appliers and its reactors, and components that keep
+        # the default (empty) `tick` are not called each period at all.
+        self._dispatch: dict[type[Event], _Handlers] = {
+            t: (tuple(self._appliers.get(t, ())), tuple(self._reactors.get(t, ())))
+            for t in (*self._appliers, *self._reactors)
+        }
+        self._ticks: tuple[Callable[[int], Emitted], ...] = tuple(
+            c.tick for c in self.components if type(c).tick is not Component.tick
+        )
         self.stopped = False
 
     @property
@@ -75,36 +90,51 @@ class Loop:
         log written so far (what a replay rebuilds); reactions run afterwards
         in emission order, and their events are treated the same way.
         """
-        pending: deque[Event] = deque()
+        pending: deque[tuple[Event, _Reactors]] = deque()
         self._record(events, pending)
-        reactors = self._reactors
-        handled = 0
+        handled = 0  # events emitted in reply to others: what a runaway cascade grows
         while pending:
-            event = pending.popleft()
-            for react in reactors.get(type(event), ()):
+            event, reactors = pending.popleft()
+            for react in reactors:
                 emitted = react(event)
                 if emitted:
-                    self._record(emitted, pending)
-            handled += 1
+                    handled += self._record(emitted, pending)
             if handled > _CASCADE_LIMIT:
                 raise CascadeError(
                     f"more than {_CASCADE_LIMIT} events in one period at t_ns={self.now_ns}, "
                     f"last {type(event).__name__}; components are answering each other without end"
                 )
 
-    def _record(self, events: Iterable[Event], pending: deque[Event]) -> None:
-        appliers, sink = self._appliers, self._sink
+    def _record(
+        self,
+        events: Iterable[Event],
+        pending: deque[tuple[Event, _Reactors]],
+    ) -> int:
+        """Log and fold `events`; queue those some component reacts to. Returns how many."""
+        dispatch, sink = self._dispatch, self._sink
+        count = 0
         for event in events:
             sink(event)
-            for apply in appliers.get(type(event), ()):
+            count += 1
+            handlers = dispatch.get(type(event))
+            if handlers is None:
+                continue
+            appliers, reactors = handlers
+            for apply in appliers:
                 apply(event)
-            pending.append(event)
+            # Most events (every Pose) have no reactor: not queueing them keeps
+            # the reaction order of the others and saves a queue round trip.
+            if reactors:
+                pending.append((event, reactors))
+        return count
 
     def step(self, inputs: Iterable[Event] = ()) -> None:
         """One control period at `now_ns`: inputs first, then each component's tick."""
-        self.emit(inputs)
-        for component in self.components:
-            emitted = component.tick(self.now_ns)
+        if inputs:
+            self.emit(inputs)
+        now_ns = self.now_ns
+        for tick in self._ticks:
+            emitted = tick(now_ns)
             if emitted:
                 self.emit(emitted)
 
