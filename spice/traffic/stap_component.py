@@ -48,6 +48,10 @@ STEP_TOLERANCE = 0.25
 GOAL_TOLERANCE = 0.15
 
 
+_Watch = tuple[tuple[tuple[str, float, float], ...], tuple[tuple[str, float, float], ...]]
+"""What `StapTraffic.tick` checks: (arriving, moving) carriers with the centre each must be near."""
+
+
 @dataclass(slots=True)
 class _Request:
     goal: GoalSet
@@ -69,6 +73,8 @@ class StapTraffic(TracksPositions):
         self.purpose: dict[str, str] = {}
         self.pending: dict[str, _Request] = {}
         self.reached: set[str] = set()
+        self._watch: _Watch | None = None
+        """What `tick` checks, from plans, step and arrivals; None when one of them changed."""
 
     # -- folding -------------------------------------------------------------
 
@@ -77,6 +83,7 @@ class StapTraffic(TracksPositions):
         assert isinstance(event, CarrierJoined)
         self.token.join(event.carrier, self.layout.cell_of(event.x, event.y))
         self.reached.add(event.carrier)
+        self._watch = None
 
     @applies(GoalSet)
     def _goal(self, event: Event) -> None:
@@ -84,6 +91,7 @@ class StapTraffic(TracksPositions):
         self.pending[event.carrier] = _Request(event)
         self.purpose[event.carrier] = event.purpose
         self.reached.discard(event.carrier)
+        self._watch = None
 
     @applies(PlanEmitted)
     def _plan(self, event: Event) -> None:
@@ -93,6 +101,7 @@ class StapTraffic(TracksPositions):
         self.token.commit(committed)
         self.plans[event.carrier] = committed
         self.pending.pop(event.carrier, None)
+        self._watch = None
 
     @applies(PlanFailed)
     def _failed(self, event: Event) -> None:
@@ -104,12 +113,14 @@ class StapTraffic(TracksPositions):
         assert isinstance(event, StepAdvanced)
         self.step = event.step
         self.token.advance(event.step)
+        self._watch = None
 
     @applies(GoalReached)
     def _reached(self, event: Event) -> None:
         assert isinstance(event, GoalReached)
         self.reached.add(event.carrier)
         self.plans.pop(event.carrier, None)
+        self._watch = None
 
     # -- reacting ------------------------------------------------------------
 
@@ -135,15 +146,25 @@ class StapTraffic(TracksPositions):
 
     def tick(self, t_ns: int) -> Emitted:
         """Advance the step when every moving carrier is on its cell; report arrivals."""
+        # Which carriers to watch and the cell centres they are held to change
+        # only with a plan, a step or an arrival, not with the poses checked
+        # every period: they are worked out once per change.
+        watch = self._watch
+        if watch is None:
+            watch = self._watch = self._watchlist()
+        arriving, moving = watch
+        xy, hypot = self.xy, math.hypot
         out: list[Event] = []
-        for carrier in sorted(self.plans):
-            p = self.plans[carrier]
-            if self.step >= p.t_end and carrier not in self.reached and self._near(carrier, p.goal):
+        for carrier, gx, gy in arriving:
+            x, y = xy[carrier]
+            if hypot(x - gx, y - gy) <= GOAL_TOLERANCE:
                 purpose = self.purpose.get(carrier, "")
                 out.append(
                     GoalReached(t_ns=t_ns, source=self.name, carrier=carrier, purpose=purpose)
                 )
-        if self._all_on_their_cells():
+        if moving and all(
+            hypot(xy[c][0] - cx, xy[c][1] - cy) <= STEP_TOLERANCE for c, cx, cy in moving
+        ):
             out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
         return out
 
@@ -242,16 +263,23 @@ class StapTraffic(TracksPositions):
             )
         ]
 
-    def _all_on_their_cells(self) -> bool:
-        moving = [c for c, p in self.plans.items() if p.t_end > self.step]
-        if not moving:
-            return False
-        return all(self._near(c, self.plans[c].cell_at(self.step), STEP_TOLERANCE) for c in moving)
+    def _watchlist(self) -> _Watch:
+        """Carriers whose plan is done but not their goal, and carriers still on their plan.
 
-    def _near(self, carrier: str, cell: Cell, tolerance: float = GOAL_TOLERANCE) -> bool:
-        x, y = self.xy[carrier]
-        cx, cy = self.layout.centre(cell)
-        return math.hypot(x - cx, y - cy) <= tolerance
+        Each with the centre of the cell it must be near: its goal (within
+        `GOAL_TOLERANCE`), or its cell at the current step (within
+        `STEP_TOLERANCE`) for the step to advance.
+        """
+        centre, step = self.layout.centre, self.step
+        arriving = tuple(
+            (c, *centre(p.goal))
+            for c, p in sorted(self.plans.items())
+            if step >= p.t_end and c not in self.reached
+        )
+        moving = tuple(
+            (c, *centre(p.cell_at(step))) for c, p in self.plans.items() if p.t_end > step
+        )
+        return arriving, moving
 
 
 def plans_of(layout: StapLayout, events: Iterable[Event]) -> list[Plan]:
