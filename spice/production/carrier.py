@@ -102,6 +102,8 @@ class Carriers(Component):
     def __init__(self, stations: Mapping[str, StationPoses]) -> None:
         self.stations = dict(stations)
         self.carriers: dict[str, CarrierState] = {}
+        self._by_id: tuple[tuple[str, CarrierState], ...] = ()
+        """`carriers` sorted by id, for `tick`: it changes only when one joins."""
 
     # -- folding -------------------------------------------------------------
 
@@ -109,6 +111,7 @@ class Carriers(Component):
     def _joined(self, event: Event) -> None:
         assert isinstance(event, CarrierJoined)
         self.carriers[event.carrier] = CarrierState(x=event.x, y=event.y)
+        self._by_id = tuple(sorted(self.carriers.items()))
 
     @applies(Pose)
     def _pose(self, event: Event) -> None:
@@ -343,8 +346,7 @@ class Carriers(Component):
         """Heartbeats, retries, readiness in the queue and navigation timeouts."""
         out: list[Event] = []
         beat = t_ns % _S == 0
-        for cid in sorted(self.carriers):
-            c = self.carriers[cid]
+        for cid, c in self._by_id:
             if not c.online:
                 continue
             if beat and c.registered:
@@ -352,7 +354,9 @@ class Carriers(Component):
             retry = c.retry_at_ns is not None and t_ns >= c.retry_at_ns
             if retry and c.state == "STARTUP":
                 out.append(self._registration(t_ns, cid))
-            if self._ready_in_queue(c):
+            # The state test first: most carriers are not queued, and this runs
+            # for every carrier every period.
+            if c.state == "ENQUEUED" and self._ready_in_queue(c):
                 assert c.workstation is not None
                 out.append(
                     CarrierReady(t_ns=t_ns, source=cid, carrier=cid, workstation=c.workstation)

@@ -237,9 +237,13 @@ class Workstations(Component):
         for ws, station in self.stations.items():
             if beat and station.state != "STARTUP":
                 out.append(Heartbeat(t_ns=t_ns, source=ws))
-            for carrier in sorted(station.last_seen):
-                if t_ns - station.last_seen[carrier] > HEARTBEAT_TIMEOUT_NS:
-                    out.extend(self._drop(t_ns, ws, carrier, "heartbeat lost"))
+            last_seen = station.last_seen
+            # Looked at one by one only when the oldest beat is too old: once in
+            # a long while, instead of every carrier every period.
+            if last_seen and t_ns - min(last_seen.values()) > HEARTBEAT_TIMEOUT_NS:
+                for carrier in sorted(last_seen):
+                    if t_ns - last_seen[carrier] > HEARTBEAT_TIMEOUT_NS:
+                        out.extend(self._drop(t_ns, ws, carrier, "heartbeat lost"))
             done_at, current = station.done_at_ns, station.current
             if (
                 station.state == "PROCESSING"

@@ -44,6 +44,8 @@ class SwarmManager(Component):
     def __init__(self) -> None:
         self.agents: dict[str, AgentRecord] = {}
         self._now = 0
+        self._oldest_ns = 0
+        """At most the last heartbeat of every live agent: while it is recent, none is lost."""
 
     @reacts(RegistrationRequested)
     def _register(self, event: Event) -> Emitted:
@@ -65,6 +67,7 @@ class SwarmManager(Component):
     def _add(self, event: Event) -> None:
         assert isinstance(event, Registered)
         self.agents[event.agent] = AgentRecord(event.kind, event.t_ns)
+        self._oldest_ns = min(self._oldest_ns, event.t_ns)
 
     @applies(Heartbeat)
     def _beat(self, event: Event) -> None:
@@ -87,10 +90,17 @@ class SwarmManager(Component):
 
     def tick(self, t_ns: int) -> Emitted:
         """Declare agents whose heartbeat stopped more than 10 s ago unknown."""
+        # Heartbeats only move `last_seen_ns` forward, so with the oldest one
+        # recent no agent needs looking at: the scan runs about once per 10 s
+        # instead of every period.
+        if t_ns - self._oldest_ns <= HEARTBEAT_TIMEOUT_NS:
+            return ()
         lost = []
         for agent in sorted(self.agents):
             record = self.agents[agent]
             silent = t_ns - record.last_seen_ns
             if record.alive and silent > HEARTBEAT_TIMEOUT_NS:
                 lost.append(AgentLost(t_ns=t_ns, source=self.name, agent=agent, silent_ns=silent))
+        live = [r.last_seen_ns for r in self.agents.values() if r.alive]
+        self._oldest_ns = min(live, default=t_ns)
         return lost
