@@ -71,6 +71,8 @@ class FpspTraffic(TracksPositions):
         self.waiting: dict[str, str] = {}  # carrier -> why its request waits
         self.reached: set[str] = set()
         self.promoted: tuple[str, ...] = ()
+        self._ahead: dict[str, tuple[Path, tuple[float, float], Path]] = {}
+        """carrier -> (path, position, remaining path): `_remaining` of that path from there."""
 
     # -- folding -------------------------------------------------------------
 
@@ -143,7 +145,11 @@ class FpspTraffic(TracksPositions):
     # -- helpers -------------------------------------------------------------
 
     def _order(self) -> tuple[str, ...]:
-        left = {c: _length(p) for c, p in self.paths.items()}
+        # The path lengths only order `shortest-remaining`; the other schemes
+        # would measure every path on each call (once per plan tried) for nothing.
+        left = None
+        if self.scheme == "shortest-remaining":
+            left = {c: _length(p) for c, p in self.paths.items()}
         return priority_order(self.scheme, sorted(self.goals), left, self.promoted)
 
     def _higher(self, carrier: str) -> dict[str, Path]:
@@ -156,16 +162,35 @@ class FpspTraffic(TracksPositions):
         return self._remaining(carrier)
 
     def _remaining(self, carrier: str) -> Path:
-        path, (x, y) = self.paths[carrier], self.xy[carrier]
+        path, here = self.paths[carrier], self.xy[carrier]
+        # Asked again for every lower carrier planned in the same period (as a
+        # higher plan): kept until the path or the position (a new tuple with
+        # every Pose) changes. The cache holds both, so `is` cannot meet a new
+        # object at a recycled address.
+        cached = self._ahead.get(carrier)
+        if cached is not None and cached[0] is path and cached[1] is here:
+            return cached[2]
+        x, y = here
         nearest = min(range(len(path)), key=lambda i: (path[i][0] - x) ** 2 + (path[i][1] - y) ** 2)
-        return path[nearest:]
+        rest = path[nearest:]
+        self._ahead[carrier] = (path, here, rest)
+        return rest
 
     def _blocked(self, carrier: str) -> bool:
         """Whether another carrier now stands on this carrier's remaining path."""
         ahead = self._remaining(carrier)[1:]
+        if not ahead:
+            return False
         limit = self.planner.robot_keep_out
-        for other, (ox, oy) in sorted(self.xy.items()):
-            if other == carrier:
+        # Only a carrier inside the path's bounding box grown by the limit can
+        # be that near a point of it; the 1 um margin keeps rounding from ever
+        # skipping one the exact test below would count. Which carrier blocks
+        # does not matter, only whether one does, so no order is needed.
+        reach = limit + 1e-6
+        xs, ys = [px for px, _ in ahead], [py for _, py in ahead]
+        x_lo, x_hi, y_lo, y_hi = min(xs) - reach, max(xs) + reach, min(ys) - reach, max(ys) + reach
+        for other, (ox, oy) in self.xy.items():
+            if other == carrier or not (x_lo <= ox <= x_hi and y_lo <= oy <= y_hi):
                 continue
             if any((px - ox) ** 2 + (py - oy) ** 2 < limit * limit for px, py in ahead):
                 return True
