@@ -119,23 +119,28 @@ def _neighbour_lists(
 ) -> list[tuple[int, ...]]:
     """Per cell index: itself (wait) then its free N, E, S, W neighbours not walled off."""
     height, width = blocked.shape
+    # Plain lists with a blocked border: indexing a numpy array cell by cell
+    # costs more than the rest of this loop, run for every cell of ~30 grids
+    # whenever a run's planner is built (a replay's start).
+    free: list[list[bool]] = np.pad(~blocked, 1, constant_values=False).tolist()
     result: list[tuple[int, ...]] = []
     for row in range(height):
+        above, here, below = free[row], free[row + 1], free[row + 2]
         for col in range(width):
-            if blocked[row, col]:
+            if not here[col + 1]:
                 result.append(())
                 continue
-            cells = [(row, col), (row - 1, col), (row, col + 1), (row + 1, col), (row, col - 1)]
-            result.append(
-                tuple(
-                    r * width + c
-                    for r, c in cells
-                    if 0 <= r < height
-                    and 0 <= c < width
-                    and not blocked[r, c]
-                    and (row * width + col, r * width + c) not in walls
-                )
-            )
+            i = row * width + col
+            moves = [i]
+            for j, open_ in (
+                (i - width, above[col + 1]),
+                (i + 1, here[col + 2]),
+                (i + width, below[col + 1]),
+                (i - 1, here[col]),
+            ):
+                if open_ and (i, j) not in walls:
+                    moves.append(j)
+            result.append(tuple(moves))
     return result
 
 
@@ -149,7 +154,10 @@ def _adjacency(blocked: npt.NDArray[np.bool_], walls: set[tuple[int, int]]) -> c
     a = np.concatenate([index[:, :-1][right], index[:-1, :][down]])
     b = np.concatenate([index[:, 1:][right], index[1:, :][down]])
     if walls:
-        open_ = np.array([(int(i), int(j)) not in walls for i, j in zip(a, b, strict=True)])
+        # Each move as one integer, so the walls are taken out in one vectorised test.
+        n = height * width
+        closed = np.array([i * n + j for i, j in walls], dtype=np.int64)
+        open_ = ~np.isin(a.astype(np.int64) * n + b, closed)
         a, b = a[open_], b[open_]
     rows = np.concatenate([a, b])
     cols = np.concatenate([b, a])

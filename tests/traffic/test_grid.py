@@ -61,3 +61,55 @@ def test_grid_rejects_bad_arrays_and_cells() -> None:
     with pytest.raises(TrafficError, match="off the grid"):
         g.index((0, 2))
     assert not g.blocked.flags.writeable
+
+
+def _reference_moves(
+    blocked: np.ndarray, walls: set[tuple[tuple[int, int], tuple[int, int]]]
+) -> list[tuple[int, ...]]:
+    """Per cell index: itself, then N, E, S, W if on the grid, free and not walled off."""
+    height, width = blocked.shape
+    moves: list[tuple[int, ...]] = []
+    for r in range(height):
+        for c in range(width):
+            if blocked[r, c]:
+                moves.append(())
+                continue
+            out = [r * width + c]
+            for nr, nc in ((r - 1, c), (r, c + 1), (r + 1, c), (r, c - 1)):
+                on = 0 <= nr < height and 0 <= nc < width
+                if on and not blocked[nr, nc] and ((r, c), (nr, nc)) not in walls:
+                    out.append(nr * width + nc)
+            moves.append(tuple(out))
+    return moves
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.integers(1, 12),
+    st.integers(1, 12),
+    st.floats(0, 0.6),
+    st.floats(0, 0.5),
+    st.integers(0, 2**32 - 1),
+)
+def test_moves_and_adjacency_match_a_plain_definition(
+    height: int, width: int, density: float, wall_share: float, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((height, width)) < density
+    # Walls between some pairs of neighbouring free cells (closed both ways, as given).
+    pairs = [
+        ((r, c), (r + dr, c + dc))
+        for r in range(height)
+        for c in range(width)
+        for dr, dc in ((0, 1), (1, 0))
+        if r + dr < height and c + dc < width and not blocked[r, c] and not blocked[r + dr, c + dc]
+    ]
+    closed = [p for p in pairs if rng.random() < wall_share]
+    walls = {w for a, b in closed for w in ((a, b), (b, a))}
+    g = Grid(blocked, closed)
+    expected = _reference_moves(blocked, walls)
+    assert g.neighbours == expected
+    # The BFS graph has exactly the same moves, waits aside.
+    adjacency = g._graph.toarray()
+    for i, moves in enumerate(expected):
+        assert sorted(np.flatnonzero(adjacency[i]).tolist()) == sorted(moves[1:])
