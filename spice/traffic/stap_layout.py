@@ -28,6 +28,7 @@ positions, to be valid"). The rules used here:
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,8 +87,25 @@ class StapLayout:
         )
 
 
+_last: list[tuple[weakref.ref[Scenario], StapLayout]] = []
+"""The last scenario discretised (held weakly) and its layout."""
+
+
 def stap_layout(scenario: Scenario) -> StapLayout:
-    """Discretise a scenario for STAP; raises ConfigError where a pose has no valid cell."""
+    """Discretise a scenario for STAP; raises ConfigError where a pose has no valid cell.
+
+    The layout is immutable (its grids only memoise distances), so asked
+    again for the very same scenario object, as building a run's components
+    does twice, it is returned again instead of being worked out anew.
+    """
+    if _last and _last[0][0]() is scenario:
+        return _last[0][1]
+    layout = _discretise(scenario)
+    _last[:] = [(weakref.ref(scenario), layout)]
+    return layout
+
+
+def _discretise(scenario: Scenario) -> StapLayout:
     grid = planner_grid(scenario.floor_map())
     res, origin = grid.resolution, (grid.origin[0], grid.origin[1])
     blocked = ~np.asarray(grid.free, dtype=bool)
