@@ -114,8 +114,8 @@ class Carriers(Component):
         self._by_id = tuple(sorted(self.carriers.items()))
 
     @applies(Pose)
-    def _pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
+    def _pose(self, event: Pose) -> None:
+        # Typed as what the loop delivers instead of asserted: the most frequent event.
         c = self.carriers.get(event.carrier)
         if c is not None:
             c.x, c.y = event.x, event.y
@@ -354,9 +354,9 @@ class Carriers(Component):
             retry = c.retry_at_ns is not None and t_ns >= c.retry_at_ns
             if retry and c.state == "STARTUP":
                 out.append(self._registration(t_ns, cid))
-            # The state test first: most carriers are not queued, and this runs
-            # for every carrier every period.
-            if c.state == "ENQUEUED" and self._ready_in_queue(c):
+            # The cheap tests first: most carriers are not queued or have said
+            # so already, and this runs for every carrier every period.
+            if c.state == "ENQUEUED" and not c.ready_sent and self._ready_in_queue(c):
                 assert c.workstation is not None
                 out.append(
                     CarrierReady(t_ns=t_ns, source=cid, carrier=cid, workstation=c.workstation)

@@ -92,13 +92,14 @@ class Loop:
         """
         pending: deque[tuple[Event, _Reactors]] = deque()
         self._record(events, pending)
-        handled = 0  # events emitted in reply to others: what a runaway cascade grows
+        handled = 0
         while pending:
             event, reactors = pending.popleft()
             for react in reactors:
                 emitted = react(event)
                 if emitted:
-                    handled += self._record(emitted, pending)
+                    self._record(emitted, pending)
+            handled += 1  # a runaway cascade is of events something reacts to
             if handled > _CASCADE_LIMIT:
                 raise CascadeError(
                     f"more than {_CASCADE_LIMIT} events in one period at t_ns={self.now_ns}, "
@@ -109,13 +110,11 @@ class Loop:
         self,
         events: Iterable[Event],
         pending: deque[tuple[Event, _Reactors]],
-    ) -> int:
-        """Log and fold `events`; queue those some component reacts to. Returns how many."""
+    ) -> None:
+        """Log and fold `events`; queue those some component reacts to."""
         dispatch, sink = self._dispatch, self._sink
-        count = 0
         for event in events:
             sink(event)
-            count += 1
             handlers = dispatch.get(type(event))
             if handlers is None:
                 continue
@@ -126,7 +125,6 @@ class Loop:
             # the reaction order of the others and saves a queue round trip.
             if reactors:
                 pending.append((event, reactors))
-        return count
 
     def step(self, inputs: Iterable[Event] = ()) -> None:
         """One control period at `now_ns`: inputs first, then each component's tick."""

@@ -23,6 +23,6 @@ class TracksPositions(Component):
         self.xy[event.carrier] = (event.x, event.y)
 
     @applies(Pose)
-    def _track_pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
+    def _track_pose(self, event: Pose) -> None:
+        # Typed as what the loop delivers instead of asserted: the most frequent event.
         self.xy[event.carrier] = (event.x, event.y)
