@@ -50,8 +50,9 @@ def spice_write(path: Path, poses: list[Pose]) -> None:
             write(pose)
 
 
-def spice_read(path: Path) -> int:
+def spice_read(path: Path, use_message_index: bool = True) -> int:
     with LogReader(path) as log:
+        log.use_message_index = use_message_index
         return sum(1 for _ in log.events())
 
 
@@ -104,6 +105,7 @@ def main() -> None:
             ("spice  write", best(args.repeat, lambda: spice_write(ours, poses))),
             ("plain  write", best(args.repeat, lambda: plain_write(theirs, poses))),
             ("spice  read+decode", best(args.repeat, lambda: spice_read(ours))),
+            ("spice  same, no index", best(args.repeat, lambda: spice_read(ours, False))),
             ("plain  read+decode", best(args.repeat, lambda: plain_read(theirs))),
             ("plain  read, no decode", best(args.repeat, lambda: plain_read_raw(theirs))),
         ]
@@ -114,7 +116,7 @@ def main() -> None:
     for name, size in sizes.items():
         print(f"{name:<6} file {size / n:>24.1f} bytes/event  ({size / 2**20:.1f} MiB)")
     write_ratio = rows[1][1] / rows[0][1]
-    read_ratio = rows[3][1] / rows[2][1]
+    read_ratio = rows[4][1] / rows[2][1]
     print(f"speed-up over the plain path: write x{write_ratio:.1f}, read+decode x{read_ratio:.1f}")
 
 

@@ -15,7 +15,7 @@ otherwise be most of the work.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,13 +71,15 @@ def _any_per(chunk: Ints, flags: Flags, n: int) -> Flags:
 
 def split_indexed(
     chunks: Sequence[IndexedChunk], wanted: set[int] | None, start_ns: int, end_ns: int
-) -> list[MessageBatch | None]:
+) -> Iterator[MessageBatch | None]:
     """Per chunk, what `split_chunk(chunk.raw, wanted, start_ns, end_ns, ...)` returns, or None.
 
     None for a chunk whose indexes do not describe its data exactly: an entry
     that is not a message record of its channel and time, records that overlap
     or leave a gap that is not whole non-message records, a message the index
     misses, an index record that is malformed or not where the chunk index says.
+    Every chunk is checked before the first is yielded; a chunk's payloads are
+    cut when it is, so that they are still in the cache when it is decoded.
     """
     n = len(chunks)
     starts = _starts([len(c.raw) for c in chunks])
@@ -86,29 +88,36 @@ def split_indexed(
     limit = (starts[1:] - starts[:-1] - _MESSAGE_HEAD)[chunk]
     wrong = (offset >= _SANE) | (offset.astype(np.int64) > limit)
     bad |= _any_per(chunk, wrong, n)
-    ok = ~bad[chunk]
-    chunk, channel, time = chunk[ok], channel[ok], time[ok]
-    at = offset[ok].astype(np.int64) + starts[chunk]
+    if bad.any():  # the entries of refused chunks are not looked at again
+        ok = ~bad[chunk]
+        chunk, channel, time, offset = chunk[ok], channel[ok], time[ok], offset[ok]
+    at = offset.astype(np.int64) + starts[chunk]
     order = np.argsort(at, kind="stable")
     at, chunk, channel, time = at[order], chunk[order], channel[order], time[order]
     ends = _check_messages(data, at, chunk, channel, time, bad, n)
     records = _gap_records(data, starts, at, ends, chunk, bad)
-    keep = ~bad[chunk] & _selected(channel, time, wanted, start_ns, end_ns)
-    chosen = np.flatnonzero(keep)
-    payloads = _cut(data, (at[chosen] + _MESSAGE_HEAD).tolist(), ends[chosen].tolist())
-    channels, times = channel[chosen].tolist(), time[chosen].tolist()
-    bounds = np.searchsorted(chunk[chosen], np.arange(n + 1)).tolist()
-    return [
-        None
-        if bad[k]
-        else MessageBatch(
-            channels[bounds[k] : bounds[k + 1]],
-            times[bounds[k] : bounds[k + 1]],
-            payloads[bounds[k] : bounds[k + 1]],
-            records[k],
+    keep = _selected(channel, time, wanted, start_ns, end_ns)
+    if bad.any():
+        keep &= ~bad[chunk]
+    if not keep.all():
+        chosen = np.flatnonzero(keep)
+        at, ends, chunk, channel, time = (
+            at[chosen],
+            ends[chosen],
+            chunk[chosen],
+            channel[chosen],
+            time[chosen],
         )
-        for k in range(n)
-    ]
+    firsts, lasts = (at + _MESSAGE_HEAD).tolist(), ends.tolist()
+    channels, times = channel.tolist(), time.tolist()
+    bounds = np.searchsorted(chunk, np.arange(n + 1)).tolist()
+    for k in range(n):
+        if bad[k]:
+            yield None
+            continue
+        a, b = bounds[k], bounds[k + 1]
+        payloads = [data[x:y] for x, y in zip(firsts[a:b], lasts[a:b], strict=True)]
+        yield MessageBatch(channels[a:b], times[a:b], payloads, records[k])
 
 
 def _entries(
@@ -240,13 +249,3 @@ def _selected(
     if wanted is not None:
         keep &= np.isin(channel, np.fromiter(wanted, dtype=np.int64, count=len(wanted)))
     return keep
-
-
-def _cut(data: bytes, firsts: list[int], ends: list[int]) -> list[bytes]:
-    """data[first:end] for each pair.
-
-    A comprehension, not `itemgetter(*map(slice, ...))`: that keeps a slice
-    object per message alive at once, and the garbage collector runs over them
-    (and over every event the caller holds) hundreds of times per file.
-    """
-    return [data[a:b] for a, b in zip(firsts, ends, strict=True)]

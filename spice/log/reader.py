@@ -385,7 +385,7 @@ class LogReader:
         end: int,
     ) -> Iterator[MessageBatch]:
         indexed = [chunk for _, _, chunk in ahead if chunk is not None]
-        split = iter(split_indexed(indexed, wanted, start, end) if indexed else [])
+        split = split_indexed(indexed, wanted, start, end) if indexed else iter([])
         for offset, raw, chunk in ahead:
             self._at = offset
             batch = None if chunk is None else next(split)

@@ -98,7 +98,7 @@ def test_correct_indexes_split_as_the_sequential_walk(
     wanted, start, end = filters
     built = [build_chunk(records) for records in chunks]
     group = [indexed(raw, entries) for raw, entries in built]
-    got = split_indexed(group, wanted, start, end)
+    got = list(split_indexed(group, wanted, start, end))
     for (raw, _), batch in zip(built, got, strict=True):
         expected = split_chunk(raw, wanted, start, end, "test")
         assert batch is not None  # correct indexes are always used
@@ -174,7 +174,7 @@ def test_wrong_index_entries_never_change_the_batch(
     damage(wrong, i % len(wrong), j % len(wrong) if damage is not _shift else j)
     good_raw, good_entries = build_chunk([(Opcode.MESSAGE, 1, 7, b"{}")])
     group = [indexed(raw, wrong), indexed(good_raw, good_entries)]
-    got = split_indexed(group, wanted, start, end)
+    got = list(split_indexed(group, wanted, start, end))
     expected = split_chunk(raw, wanted, start, end, "test")
     assert got[0] is None or fields(got[0]) == fields(expected)
     if sorted(map(tuple, wrong)) != sorted(map(tuple, entries)):
@@ -207,6 +207,28 @@ def test_a_fake_record_inside_a_payload_is_not_taken_for_a_message() -> None:
     assert both is None and only_fake is None
     (real,) = split_indexed([indexed(raw, entries)], None, 0, _NO_END)
     assert real is not None and real.payloads == [b"ab" + fake + b"cd"]
+
+
+def test_an_entry_on_a_record_that_is_not_a_message_is_refused() -> None:
+    # Its bytes at the channel and time fields match the entry; only the opcode differs.
+    body = struct.pack("<HIQQ", 1, 0, 5, 5) + b"{}"
+    raw, entries = build_chunk([(0x80, 0, 0, body), (Opcode.MESSAGE, 1, 6, b"[]")])
+    (got,) = split_indexed([indexed(raw, [[1, 5, 0], *entries])], None, 0, _NO_END)
+    assert got is None
+    (walked,) = split_indexed([indexed(raw, entries)], None, 0, _NO_END)
+    assert fields(walked) == fields(split_chunk(raw, None, 0, _NO_END, "test"))
+
+
+def test_an_index_record_claiming_more_entries_than_its_span_is_refused() -> None:
+    raw, entries = build_chunk([(Opcode.MESSAGE, 1, 5, b"{}"), (Opcode.MESSAGE, 2, 6, b"{}")])
+    chunk = indexed(raw, entries)
+    span = bytearray(chunk.span)
+    struct.pack_into("<QHI", span, 1, 6 + 16 * 1000, 1, 16 * 1000)  # the first record (channel 1)
+    damaged = IndexedChunk(raw, bytes(span), chunk.base, chunk.offsets)
+    other = indexed(*build_chunk([(Opcode.MESSAGE, 1, 7, b"{}")]))
+    first, second = split_indexed([damaged, other], None, 0, _NO_END)
+    assert first is None
+    assert second is not None and second.times == [7]
 
 
 # -- whole files -----------------------------------------------------------------
@@ -315,14 +337,16 @@ def test_damaged_message_indexes_in_a_file_cost_speed_never_events(
     events = poses(120)
     with LogWriter(path, overwrite=True, chunk_bytes=chunk_bytes, flush_wall_s=None) as log:
         log.write_all(events)
-    data = bytearray(path.read_bytes())
+    original = path.read_bytes()
+    data = bytearray(original)
     indexes = chunk_indexes(path)
     for how, value in damage:
         chunk = indexes[value % len(indexes)]
         places = sorted(chunk.message_index_offsets.values())
         at = places[value % len(places)]
-        (size,) = struct.unpack_from("<I", data, at + 11)
+        (size,) = struct.unpack_from("<I", original, at + 11)  # not as an earlier damage left it
         how(data, at, max(size // 16, 1), value)
+    assert len(data) == len(original)  # only index records were touched
     damaged = tmp_path / "damaged.mcap"
     damaged.write_bytes(bytes(data))
     sequential = read(damaged, False, topics=topics)
