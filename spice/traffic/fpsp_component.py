@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from bisect import bisect_left, bisect_right
 from collections.abc import Mapping
 
 from spice.events import (
@@ -268,11 +269,18 @@ class FpspTraffic(TracksPositions):
         x, y = self.xy[carrier]
         taken = [xy for c, xy in self.xy.items() if c != carrier]
         taken += [p[-1] for c, p in self.paths.items() if c != carrier and p]
-        free = [
-            spot
-            for spot in self.parking
-            if all((spot[0] - tx) ** 2 + (spot[1] - ty) ** 2 >= 0.5**2 for tx, ty in taken)
-        ]
+        # Sorted by x, so each spot is tested only against the points within
+        # reach of it in x (with 50 carriers, every spot against a hundred
+        # points was most of planning a park); the 1 um margin keeps rounding
+        # from ever leaving out a point the exact test would count.
+        taken.sort()
+        xs = [tx for tx, _ in taken]
+        reach = 0.5 + 1e-6
+        free = []
+        for spot in self.parking:
+            near = taken[bisect_left(xs, spot[0] - reach) : bisect_right(xs, spot[0] + reach)]
+            if all((spot[0] - tx) ** 2 + (spot[1] - ty) ** 2 >= 0.5**2 for tx, ty in near):
+                free.append(spot)
         if not free:
             return (x, y)
         return min(free, key=lambda s: ((s[0] - x) ** 2 + (s[1] - y) ** 2, s))
