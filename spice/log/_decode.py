@@ -7,6 +7,7 @@ payloads that still fail are counted, never dropped silently.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
@@ -39,20 +40,22 @@ class BatchDecoder:
     def decode(self, batch: MessageBatch) -> tuple[list[Event], list[bytes]]:
         """The batch's events in file order, with the payload each was decoded from."""
         channels, payloads = batch.channels, batch.payloads
-        by_channel: dict[int, list[bytes]] = {}
-        for channel, payload in zip(channels, payloads, strict=True):
-            by_channel.setdefault(channel, []).append(payload)
-        if len(by_channel) == 1:
-            (channel,) = by_channel
-            flat = self._decode_channel(channel, payloads)
+        if not channels:
+            return [], []
+        counts = Counter(channels)
+        if len(counts) == 1:
+            flat = self._decode_channel(channels[0], payloads)
         else:
-            # Decode channel by channel (ascending id), then put every event
-            # back at its message's place: `order` lists the messages grouped
-            # as `flat` holds them, its inverse where each one goes.
-            flat = []
-            for channel in sorted(by_channel):
-                flat += self._decode_channel(channel, by_channel[channel])
+            # Group the payloads by channel (ascending id) with one C-level
+            # sort, decode each group, then put every event back at its
+            # message's place: `order` lists the messages as `flat` holds
+            # them, its inverse where each one goes.
             order = sorted(range(len(channels)), key=channels.__getitem__)
+            grouped = [payloads[i] for i in order]
+            flat, at = [], 0
+            for channel in sorted(counts):
+                flat += self._decode_channel(channel, grouped[at : at + counts[channel]])
+                at += counts[channel]
             flat = [flat[i] for i in sorted(range(len(order)), key=order.__getitem__)]
         if None not in flat:
             return flat, payloads  # type: ignore[return-value]

@@ -129,7 +129,7 @@ def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) ->
         decisions = 0
         for batch, payloads in log.event_batches(end_ns=until_ns):
             events += batch
-            parts = list(_decision_bytes(batch, payloads, inputs, topics))
+            parts = _decision_bytes(batch, payloads, inputs, topics)
             decisions += len(parts) // 2
             digest.update(b"".join(parts))
         report = log.report
@@ -160,17 +160,28 @@ def _decision_bytes(
     payloads: Sequence[bytes],
     inputs: frozenset[str],
     topics: dict[type[Event], bytes],
-) -> Iterator[bytes]:
+) -> list[bytes]:
     """Topic and payload of each decision among `events`: what the digest covers."""
-    for event, payload in zip(events, payloads, strict=True):
-        kind = type(event)
-        if event.source in inputs or kind is RunStarted or kind is RunEnded:
+    kinds: list[type[Event]] = list(map(type, events))
+    for kind in set(kinds).difference(topics):
+        topics[kind] = kind.topic.encode()
+    if inputs.isdisjoint(map(_SOURCE, events)) and not _FRAME.intersection(kinds):
+        # The usual batch, decisions only: interleave topics and payloads at C speed.
+        parts: list[bytes] = [b""] * (2 * len(events))
+        parts[::2] = map(topics.__getitem__, kinds)
+        parts[1::2] = payloads
+        return parts
+    parts = []
+    for event, kind, payload in zip(events, kinds, payloads, strict=True):
+        if event.source in inputs or kind in _FRAME:
             continue
-        topic = topics.get(kind)
-        if topic is None:
-            topic = topics[kind] = event.topic.encode()
-        yield topic
-        yield payload
+        parts += (topics[kind], payload)
+    return parts
+
+
+_SOURCE = attrgetter("source")
+_FRAME = frozenset({RunStarted, RunEnded})
+"""The run's first and last events: inputs whatever their source."""
 
 
 class InputFeed(Component):
