@@ -83,6 +83,18 @@ def test_a_flipped_decision_is_found_at_the_same_event_in_either_segment(
     assert str(alone.value) == str(split.value)
 
 
+def test_a_crashed_log_is_checked_in_segments_up_to_its_last_complete_event(
+    run: Path, tmp_path: Path
+) -> None:
+    cut = tmp_path / "crashed.mcap"
+    cut.write_bytes(run.read_bytes()[: run.stat().st_size * 2 // 3])
+    recording = load_recording(cut)
+    split = replay(recording, "control", jobs=2)
+    assert split.segments == 2 and not split.complete
+    assert split.events == len(recording.events)
+    assert split.digest == replay(recording, "control").digest
+
+
 def test_a_decision_differing_only_in_the_sign_of_zero_diverges(tmp_path: Path) -> None:
     """0.0 == -0.0, but a replay is byte for byte: the recorded bytes must come out again."""
     path = tmp_path / "run.mcap"
