@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from itertools import pairwise
 from pathlib import Path
+from typing import Any
 
 import msgspec
 import pytest
@@ -13,13 +17,43 @@ from hypothesis import strategies as st
 from spice.events import GoalSet, Pose, TaskAssigned, WorkstationAssigned
 from spice.log import LogReader, LogWriter
 from spice.runtime.replay import Divergence, load_recording, replay
-from spice.runtime.segments import can_fork, segments_of
+from spice.runtime.segments import segments_of
 from spice.runtime.simulation import RunConfig, simulate
 
-_S = 1_000_000_000
 _PERIOD = 100_000_000
 
-pytestmark = pytest.mark.skipif(not can_fork(), reason="segments need fork (Linux)")
+pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="segments fork workers (Linux)")
+
+# Each replay runs in a new interpreter: earlier tests leave threads behind
+# (dask, tqdm), and with threads about `replay` rightly refuses to fork.
+_REPLAY = """
+import json, sys
+from spice.runtime.replay import Divergence, load_recording, replay
+from spice.runtime.segments import can_fork, segments_of
+
+assert can_fork()
+recording = load_recording(sys.argv[1])
+end = recording.events[-1].t_ns
+out = {"segments": len(segments_of(recording.events, 2, recording.config.period_ms * 10**6, end))}
+for jobs in (1, 2):
+    try:
+        r = replay(recording, "control", jobs=jobs)
+        out[str(jobs)] = [r.segments, r.events, r.decisions, r.digest, r.complete]
+    except Divergence as err:
+        out[str(jobs)] = [err.index, str(err)]
+print(json.dumps(out))
+"""
+
+
+def replayed(path: Path) -> dict[str, Any]:
+    """Control-scope replays of `path` with 1 and 2 jobs, in a fresh interpreter."""
+    done = subprocess.run(
+        [sys.executable, "-c", _REPLAY, str(path)], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    result: dict[str, Any] = json.loads(done.stdout.splitlines()[-1])
+    assert result["segments"] == 2
+    return result
 
 
 @pytest.fixture(scope="module", params=["stap", "fpsp-sq", "fpsp-dq"])
@@ -41,17 +75,10 @@ def copy_with(run: Path, out: Path, index: int, change: dict[str, object]) -> No
 
 
 def test_segments_give_what_one_sequence_gives(run: Path) -> None:
-    recording = load_recording(run)
-    alone = replay(recording, "control")
-    split = replay(recording, "control", jobs=2)
-    assert split.segments == 2 and alone.segments == 1
-    assert (split.events, split.decisions, split.digest, split.complete) == (
-        alone.events,
-        alone.decisions,
-        alone.digest,
-        alone.complete,
-    )
-    assert split.events == len(recording.events)
+    result = replayed(run)
+    segments, *alone = result["1"]
+    assert result["2"] == [2, *alone] and segments == 1
+    assert alone[0] == len(load_recording(run).events) and alone[3] is True
 
 
 @pytest.mark.parametrize("where", ["first", "later"])
@@ -74,13 +101,9 @@ def test_a_flipped_decision_is_found_at_the_same_event_in_either_segment(
         change = {"task_id": event.task_id + 1}
     bad = tmp_path / "flipped.mcap"
     copy_with(run, bad, index, change)
-    flipped = load_recording(bad)
-    with pytest.raises(Divergence) as alone:
-        replay(flipped, "control")
-    with pytest.raises(Divergence) as split:
-        replay(flipped, "control", jobs=2)
-    assert alone.value.index == split.value.index == index
-    assert str(alone.value) == str(split.value)
+    result = replayed(bad)
+    assert result["1"] == result["2"]
+    assert result["1"][0] == index and f"event {index} at t=" in result["1"][1]
 
 
 def test_a_crashed_log_is_checked_in_segments_up_to_its_last_complete_event(
@@ -88,11 +111,10 @@ def test_a_crashed_log_is_checked_in_segments_up_to_its_last_complete_event(
 ) -> None:
     cut = tmp_path / "crashed.mcap"
     cut.write_bytes(run.read_bytes()[: run.stat().st_size * 2 // 3])
-    recording = load_recording(cut)
-    split = replay(recording, "control", jobs=2)
-    assert split.segments == 2 and not split.complete
-    assert split.events == len(recording.events)
-    assert split.digest == replay(recording, "control").digest
+    result = replayed(cut)
+    assert result["1"][0] == 1 and result["2"] == [2, *result["1"][1:]]
+    alone = result["1"][1:]
+    assert alone[0] == len(load_recording(cut).events) and alone[3] is False
 
 
 def test_a_decision_differing_only_in_the_sign_of_zero_diverges(tmp_path: Path) -> None:
