@@ -2,13 +2,15 @@
 
     .venv/bin/python bench/replay_speed.py [--carriers 5 50] [--duration 600] [--jobs 2]
 
-For each size: simulate a run (the `spice run` path, log written), then
+For each size: simulate a run (the `spice run` path, log written; the best
+of --repeat, after a short warm-up run that pays imports and first-use
+caches), then
 replay it (read the log, re-derive and check every event) in both scopes -
 `all` re-simulates the world too, `control` takes the simulator's events as
 recorded and checks the control system's decisions - and seek to its middle
 and its end: folding from the start, and as `spice state` does, from
 snapshots (the first seek takes them: "snap take"; "snap end" is a later
-seek to the end). Replay times include reading the log. `control/N` is
+seek to the end). Replay times include reading the log (best of --repeat). `control/N` is
 the control scope checked in N time segments at once, one per core
 (`spice replay -j N`; --jobs picks N, default the machine's cores). Prints events
 per second of each and the ratio of simulation time to replay time. Targets
@@ -41,6 +43,9 @@ def main() -> None:
         default=[os.cpu_count() or 1],
         help="also replay the control scope in this many segments at once (default: cores)",
     )
+    parser.add_argument(
+        "--repeat", type=int, default=3, help="best of this many simulations and replays"
+    )
     args = parser.parse_args()
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
@@ -51,9 +56,15 @@ def main() -> None:
         f"{'snap take s':>11} {'snap end s':>10}"
     )
     with tempfile.TemporaryDirectory() as tmp:
+        # Imports and first-use caches are paid here, by neither side of the ratio.
+        simulate(RunConfig(carriers=2, duration_s=10.0), Path(tmp) / "warm.mcap")
         for n in args.carriers:
             path = Path(tmp) / f"stap-{n}.mcap"
-            made = simulate(RunConfig(carriers=n, duration_s=args.duration), path)
+            config = RunConfig(carriers=n, duration_s=args.duration)
+            made = min(
+                (simulate(config, path, overwrite=True) for _ in range(args.repeat)),
+                key=lambda m: m.wall_s,
+            )
             seek = []
             for at_ns in (made.end_ns // 2, made.end_ns):
                 # What `spice state --at T` does: read up to T, fold, describe.
@@ -69,9 +80,12 @@ def main() -> None:
             runs = [(scope, 1) for scope in SCOPES]
             runs += [("control", jobs) for jobs in args.jobs if jobs > 1]
             for scope, jobs in runs:
-                started = time.perf_counter()
-                result = replay(load_recording(path), scope, jobs=jobs)
-                replay_s = time.perf_counter() - started
+                times = []
+                for _ in range(args.repeat):
+                    started = time.perf_counter()
+                    result = replay(load_recording(path), scope, jobs=jobs)
+                    times.append(time.perf_counter() - started)
+                replay_s = min(times)
                 label = scope if result.segments == 1 else f"{scope}/{result.segments}"
                 print(
                     f"{n:>8} {label:>10} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "

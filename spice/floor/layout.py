@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spice.floor._frame import BoolArray, Pose2D
+from spice.floor._frame import BoolArray, FloatArray, Pose2D
 from spice.floor.grid import CARRIER_RADIUS, inflate
 from spice.floor.occupancy import FREE, OccupancyMap
 from spice.floor.polygon import point_in_polygon
@@ -66,6 +66,9 @@ class _Checker:
         self.omap = omap
         self.blocked = blocked
         self.radius = radius
+        # By id: the geometries live as long as the checker, and each station's
+        # footprint is compared with every later one.
+        self._footprints: dict[int, tuple[BoolArray, bool]] = {}
 
     def off_map(self, x: float, y: float) -> str | None:
         """The coordinate to blame ("x" or "y") when (x, y) is off the map, else None."""
@@ -81,12 +84,22 @@ class _Checker:
 
     def footprint_cells(self, geometry: WorkstationGeometry) -> tuple[BoolArray, bool]:
         """Mask of the map cells whose centre is inside the footprint; whether all is on map."""
+        known = self._footprints.get(id(geometry))
+        if known is not None:
+            return known
+        width, height = self.omap.width, self.omap.height
         u, v = self.omap.world_to_raster(geometry.footprint[:, 0], geometry.footprint[:, 1])
         on_map = bool(u.min() >= 0 and v.min() >= 0)
-        on_map = on_map and bool(u.max() <= self.omap.width and v.max() <= self.omap.height)
-        ix, iy = np.meshgrid(np.arange(self.omap.width), np.arange(self.omap.height))
+        on_map = on_map and bool(u.max() <= width and v.max() <= height)
+        # Only cells in the footprint's bounding box (and a cell around it) can be inside.
+        u0, u1 = _span(u, width)
+        v0, v1 = _span(v, height)
+        ix, iy = np.meshgrid(np.arange(u0, u1), np.arange(v0, v1))
         x, y = self.omap.cell_to_world(ix, iy)
-        return point_in_polygon(x, y, geometry.footprint), on_map
+        cells = np.zeros((height, width), dtype=bool)
+        cells[v0:v1, u0:u1] = point_in_polygon(x, y, geometry.footprint)
+        self._footprints[id(geometry)] = cells, on_map
+        return cells, on_map
 
     def station(
         self,
@@ -186,3 +199,10 @@ class _Checker:
             if clearance < self.radius:
                 return f"is {clearance:.2f} m from the footprint of {name} (need {self.radius} m)"
         return None
+
+
+def _span(coords: FloatArray, size: int) -> tuple[int, int]:
+    """The cell indices [first, end) within `size` around raster coordinates `coords`."""
+    first = max(0, math.floor(float(coords.min())) - 1)
+    end = min(size, math.ceil(float(coords.max())) + 1)
+    return first, max(first, end)

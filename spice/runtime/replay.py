@@ -374,10 +374,13 @@ def system(
     events), a feed of them takes the simulator's place. `built` is what
     `build(config, ...)` gave, when the caller built the components already.
     """
-    components, operator = built or build(config, load_scenario(config.scenario))
-    if plant is not None:
+    feed = None if plant is None else PlantFeed(plant)
+    if built is None:
+        built = build(config, load_scenario(config.scenario), plant=feed)
+    components, operator = built
+    if feed is not None:
         assert not counterfactual, "a counterfactual re-simulates its world"
-        components = [PlantFeed(plant) if c.name == PLANT else c for c in components]
+        components = [feed if c.name == PLANT else c for c in components]
     if counterfactual:
         external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
         components[0] = Operator(

@@ -31,6 +31,7 @@ from spice.events import Event, RunEnded
 from spice.runtime.component import Component
 from spice.runtime.operator import Operator
 from spice.runtime.replay import (
+    PlantFeed,
     Recording,
     _Checker,
     _End,
@@ -127,7 +128,9 @@ def check_in_segments(
     events = recording.events
     ended = events[-1] if isinstance(events[-1], RunEnded) else None
     # Built once, before forking: each worker folds into its own copy of them.
-    built = build(recording.config, load_scenario(recording.config.scenario))
+    config = recording.config
+    # No simulator: each loop puts its own feed of the recorded plant in its place.
+    built = build(config, load_scenario(config.scenario), plant=PlantFeed(()))
     context = multiprocessing.get_context("fork")
     workers: list[tuple[Any, Connection]] = []
     for segment in segments[1:]:

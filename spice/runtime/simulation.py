@@ -13,7 +13,7 @@ import dataclasses
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -62,22 +62,21 @@ class RunResult:
     wall_s: float
 
 
-def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Operator]:
-    """The components of a run, in tick order, and its operator (which sets the end)."""
+def build(
+    config: RunConfig, scenario: Scenario, plant: Component | None = None
+) -> tuple[list[Component], Operator]:
+    """The components of a run, in tick order, and its operator (which sets the end).
+
+    `plant` takes the simulator's place when given (a replay's feed of the
+    simulator's recorded events), and the simulated world is not built.
+    """
     if config.carriers is not None:
         scenario = dataclasses.replace(
             scenario, carriers=dataclasses.replace(scenario.carriers, count=config.carriers)
         )
-    period_ns = config.period_ms * 1_000_000
     carriers = scenario.carriers.ids
     geometry = {ws.id: ws.geometry() for ws in scenario.workstations}
     omap = scenario.floor_map()
-    world = World(
-        blocked=np.asarray(omap.data) != FREE,
-        resolution=omap.resolution,
-        origin=(omap.origin[0], omap.origin[1]),
-        footprints=tuple((ws, np.asarray(g.footprint)) for ws, g in sorted(geometry.items())),
-    )
     layout = stap_layout(scenario)
     parking = tuple(layout.centre(c) for c in layout.parking)
     # The testers rescued stuck carriers by hand in the FPSP runs (report 5.2.2).
@@ -106,12 +105,25 @@ def build(config: RunConfig, scenario: Scenario) -> tuple[list[Component], Opera
         ),
         Carriers({ws: StationPoses(g.processing, g.exit) for ws, g in geometry.items()}),
         _traffic(config, scenario, omap, geometry),
-        Simulator(world, carriers, seed=config.seed, period_ns=period_ns),
+        plant or _simulator(config, omap, geometry, carriers),
     ]
     if config.strategy == "fpsp-dq":
         # Before the workstations, so a point handed out is where the field has put it.
         components.insert(4, DynamicQueues(scenario_queue_floor(scenario)))
     return components, operator
+
+
+def _simulator(
+    config: RunConfig, omap: Any, geometry: dict[str, Any], carriers: Sequence[str]
+) -> Simulator:
+    """The simulated floor and carriers."""
+    world = World(
+        blocked=np.asarray(omap.data) != FREE,
+        resolution=omap.resolution,
+        origin=(omap.origin[0], omap.origin[1]),
+        footprints=tuple((ws, np.asarray(g.footprint)) for ws, g in sorted(geometry.items())),
+    )
+    return Simulator(world, carriers, seed=config.seed, period_ns=config.period_ms * 1_000_000)
 
 
 def _traffic(
