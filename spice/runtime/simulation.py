@@ -187,8 +187,15 @@ def simulate(
     }
     started = time.perf_counter()
     count = 0
+    # Live, a chunk is finished every 1 s of run time (and 0.1 s of wall time), so a
+    # crash loses at most that. As fast as possible, 10 s of run time pass in about
+    # 10 ms, and fewer, larger chunks write, read and compress better.
     with LogWriter(
-        out, overwrite=overwrite, metadata=metadata, flush_wall_s=0.1 if realtime else None
+        out,
+        overwrite=overwrite,
+        metadata=metadata,
+        flush_wall_s=0.1 if realtime else None,
+        flush_run_ns=_S if realtime else 10 * _S,
     ) as log:
 
         def sink(event: Event) -> None:
