@@ -25,9 +25,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from itertools import groupby
+from itertools import compress
 from operator import attrgetter
 from pathlib import Path
 
@@ -190,17 +191,18 @@ class InputFeed(Component):
     name = "operator"
 
     def __init__(self, inputs: Sequence[Event]) -> None:
-        self._by_time: dict[int, list[Event]] = {}
-        # Recorded events come in time order, so each period's are one run of equal times.
-        for t_ns, group in groupby(inputs, _T_NS):
-            if t_ns in self._by_time:
-                self._by_time[t_ns] += group
-            else:
-                self._by_time[t_ns] = list(group)
+        # Stable, so the events of one time keep their recorded order (and a
+        # recording, already in time order, costs one pass).
+        self._events = sorted(inputs, key=_T_NS)
+        self._at = 0
 
     def tick(self, t_ns: int) -> Emitted:
         """The inputs recorded at this period's start."""
-        return self._by_time.pop(t_ns, ())
+        events = self._events
+        start = bisect_left(events, t_ns, lo=self._at, key=_T_NS)
+        stop = bisect_right(events, t_ns, lo=start, key=_T_NS)
+        self._at = stop
+        return events[start:stop] if stop > start else ()
 
 
 _T_NS = attrgetter("t_ns")
@@ -344,16 +346,13 @@ def _check_in_segments(
 
 def _fed(recording: Recording, plant: bool) -> tuple[list[Event], list[Event] | None]:
     """The recorded inputs after the header, and with `plant` the simulator's events."""
-    inputs, simulated = recording.inputs, []
-    fed = []
-    for event in recording.events[1:]:
-        source = event.source
-        if source in inputs:
-            fed.append(event)
-        elif source == PLANT:
-            simulated.append(event)
+    events = recording.events[1:]
+    sources = list(map(_SOURCE, events))
+    fed = list(compress(events, map(recording.inputs.__contains__, sources)))
     fed = [e for e in fed if type(e) is not RunEnded]
-    return fed, (simulated if plant else None)
+    if not plant:
+        return fed, None
+    return fed, list(compress(events, map(PLANT.__eq__, sources)))
 
 
 def system(
@@ -414,7 +413,7 @@ def continue_as(
     after = history[-1].t_ns if history else 0
     later = [e for e in inputs if e.t_ns > after]
     if plant is not None:
-        plant = [e for e in plant if e.t_ns > after]
+        plant = plant[bisect_right(plant, after, key=_T_NS) :]
     loop = system(config, later, sink, counterfactual=counterfactual, plant=plant, built=built)
     for event in history:
         for apply in loop.appliers.get(type(event), ()):

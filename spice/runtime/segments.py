@@ -25,6 +25,7 @@ from bisect import bisect_left
 from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
+from operator import attrgetter
 from typing import Any
 
 from spice.events import Event, RunEnded
@@ -40,6 +41,8 @@ from spice.runtime.replay import (
 )
 from spice.runtime.simulation import build
 from spice.scenario import load_scenario
+
+_T_NS = attrgetter("t_ns")
 
 __all__ = ["FOLD_COST", "Segment", "can_fork", "check_in_segments", "segments_of"]
 
@@ -69,15 +72,14 @@ def segments_of(events: Sequence[Event], jobs: int, period_ns: int, end_ns: int)
     shorter towards the end of the run. Cuts fall on control periods; a
     segment that would be empty is left out.
     """
-    times = [e.t_ns for e in events]
     cuts = [int(k) for k in _balanced(len(events), jobs)]
     bounds = [0]
     starts = [0]
     for k in cuts:
         if not 0 < k < len(events):
             continue
-        at_ns = -(-times[k] // period_ns) * period_ns
-        index = bisect_left(times, at_ns)
+        at_ns = -(-events[k].t_ns // period_ns) * period_ns
+        index = bisect_left(events, at_ns, key=_T_NS)
         if index > starts[-1] and at_ns < end_ns:
             starts.append(index)
             bounds.append(at_ns)
