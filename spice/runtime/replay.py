@@ -28,7 +28,6 @@ import os
 from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from itertools import compress
 from operator import attrgetter
 from pathlib import Path
 
@@ -191,18 +190,20 @@ class InputFeed(Component):
     name = "operator"
 
     def __init__(self, inputs: Sequence[Event]) -> None:
-        # Stable, so the events of one time keep their recorded order (and a
-        # recording, already in time order, costs one pass).
-        self._events = sorted(inputs, key=_T_NS)
+        """`inputs` in time order, as a log holds them (`LogReader` yields log-time order)."""
+        self._events = inputs
         self._at = 0
 
     def tick(self, t_ns: int) -> Emitted:
         """The inputs recorded at this period's start."""
-        events = self._events
-        start = bisect_left(events, t_ns, lo=self._at, key=_T_NS)
+        events, start = self._events, self._at
+        if start == len(events) or events[start].t_ns > t_ns:
+            return ()  # most periods: nothing recorded at this time
+        if events[start].t_ns < t_ns:  # recorded between periods: never delivered
+            start = bisect_left(events, t_ns, lo=start, key=_T_NS)
         stop = bisect_right(events, t_ns, lo=start, key=_T_NS)
         self._at = stop
-        return events[start:stop] if stop > start else ()
+        return events[start:stop]
 
 
 _T_NS = attrgetter("t_ns")
@@ -346,13 +347,17 @@ def _check_in_segments(
 
 def _fed(recording: Recording, plant: bool) -> tuple[list[Event], list[Event] | None]:
     """The recorded inputs after the header, and with `plant` the simulator's events."""
-    events = recording.events[1:]
-    sources = list(map(_SOURCE, events))
-    fed = list(compress(events, map(recording.inputs.__contains__, sources)))
-    fed = [e for e in fed if type(e) is not RunEnded]
-    if not plant:
-        return fed, None
-    return fed, list(compress(events, map(PLANT.__eq__, sources)))
+    inputs, fed, simulated = recording.inputs, [], []
+    # One pass: the run's events are most of a replay's memory, and each pass
+    # over them costs its cache misses.
+    for event in recording.events[1:]:
+        source = event.source
+        if source in inputs:
+            if type(event) is not RunEnded:
+                fed.append(event)
+        elif source == PLANT:
+            simulated.append(event)
+    return fed, (simulated if plant else None)
 
 
 def system(

@@ -29,18 +29,13 @@ from operator import attrgetter
 from typing import Any
 
 from spice.events import Event, RunEnded
-from spice.runtime.component import Component
-from spice.runtime.operator import Operator
 from spice.runtime.replay import (
-    PlantFeed,
     Recording,
     _Checker,
     _End,
     continue_as,
     system,
 )
-from spice.runtime.simulation import build
-from spice.scenario import load_scenario
 
 _T_NS = attrgetter("t_ns")
 
@@ -130,16 +125,13 @@ def check_in_segments(
     events = recording.events
     ended = events[-1] if isinstance(events[-1], RunEnded) else None
     # Built once, before forking: each worker folds into its own copy of them.
-    config = recording.config
-    # No simulator: each loop puts its own feed of the recorded plant in its place.
-    built = build(config, load_scenario(config.scenario), plant=PlantFeed(()))
     context = multiprocessing.get_context("fork")
     workers: list[tuple[Any, Connection]] = []
     for segment in segments[1:]:
         receive, send = context.Pipe(duplex=False)
         worker = context.Process(
             target=_worker,
-            args=(send, recording, inputs, plant, built, segment, segment is segments[-1], ended),
+            args=(send, recording, inputs, plant, segment, segment is segments[-1], ended),
             daemon=True,
         )
         worker.start()
@@ -147,7 +139,8 @@ def check_in_segments(
         workers.append((worker, receive))
     try:
         first = segments[0]
-        loop = system(recording.config, inputs, check, plant=plant, built=built)
+        # Built after forking, here and in each worker at once.
+        loop = system(recording.config, inputs, check, plant=plant)
         try:
             loop.emit([recording.header])
             loop.run(lambda: first.stop_ns)
@@ -187,7 +180,6 @@ def _worker(
     recording: Recording,
     inputs: Sequence[Event],
     plant: Sequence[Event],
-    built: tuple[list[Component], Operator],
     segment: Segment,
     last: bool,
     ended: Event | None,
@@ -199,7 +191,7 @@ def _worker(
         check = _Checker(events)
         check.index = segment.start
         history = events[: segment.start]
-        loop = continue_as(recording.config, history, inputs, check, plant=plant, built=built)
+        loop = continue_as(recording.config, history, inputs, check, plant=plant)
         try:
             loop.run(lambda: segment.stop_ns)
             if last and ended is not None:
