@@ -5,8 +5,9 @@ state` and `spice replan --from` rebuild), so the stretch of a run after a
 time S can be checked from the fold of the events before S, without replaying
 them: the first segment is replayed as usual while a forked worker per later
 segment folds the events before its start and replays its stretch. Folding an
-event costs less than half of checking it, so on 2 cores a run is checked in
-about 60% of the time.
+event costs a third to a half of checking it, and each process pays the
+copy-on-write of the pages it touches, so on 2 cores a run is checked 2-15%
+faster than in one sequence (bench/replay_speed.py), more on more cores.
 
 Failures keep the sequential meaning exactly: if the first segment or any
 worker finds a mismatch, the first segment's loop (a live replay, not a fold)
@@ -37,11 +38,12 @@ from spice.runtime.replay import (
     system,
 )
 
-_T_NS = attrgetter("t_ns")
-
 __all__ = ["FOLD_COST", "Segment", "can_fork", "check_in_segments", "segments_of"]
 
-#: The cost of folding an event relative to checking it (bench/replay_speed.py, ~0.3-0.45).
+_T_NS = attrgetter("t_ns")
+
+#: The cost of folding an event relative to checking it: 0.3 for 5 carriers, up to 0.6 for
+#: 50, where Poses (as cheap to fold as to check) are most of the events.
 FOLD_COST = 0.3
 
 
@@ -124,7 +126,6 @@ def check_in_segments(
     """
     events = recording.events
     ended = events[-1] if isinstance(events[-1], RunEnded) else None
-    # Built once, before forking: each worker folds into its own copy of them.
     context = multiprocessing.get_context("fork")
     workers: list[tuple[Any, Connection]] = []
     for segment in segments[1:]:
