@@ -8,15 +8,15 @@ import sys
 import time
 from pathlib import Path
 
-import msgspec
 import pytest
 
 from spice.cli import main
 from spice.events import CarrierJoined, Pose, TaskAssigned, WorkstationAssigned
-from spice.log import LogReader, LogWriter, read_events
+from spice.log import read_events
 from spice.runtime.replan import replan
 from spice.runtime.replay import Divergence, decision_digest, load_recording, replay
 from spice.runtime.simulation import RunConfig, simulate
+from tests.logs import copy_with
 
 _S = 1_000_000_000
 
@@ -38,16 +38,6 @@ def test_a_recorded_run_replays_with_the_same_digest_twice(run: Path) -> None:
     digest = [line for line in first.stdout.splitlines() if line.startswith("decision digest")]
     assert digest and digest[0] in second.stdout
     assert digest[0].split()[-1] == decision_digest(load_recording(run))
-
-
-def copy_with(run: Path, out: Path, index: int, change: dict[str, object]) -> None:
-    """A copy of the log with one event's fields changed."""
-    with LogReader(run) as log:
-        events = list(log.events())
-        metadata = log.metadata()
-    events[index] = msgspec.structs.replace(events[index], **change)
-    with LogWriter(out, metadata=metadata["spice.run"], flush_wall_s=None) as w:
-        w.write_all(events)
 
 
 @pytest.mark.parametrize("kind", [WorkstationAssigned, Pose])

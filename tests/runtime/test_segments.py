@@ -9,16 +9,15 @@ from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
-import msgspec
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spice.events import GoalSet, Pose, TaskAssigned, WorkstationAssigned
-from spice.log import LogReader, LogWriter
 from spice.runtime.replay import Divergence, load_recording, replay
 from spice.runtime.segments import segments_of
 from spice.runtime.simulation import RunConfig, simulate
+from tests.logs import copy_with
 
 _PERIOD = 100_000_000
 
@@ -62,16 +61,6 @@ def run(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
     path = tmp_path_factory.mktemp("segments") / f"{request.param}.mcap"
     simulate(config, path)
     return path
-
-
-def copy_with(run: Path, out: Path, index: int, change: dict[str, object]) -> None:
-    """A copy of the log with one event's fields changed."""
-    with LogReader(run) as log:
-        events = list(log.events())
-        metadata = log.metadata()
-    events[index] = msgspec.structs.replace(events[index], **change)
-    with LogWriter(out, metadata=metadata["spice.run"], flush_wall_s=None) as w:
-        w.write_all(events)
 
 
 def test_segments_give_what_one_sequence_gives(run: Path) -> None:
