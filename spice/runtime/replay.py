@@ -22,24 +22,20 @@ decisions, in the same order, bit for bit:
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
 from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from operator import attrgetter
-from pathlib import Path
 
 import msgspec
 
-from spice.errors import LogError, SpiceError
-from spice.events import Event, FaultInjected, Pose, RunEnded, RunStarted
-from spice.log import LogReader
+from spice.errors import SpiceError
+from spice.events import Event, FaultInjected, Pose, RunEnded
 from spice.runtime.choices import SCOPES
 from spice.runtime.component import Component, Emitted
 from spice.runtime.loop import Loop
 from spice.runtime.operator import Operator
+from spice.runtime.recording import Recording, decision_digest, load_recording
 from spice.runtime.simulation import RunConfig, build
 from spice.scenario import load_scenario
 
@@ -48,6 +44,7 @@ __all__ = [
     "Divergence",
     "Recording",
     "ReplayResult",
+    "decision_digest",
     "fold",
     "load_recording",
     "replay",
@@ -77,111 +74,6 @@ def _show(event: Event | None) -> str:
     if event is None:
         return "nothing (the log ends)"
     return msgspec.json.encode(event).decode()
-
-
-@dataclass(frozen=True)
-class Recording:
-    """A run's log read back: its config, inputs and every event in order."""
-
-    path: Path
-    config: RunConfig
-    inputs: frozenset[str]
-    events: tuple[Event, ...]
-    metadata: dict[str, dict[str, str]]
-    clean: bool
-    end_reason: str
-    digest: str = ""
-    """The decision digest of the events read, over their payloads as recorded."""
-    decisions: int = -1
-    """How many of the events are decisions (not inputs); -1 when not counted."""
-
-    @property
-    def header(self) -> RunStarted:
-        """The run's first event."""
-        first = self.events[0]
-        assert isinstance(first, RunStarted)
-        return first
-
-    def fork(self) -> tuple[int, RunConfig | None]:
-        """Where this run was forked from its parent, and the parent's config (or None)."""
-        run = self.metadata.get("spice.run", {})
-        if "fork_ns" not in run:
-            return 0, None
-        return int(run["fork_ns"]), RunConfig(**json.loads(run["parent_config"]))
-
-    def is_input(self, event: Event) -> bool:
-        """Whether the event came from outside the system in this run."""
-        return event.source in self.inputs or isinstance(event, RunStarted | RunEnded)
-
-
-def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) -> Recording:
-    """Read a run's log (its events before `until_ns`, or all) and the config it was made with.
-
-    LogError if it cannot be replayed.
-    """
-    with LogReader(path) as log:
-        metadata = log.metadata()
-        run = metadata.get("spice.run", {})
-        inputs = frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
-        events: list[Event] = []
-        digest = hashlib.sha256()
-        topics: dict[type[Event], bytes] = {}
-        decisions = 0
-        for batch, payloads in log.event_batches(end_ns=until_ns):
-            events += batch
-            parts = _decision_bytes(batch, payloads, inputs, topics)
-            decisions += len(parts) // 2
-            digest.update(b"".join(parts))
-        report = log.report
-    if report.unknown or report.unreadable:
-        counts = {**report.unknown, **report.unreadable}
-        raise LogError(f"{path}: events that cannot be checked: {counts}")
-    if not events or not isinstance(events[0], RunStarted):
-        raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
-    try:
-        config = RunConfig(**json.loads(events[0].config))
-    except (TypeError, ValueError) as err:
-        raise LogError(f"{path}: RunStarted.config is not a run configuration: {err}") from err
-    return Recording(
-        Path(path),
-        config,
-        inputs,
-        tuple(events),
-        metadata,
-        report.clean,
-        report.end_reason,
-        digest.hexdigest(),
-        decisions,
-    )
-
-
-def _decision_bytes(
-    events: Sequence[Event],
-    payloads: Sequence[bytes],
-    inputs: frozenset[str],
-    topics: dict[type[Event], bytes],
-) -> list[bytes]:
-    """Topic and payload of each decision among `events`: what the digest covers."""
-    kinds: list[type[Event]] = list(map(type, events))
-    for kind in set(kinds).difference(topics):
-        topics[kind] = kind.topic.encode()
-    if inputs.isdisjoint(map(_SOURCE, events)) and not _FRAME.intersection(kinds):
-        # The usual batch, decisions only: interleave topics and payloads at C speed.
-        parts: list[bytes] = [b""] * (2 * len(events))
-        parts[::2] = map(topics.__getitem__, kinds)
-        parts[1::2] = payloads
-        return parts
-    parts = []
-    for event, kind, payload in zip(events, kinds, payloads, strict=True):
-        if event.source in inputs or kind in _FRAME:
-            continue
-        parts += (topics[kind], payload)
-    return parts
-
-
-_SOURCE = attrgetter("source")
-_FRAME = frozenset({RunStarted, RunEnded})
-"""The run's first and last events: inputs whatever their source."""
 
 
 class InputFeed(Component):
@@ -256,18 +148,6 @@ class _Checker:
         ):
             raise Divergence(index, expected, event)
         self.index = index + 1
-
-
-def decision_digest(recording: Recording) -> str:
-    """SHA-256 over a run's decision events (topic and JSON of each, in order)."""
-    if recording.digest:
-        return recording.digest
-    digest = hashlib.sha256()
-    for event in recording.events:
-        if not recording.is_input(event):
-            digest.update(event.topic.encode())
-            digest.update(msgspec.json.encode(event))
-    return digest.hexdigest()
 
 
 def replay(recording: Recording, scope: str = "all", *, jobs: int = 1) -> ReplayResult:

@@ -1,0 +1,143 @@
+"""A run's log read back: its config, its inputs, every event and the decision digest.
+
+A log's inputs are the events of the sources its metadata names as inputs
+(the operator's joins, faults) and the run's first and last events; its
+decisions are all the others. The decision digest is the SHA-256 over the
+decisions' topics and JSON payloads, in order, as recorded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from operator import attrgetter
+from pathlib import Path
+
+import msgspec
+
+from spice.errors import LogError
+from spice.events import Event, RunEnded, RunStarted
+from spice.log import LogReader
+from spice.runtime.config import RunConfig
+
+__all__ = ["Recording", "decision_digest", "load_recording"]
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A run's log read back: its config, inputs and every event in order."""
+
+    path: Path
+    config: RunConfig
+    inputs: frozenset[str]
+    events: tuple[Event, ...]
+    metadata: dict[str, dict[str, str]]
+    clean: bool
+    end_reason: str
+    digest: str = ""
+    """The decision digest of the events read, over their payloads as recorded."""
+    decisions: int = -1
+    """How many of the events are decisions (not inputs); -1 when not counted."""
+
+    @property
+    def header(self) -> RunStarted:
+        """The run's first event."""
+        first = self.events[0]
+        assert isinstance(first, RunStarted)
+        return first
+
+    def fork(self) -> tuple[int, RunConfig | None]:
+        """Where this run was forked from its parent, and the parent's config (or None)."""
+        run = self.metadata.get("spice.run", {})
+        if "fork_ns" not in run:
+            return 0, None
+        return int(run["fork_ns"]), RunConfig(**json.loads(run["parent_config"]))
+
+    def is_input(self, event: Event) -> bool:
+        """Whether the event came from outside the system in this run."""
+        return event.source in self.inputs or isinstance(event, RunStarted | RunEnded)
+
+
+def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) -> Recording:
+    """Read a run's log (its events before `until_ns`, or all) and the config it was made with.
+
+    LogError if it cannot be replayed.
+    """
+    with LogReader(path) as log:
+        metadata = log.metadata()
+        run = metadata.get("spice.run", {})
+        inputs = frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
+        events: list[Event] = []
+        digest = hashlib.sha256()
+        topics: dict[type[Event], bytes] = {}
+        decisions = 0
+        for batch, payloads in log.event_batches(end_ns=until_ns):
+            events += batch
+            parts = _decision_bytes(batch, payloads, inputs, topics)
+            decisions += len(parts) // 2
+            digest.update(b"".join(parts))
+        report = log.report
+    if report.unknown or report.unreadable:
+        counts = {**report.unknown, **report.unreadable}
+        raise LogError(f"{path}: events that cannot be checked: {counts}")
+    if not events or not isinstance(events[0], RunStarted):
+        raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
+    try:
+        config = RunConfig(**json.loads(events[0].config))
+    except (TypeError, ValueError) as err:
+        raise LogError(f"{path}: RunStarted.config is not a run configuration: {err}") from err
+    return Recording(
+        Path(path),
+        config,
+        inputs,
+        tuple(events),
+        metadata,
+        report.clean,
+        report.end_reason,
+        digest.hexdigest(),
+        decisions,
+    )
+
+
+def _decision_bytes(
+    events: Sequence[Event],
+    payloads: Sequence[bytes],
+    inputs: frozenset[str],
+    topics: dict[type[Event], bytes],
+) -> list[bytes]:
+    """Topic and payload of each decision among `events`: what the digest covers."""
+    kinds: list[type[Event]] = list(map(type, events))
+    for kind in set(kinds).difference(topics):
+        topics[kind] = kind.topic.encode()
+    if inputs.isdisjoint(map(_SOURCE, events)) and not _FRAME.intersection(kinds):
+        # The usual batch, decisions only: interleave topics and payloads at C speed.
+        parts: list[bytes] = [b""] * (2 * len(events))
+        parts[::2] = map(topics.__getitem__, kinds)
+        parts[1::2] = payloads
+        return parts
+    parts = []
+    for event, kind, payload in zip(events, kinds, payloads, strict=True):
+        if event.source in inputs or kind in _FRAME:
+            continue
+        parts += (topics[kind], payload)
+    return parts
+
+
+_SOURCE = attrgetter("source")
+_FRAME = frozenset({RunStarted, RunEnded})
+"""The run's first and last events: inputs whatever their source."""
+
+
+def decision_digest(recording: Recording) -> str:
+    """SHA-256 over a run's decision events (topic and JSON of each, in order)."""
+    if recording.digest:
+        return recording.digest
+    digest = hashlib.sha256()
+    for event in recording.events:
+        if not recording.is_input(event):
+            digest.update(event.topic.encode())
+            digest.update(msgspec.json.encode(event))
+    return digest.hexdigest()
