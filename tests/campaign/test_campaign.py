@@ -7,6 +7,7 @@ from pathlib import Path
 import duckdb
 import pytest
 
+from spice.analysis.ingest import file_digest
 from spice.campaign import CampaignError, load_plan, run_campaign, run_seed
 from spice.cli import main
 from spice.errors import ConfigError, UsageError
@@ -155,7 +156,14 @@ def test_tiny_campaign_runs_resumes_and_reruns_partial_logs(tmp_path: Path) -> N
     third = run_campaign(plan, out, jobs=2, progress=False)
     assert third.ran == [victim] and len(third.skipped) == 3
     assert third.removed == [stale] and not stale.exists()
-    assert third.ingest is not None and len(third.ingest.replaced) == 1
+    assert third.ingest is not None
+    # The rerun's log differs from the first only in its wall time (to the ms); when
+    # that came out the same, the file is the one already ingested, and unchanged.
+    rerun_same = victim.read_bytes() == whole
+    assert len(third.ingest.replaced) == (0 if rerun_same else 1)
+    with duckdb.connect(str(out / "runs.duckdb"), read_only=True) as con:
+        held = con.execute("select digest from runs where file = ?", [str(victim)]).fetchone()
+    assert held == (file_digest(victim)[0],)
 
     # Same logs whatever the number of processes.
     serial = run_campaign(plan, tmp_path / "serial", jobs=1, progress=False)
