@@ -11,8 +11,9 @@ recorded and checks the control system's decisions - and seek to its middle
 and its end: folding from the start, and as `spice state` does, from
 snapshots (the first seek takes them: "snap take"; "snap end" is a later
 seek to the end). Replay times include reading the log (best of --repeat). `control/N` is
-the control scope checked in N time segments at once, one per core
-(`spice replay -j N`; --jobs picks N, default the machine's cores). Prints events
+the control scope checked in N time segments at once, one per core, each
+process reading its own part of the log (`spice replay -j N`; --jobs picks N,
+default the machine's cores). Prints events
 per second of each and the ratio of simulation time to replay time. Targets
 (issue 5): replay at least 5x faster than the simulation took, and at least
 100,000 events/s.
@@ -27,7 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from spice.runtime.replay import SCOPES, load_recording, replay
+from spice.runtime.log_segments import replay_path
+from spice.runtime.replay import SCOPES, load_recording
 from spice.runtime.simulation import RunConfig, simulate
 from spice.runtime.state import state_at, system_state
 
@@ -83,7 +85,8 @@ def main() -> None:
                 times = []
                 for _ in range(args.repeat):
                     started = time.perf_counter()
-                    result = replay(load_recording(path), scope, jobs=jobs)
+                    # What `spice replay` does: with jobs > 1 each process reads its part.
+                    result = replay_path(path, scope, jobs=jobs)
                     times.append(time.perf_counter() - started)
                 replay_s = min(times)
                 label = scope if result.segments == 1 else f"{scope}/{result.segments}"

@@ -41,15 +41,15 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.runtime.replay import Divergence, load_recording, replay
+    from spice.runtime.log_segments import replay_path
+    from spice.runtime.replay import Divergence
 
     if args.jobs < 0:
         raise SpiceError(f"--jobs {args.jobs}: expected a number of cores, 1 or more (0: all)")
     jobs = args.jobs or _cores()
     started = time.perf_counter()
-    recording = load_recording(args.log)
     try:
-        result = replay(recording, args.scope, jobs=jobs)
+        result = replay_path(args.log, args.scope, jobs=jobs)
     except Divergence as err:
         print(f"spice: {args.log}: diverges at {err}", file=sys.stderr)
         return 1
@@ -64,7 +64,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"decision digest {result.digest}")
     if not result.complete:
         print(
-            f"note: the log ends before the run did ({recording.end_reason}); checked up to its end"
+            f"note: the log ends before the run did ({result.end_reason or 'no RunEnded'}); "
+            "checked up to its end"
         )
     return 0
 

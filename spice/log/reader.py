@@ -107,6 +107,18 @@ class LogReader:
         starts_ends = self._scan_times()
         return starts_ends
 
+    def chunk_spans(self) -> list[tuple[int, int, int]]:
+        """(first log time, last log time, uncompressed bytes) of each chunk, in time order.
+
+        From the summary's chunk index: empty for a file without one (a crashed run).
+        """
+        if not self.report.clean:
+            return []
+        return sorted(
+            (i.message_start_time, i.message_end_time, i.uncompressed_size)
+            for i in self._chunk_indexes
+        )
+
     @guarded
     def metadata(self) -> dict[str, dict[str, str]]:
         """Every metadata record by name (a later record of a name wins)."""

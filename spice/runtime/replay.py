@@ -84,18 +84,19 @@ class InputFeed(Component):
     def __init__(self, inputs: Sequence[Event]) -> None:
         """`inputs` in time order, as a log holds them (`LogReader` yields log-time order)."""
         self._events = inputs
+        self._times = list(map(_T_NS, inputs))  # bisected without a key function, in C
         self._at = 0
 
     def tick(self, t_ns: int) -> Emitted:
         """The inputs recorded at this period's start."""
-        events, start = self._events, self._at
-        if start == len(events) or events[start].t_ns > t_ns:
+        times, start = self._times, self._at
+        if start == len(times) or times[start] > t_ns:
             return ()  # most periods: nothing recorded at this time
-        if events[start].t_ns < t_ns:  # recorded between periods: never delivered
-            start = bisect_left(events, t_ns, lo=start, key=_T_NS)
-        stop = bisect_right(events, t_ns, lo=start, key=_T_NS)
+        if times[start] < t_ns:  # recorded between periods: never delivered
+            start = bisect_left(times, t_ns, lo=start)
+        stop = bisect_right(times, t_ns, lo=start)
         self._at = stop
-        return events[start:stop]
+        return self._events[start:stop]
 
 
 _T_NS = attrgetter("t_ns")
@@ -120,6 +121,8 @@ class ReplayResult:
     """`all`: every event re-derived; `control`: the plant's events taken as recorded."""
     segments: int = 1
     """In how many time segments (cores) the run was checked."""
+    end_reason: str = ""
+    """Why the log ends before the run did, when it does (`complete` is False)."""
 
 
 class _End(Exception):
@@ -197,6 +200,7 @@ def replay(recording: Recording, scope: str = "all", *, jobs: int = 1) -> Replay
         ended is not None,
         scope,
         segments,
+        recording.end_reason,
     )
 
 

@@ -85,12 +85,13 @@ def segments_of(events: Sequence[Event], jobs: int, period_ns: int, end_ns: int)
     return [Segment(starts[i], stops[i], bounds[i], bounds[i + 1]) for i in range(len(starts))]
 
 
-def _balanced(total: int, jobs: int) -> list[float]:
-    """Event indices that cut `total` events into `jobs` segments of equal cost.
+def _balanced(total: float, jobs: int, load: float = 0.0) -> list[float]:
+    """Cuts of `total` events (or bytes) into `jobs` segments of equal cost.
 
     Segment i costs FOLD_COST * k_i (the fold) + (k_{i+1} - k_i) (the check),
-    so with a cost c per segment k_{i+1} = c + (1 - FOLD_COST) k_i; c is found
-    by bisection so that the last cut ends at `total`.
+    plus `load` * k_{i+1} when each process reads the log up to its segment's
+    end itself; so with a cost c per segment k_{i+1} = (c + (1 - FOLD_COST) k_i)
+    / (1 + load), and c is found by bisection so that the last cut ends at `total`.
     """
     if jobs <= 1 or total == 0:
         return []
@@ -98,11 +99,11 @@ def _balanced(total: int, jobs: int) -> list[float]:
     def ends(c: float) -> list[float]:
         k, out = 0.0, []
         for _ in range(jobs):
-            k = c + (1 - FOLD_COST) * k
+            k = (c + (1 - FOLD_COST) * k) / (1 + load)
             out.append(k)
         return out
 
-    low, high = 0.0, float(total)
+    low, high = 0.0, float(total) * (1 + load)
     for _ in range(60):
         mid = (low + high) / 2
         if ends(mid)[-1] < total:

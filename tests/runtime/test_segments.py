@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spice.events import GoalSet, Pose, TaskAssigned, WorkstationAssigned
+from spice.runtime.log_segments import cuts_of
 from spice.runtime.replay import Divergence, load_recording, replay
 from spice.runtime.segments import segments_of
 from spice.runtime.simulation import RunConfig, simulate
@@ -27,6 +28,8 @@ pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="segments fork w
 # (dask, tqdm), and with threads about `replay` rightly refuses to fork.
 _REPLAY = """
 import json, sys
+from pathlib import Path
+from spice.runtime.log_segments import replay_log_in_segments, replay_path
 from spice.runtime.replay import Divergence, load_recording, replay
 from spice.runtime.segments import can_fork, segments_of
 
@@ -40,6 +43,14 @@ for jobs in (1, 2):
         out[str(jobs)] = [r.segments, r.events, r.decisions, r.digest, r.complete]
     except Divergence as err:
         out[str(jobs)] = [err.index, str(err)]
+# Each process reading its own part: a clean pass, or None (then one sequence).
+r = replay_log_in_segments(Path(sys.argv[1]), 2)
+out["split"] = None if r is None else [r.segments, r.events, r.decisions, r.digest, r.complete]
+try:
+    r = replay_path(sys.argv[1], "control", jobs=2)
+    out["path"] = [r.events, r.decisions, r.digest, r.complete]
+except Divergence as err:
+    out["path"] = [err.index, str(err)]
 print(json.dumps(out))
 """
 
@@ -67,6 +78,7 @@ def test_segments_give_what_one_sequence_gives(run: Path) -> None:
     result = replayed(run)
     segments, *alone = result["1"]
     assert result["2"] == [2, *alone] and segments == 1
+    assert result["split"] == [2, *alone] and result["path"] == alone
     assert alone[0] == len(load_recording(run).events) and alone[3] is True
 
 
@@ -91,7 +103,7 @@ def test_a_flipped_decision_is_found_at_the_same_event_in_either_segment(
     bad = tmp_path / "flipped.mcap"
     copy_with(run, bad, index, change)
     result = replayed(bad)
-    assert result["1"] == result["2"]
+    assert result["1"] == result["2"] == result["path"] and result["split"] is None
     assert result["1"][0] == index and f"event {index} at t=" in result["1"][1]
 
 
@@ -102,6 +114,8 @@ def test_a_crashed_log_is_checked_in_segments_up_to_its_last_complete_event(
     cut.write_bytes(run.read_bytes()[: run.stat().st_size * 2 // 3])
     result = replayed(cut)
     assert result["1"][0] == 1 and result["2"] == [2, *result["1"][1:]]
+    assert result["split"] is None  # no chunk index in a cut file: read whole instead
+    assert result["path"] == result["1"][1:]
     alone = result["1"][1:]
     assert alone[0] == len(load_recording(cut).events) and alone[3] is False
 
@@ -141,3 +155,20 @@ def test_segments_cover_the_run_once_and_cut_on_periods(
     for part in parts:
         assert part.start < part.stop and part.start_ns % _PERIOD == 0
         assert all(part.start_ns <= e.t_ns < part.stop_ns for e in events[part.start : part.stop])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    sizes=st.lists(st.integers(1, 10**6), min_size=1, max_size=80),
+    seconds=st.integers(1, 20),
+    jobs=st.integers(1, 6),
+)
+def test_cuts_from_chunk_sizes_increase_on_periods_inside_the_log(
+    sizes: list[int], seconds: int, jobs: int
+) -> None:
+    span = seconds * 10 * _PERIOD
+    spans = [(i * span, (i + 1) * span - _PERIOD, size) for i, size in enumerate(sizes)]
+    cuts = cuts_of(spans, jobs, _PERIOD)
+    assert len(cuts) <= jobs - 1
+    assert all(at % _PERIOD == 0 and 0 < at <= spans[-1][1] for at in cuts)
+    assert cuts == sorted(set(cuts))
