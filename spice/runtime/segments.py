@@ -7,7 +7,8 @@ them: the first segment is replayed as usual while a forked worker per later
 segment folds the events before its start and replays its stretch. Folding an
 event costs a third to a half of checking it, and each process pays the
 copy-on-write of the pages it touches, so on 2 cores a run is checked 2-15%
-faster than in one sequence (bench/replay_speed.py), more on more cores.
+faster than in one sequence (bench/replay_speed.py). `log_segments` does
+better for a clean log file: each process reads its own part of it.
 
 Failures keep the sequential meaning exactly: if the first segment or any
 worker finds a mismatch, the first segment's loop (a live replay, not a fold)
