@@ -28,6 +28,7 @@ from spice.log import LogReader
 from spice.runtime.config import RunConfig
 from spice.runtime.recording import load_recording
 from spice.runtime.replay import (
+    _T_NS,
     ReplayResult,
     _Checker,
     _End,
@@ -36,7 +37,7 @@ from spice.runtime.replay import (
     replay,
     system,
 )
-from spice.runtime.segments import _T_NS, _balanced, can_fork
+from spice.runtime.segments import _balanced, can_fork
 
 __all__ = ["LOAD_COST", "cuts_of", "replay_log_in_segments", "replay_path"]
 

@@ -16,8 +16,6 @@ from dataclasses import dataclass
 from operator import attrgetter
 from pathlib import Path
 
-import msgspec
-
 from spice.errors import LogError
 from spice.events import Event, RunEnded, RunStarted
 from spice.log import LogReader
@@ -37,10 +35,10 @@ class Recording:
     metadata: dict[str, dict[str, str]]
     clean: bool
     end_reason: str
-    digest: str = ""
+    digest: str
     """The decision digest of the events read, over their payloads as recorded."""
-    decisions: int = -1
-    """How many of the events are decisions (not inputs); -1 when not counted."""
+    decisions: int
+    """How many of the events are decisions (not inputs)."""
 
     @property
     def header(self) -> RunStarted:
@@ -58,7 +56,7 @@ class Recording:
 
     def is_input(self, event: Event) -> bool:
         """Whether the event came from outside the system in this run."""
-        return event.source in self.inputs or isinstance(event, RunStarted | RunEnded)
+        return event.source in self.inputs or type(event) in _FRAME
 
 
 def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) -> Recording:
@@ -132,12 +130,5 @@ _FRAME = frozenset({RunStarted, RunEnded})
 
 
 def decision_digest(recording: Recording) -> str:
-    """SHA-256 over a run's decision events (topic and JSON of each, in order)."""
-    if recording.digest:
-        return recording.digest
-    digest = hashlib.sha256()
-    for event in recording.events:
-        if not recording.is_input(event):
-            digest.update(event.topic.encode())
-            digest.update(msgspec.json.encode(event))
-    return digest.hexdigest()
+    """SHA-256 over a run's decision events (topic and JSON payload of each, in order)."""
+    return recording.digest

@@ -195,19 +195,13 @@ def replay(recording: Recording, scope: str = "all", *, jobs: int = 1) -> Replay
         raise Divergence(check.index, events[check.index], None)
     return ReplayResult(
         check.index,
-        _decisions(recording),
-        decision_digest(recording),
+        recording.decisions,
+        recording.digest,
         ended is not None,
         scope,
         segments,
         recording.end_reason,
     )
-
-
-def _decisions(recording: Recording) -> int:
-    if recording.decisions >= 0:
-        return recording.decisions
-    return sum(1 for e in recording.events if not recording.is_input(e))
 
 
 def _check_in_segments(
@@ -239,7 +233,7 @@ def _fed(recording: Recording, plant: bool) -> tuple[list[Event], list[Event] | 
         if source in inputs:
             if type(event) is not RunEnded:
                 fed.append(event)
-        elif source == PLANT:
+        elif plant and source == PLANT:
             simulated.append(event)
     return fed, (simulated if plant else None)
 
@@ -251,7 +245,6 @@ def system(
     *,
     counterfactual: bool = False,
     plant: Sequence[Event] | None = None,
-    built: tuple[list[Component], Operator] | None = None,
 ) -> Loop:
     """A loop over the components of `config` fed the recorded inputs instead of an operator.
 
@@ -259,16 +252,11 @@ def system(
     external inputs are (the carriers' joins and the faults), but not the
     operator's rescues of the parent run: the new run's operator decides its
     own, as the testers would have. With `plant` (the simulator's recorded
-    events), a feed of them takes the simulator's place. `built` is what
-    `build(config, ...)` gave, when the caller built the components already.
+    events), a feed of them takes the simulator's place.
     """
+    assert plant is None or not counterfactual, "a counterfactual re-simulates its world"
     feed = None if plant is None else PlantFeed(plant)
-    if built is None:
-        built = build(config, load_scenario(config.scenario), plant=feed)
-    components, operator = built
-    if feed is not None:
-        assert not counterfactual, "a counterfactual re-simulates its world"
-        components = [feed if c.name == PLANT else c for c in components]
+    components, operator = build(config, load_scenario(config.scenario), plant=feed)
     if counterfactual:
         external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
         components[0] = Operator(
@@ -293,7 +281,6 @@ def continue_as(
     *,
     counterfactual: bool = False,
     plant: Sequence[Event] | None = None,
-    built: tuple[list[Component], Operator] | None = None,
 ) -> Loop:
     """Components of `config` with `history` folded in, positioned to go on after it.
 
@@ -303,7 +290,7 @@ def continue_as(
     later = [e for e in inputs if e.t_ns > after]
     if plant is not None:
         plant = plant[bisect_right(plant, after, key=_T_NS) :]
-    loop = system(config, later, sink, counterfactual=counterfactual, plant=plant, built=built)
+    loop = system(config, later, sink, counterfactual=counterfactual, plant=plant)
     for event in history:
         for apply in loop.appliers.get(type(event), ()):
             apply(event)

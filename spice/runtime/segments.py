@@ -27,11 +27,11 @@ from bisect import bisect_left
 from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from operator import attrgetter
 from typing import Any
 
 from spice.events import Event, RunEnded
 from spice.runtime.replay import (
+    _T_NS,
     Recording,
     _Checker,
     _End,
@@ -40,8 +40,6 @@ from spice.runtime.replay import (
 )
 
 __all__ = ["FOLD_COST", "Segment", "can_fork", "check_in_segments", "segments_of"]
-
-_T_NS = attrgetter("t_ns")
 
 #: The cost of folding an event relative to checking it: 0.3 for 5 carriers, up to 0.6 for
 #: 50, where Poses (as cheap to fold as to check) are most of the events.
