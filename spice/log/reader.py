@@ -28,6 +28,7 @@ from spice.log._decode import BatchDecoder
 from spice.log._guard import BAD_BYTES, guarded
 from spice.log._index import IndexedChunk, split_indexed
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode, parse_record
+from spice.log._stream import scan, streamed_batches
 from spice.log._types import ChannelInfo, ReadReport
 
 __all__ = ["DEFAULT_LIMIT", "ChannelInfo", "LogReader", "ReadReport", "read_events"]
@@ -130,7 +131,7 @@ class LogReader:
                     assert isinstance(record, Metadata)
                     self._metadata[record.name] = dict(record.metadata)
             else:
-                self._stream_scan()
+                self._scan()
         return self._metadata
 
     # -- messages ------------------------------------------------------------
@@ -304,7 +305,7 @@ class LogReader:
         if self.report.clean:
             yield from self._indexed_batches(wanted_topics, start, end)
         else:
-            yield from self._streamed_batches(wanted_topics, start, end)
+            yield from streamed_batches(self, wanted_topics, start, end)
 
     def _wanted(self, topics: set[str] | None) -> set[int] | None:
         if topics is None:
@@ -445,72 +446,6 @@ class LogReader:
                 f"the limit of {limit}; raise the limit only for a file you trust"
             )
 
-    def _records(self) -> Iterator[tuple[int, int, int]]:
-        """(offset, opcode, length) of each complete record, from the start of the file.
-
-        Stops at the footer or at the first record that does not fit in the
-        file, recording where and why in `report`.
-        """
-        size = self.report.file_size
-        offset = len(MAGIC)
-        while True:
-            self._at = offset
-            head = self._read(offset, RECORD_HEADER.size)
-            if len(head) < RECORD_HEADER.size:
-                self._stop(offset, "the file ends without a summary (it was not closed)")
-                return
-            opcode, length = RECORD_HEADER.unpack(head)
-            if length > size - offset - RECORD_HEADER.size:
-                self._stop(offset, f"the record at byte {offset} is cut off (truncated file)")
-                return
-            self._check_record_size(opcode, length, offset)
-            yield offset, opcode, length
-            offset += RECORD_HEADER.size + length
-            self.report.end_offset = offset
-            if opcode in (Opcode.DATA_END, Opcode.FOOTER):
-                if not self.report.clean and not self.report.end_reason:
-                    self.report.end_reason = "the file has no valid summary"
-                return
-
-    def _stop(self, offset: int, reason: str) -> None:
-        self.report.end_offset = offset
-        self.report.end_reason = reason
-
-    def _streamed_batches(
-        self, topics: set[str] | None, start: int, end: int
-    ) -> Iterator[MessageBatch]:
-        wanted = self._wanted(topics)
-        for offset, opcode, length in self._records():
-            if opcode == Opcode.CHUNK:
-                body = self._read(offset + RECORD_HEADER.size, length)
-                header = parse_chunk_header(body, self._where(offset))
-                if header.start_ns >= end or header.end_ns < start:
-                    continue
-                batch = self._split(body, offset, None, start, end)
-                yield self._keep(batch, topics, wanted)
-            elif opcode == Opcode.MESSAGE:
-                body = self._read(offset, RECORD_HEADER.size + length)
-                batch = split_chunk(body, None, start, end, self._where(offset))
-                yield self._keep(batch, topics, wanted)
-            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-                self._on_record(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
-
-    def _keep(
-        self, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None
-    ) -> MessageBatch:
-        """Filter a batch by topic, with channels that may have appeared in it."""
-        if topics is None:
-            return batch
-        assert wanted is not None
-        wanted |= {c.id for c in self.channels.values() if c.topic in topics}
-        keep = [i for i, channel in enumerate(batch.channels) if channel in wanted]
-        return MessageBatch(
-            [batch.channels[i] for i in keep],
-            [batch.times[i] for i in keep],
-            [batch.payloads[i] for i in keep],
-            [],
-        )
-
     # -- full scans for files without summary -------------------------------
 
     def _message_counts(self) -> Counter[int]:
@@ -518,7 +453,7 @@ class LogReader:
             if self.report.clean and self._statistics is not None:
                 self._counts = Counter(self._statistics.channel_message_counts)
             else:
-                self._stream_scan()
+                self._scan()
         assert self._counts is not None
         return self._counts
 
@@ -526,37 +461,11 @@ class LogReader:
         self._message_counts()
         return self._scan_range
 
-    def _stream_scan(self) -> None:
-        """One pass over every record: counts, times and metadata, nothing decoded."""
-        counts: Counter[int] = Counter()
-        metadata: dict[str, dict[str, str]] = {}
-        first, last = _NO_END, -1
-        for offset, opcode, length in self._records():
-            if opcode == Opcode.METADATA:
-                record = self._parse(
-                    opcode, self._read(offset + RECORD_HEADER.size, length), offset
-                )
-                metadata[record.name] = dict(record.metadata)
-                continue
-            if opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-                self._on_record(opcode, self._read(offset + RECORD_HEADER.size, length), offset)
-                continue
-            if opcode == Opcode.CHUNK:
-                batch = self._split(
-                    self._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END
-                )
-            elif opcode == Opcode.MESSAGE:
-                body = self._read(offset, RECORD_HEADER.size + length)
-                batch = split_chunk(body, None, 0, _NO_END, self._where(offset))
-            else:
-                continue
-            counts.update(batch.channels)
-            if batch.times:
-                first, last = min(first, batch.times[0]), max(last, max(batch.times))
+    def _scan(self) -> None:
+        counts, metadata, self._scan_range = scan(self)
         self._counts = counts
         if self._metadata is None:
             self._metadata = metadata
-        self._scan_range = None if last < 0 else (first, last)
 
     _scan_range: tuple[int, int] | None = None
 

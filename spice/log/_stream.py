@@ -1,0 +1,124 @@
+"""Reading a file without a valid summary (a run that crashed): record by record.
+
+Every complete record from the start of the file is read; where and why the
+readable part ends goes into the reader's `report`. These are the reader's
+own parts, kept apart from its indexed path; they use its low-level reads.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
+
+from spice.log._chunks import MessageBatch, parse_chunk_header, split_chunk
+from spice.log._records import MAGIC, RECORD_HEADER, Opcode
+
+if TYPE_CHECKING:
+    from spice.log.reader import LogReader
+
+__all__ = ["records", "scan", "streamed_batches"]
+
+_NO_END = 1 << 64
+
+
+def records(reader: LogReader) -> Iterator[tuple[int, int, int]]:
+    """(offset, opcode, length) of each complete record, from the start of the file.
+
+    Stops at the footer or at the first record that does not fit in the
+    file, recording where and why in `report`.
+    """
+    size = reader.report.file_size
+    offset = len(MAGIC)
+    while True:
+        reader._at = offset
+        head = reader._read(offset, RECORD_HEADER.size)
+        if len(head) < RECORD_HEADER.size:
+            _stop(reader, offset, "the file ends without a summary (it was not closed)")
+            return
+        opcode, length = RECORD_HEADER.unpack(head)
+        if length > size - offset - RECORD_HEADER.size:
+            _stop(reader, offset, f"the record at byte {offset} is cut off (truncated file)")
+            return
+        reader._check_record_size(opcode, length, offset)
+        yield offset, opcode, length
+        offset += RECORD_HEADER.size + length
+        reader.report.end_offset = offset
+        if opcode in (Opcode.DATA_END, Opcode.FOOTER):
+            if not reader.report.clean and not reader.report.end_reason:
+                reader.report.end_reason = "the file has no valid summary"
+            return
+
+
+def _stop(reader: LogReader, offset: int, reason: str) -> None:
+    reader.report.end_offset = offset
+    reader.report.end_reason = reason
+
+
+def streamed_batches(
+    reader: LogReader, topics: set[str] | None, start: int, end: int
+) -> Iterator[MessageBatch]:
+    wanted = reader._wanted(topics)
+    for offset, opcode, length in records(reader):
+        if opcode == Opcode.CHUNK:
+            body = reader._read(offset + RECORD_HEADER.size, length)
+            header = parse_chunk_header(body, reader._where(offset))
+            if header.start_ns >= end or header.end_ns < start:
+                continue
+            batch = reader._split(body, offset, None, start, end)
+            yield _keep(reader, batch, topics, wanted)
+        elif opcode == Opcode.MESSAGE:
+            body = reader._read(offset, RECORD_HEADER.size + length)
+            batch = split_chunk(body, None, start, end, reader._where(offset))
+            yield _keep(reader, batch, topics, wanted)
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            reader._on_record(opcode, reader._read(offset + RECORD_HEADER.size, length), offset)
+
+
+def _keep(
+    reader: LogReader, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None
+) -> MessageBatch:
+    """Filter a batch by topic, with channels that may have appeared in it."""
+    if topics is None:
+        return batch
+    assert wanted is not None
+    wanted |= {c.id for c in reader.channels.values() if c.topic in topics}
+    keep = [i for i, channel in enumerate(batch.channels) if channel in wanted]
+    return MessageBatch(
+        [batch.channels[i] for i in keep],
+        [batch.times[i] for i in keep],
+        [batch.payloads[i] for i in keep],
+        [],
+    )
+
+
+def scan(
+    reader: LogReader,
+) -> tuple[Counter[int], dict[str, dict[str, str]], tuple[int, int] | None]:
+    """One pass over every record: message counts per channel, metadata and the time range."""
+    counts: Counter[int] = Counter()
+    metadata: dict[str, dict[str, str]] = {}
+    first, last = _NO_END, -1
+    for offset, opcode, length in records(reader):
+        if opcode == Opcode.METADATA:
+            record = reader._parse(
+                opcode, reader._read(offset + RECORD_HEADER.size, length), offset
+            )
+            metadata[record.name] = dict(record.metadata)
+            continue
+        if opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            reader._on_record(opcode, reader._read(offset + RECORD_HEADER.size, length), offset)
+            continue
+        if opcode == Opcode.CHUNK:
+            batch = reader._split(
+                reader._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END
+            )
+        elif opcode == Opcode.MESSAGE:
+            body = reader._read(offset, RECORD_HEADER.size + length)
+            batch = split_chunk(body, None, 0, _NO_END, reader._where(offset))
+        else:
+            continue
+        counts.update(batch.channels)
+        if batch.times:
+            first, last = min(first, batch.times[0]), max(last, max(batch.times))
+    return counts, metadata, (None if last < 0 else (first, last))
