@@ -23,10 +23,10 @@ from mcap.records import Channel, ChunkIndex, Footer, Metadata, MetadataIndex, S
 
 from spice.errors import LogError
 from spice.events import CATALOG, Event
-from spice.log._chunks import MessageBatch, decompress, merged, parse_chunk_header, split_chunk
+from spice.log._chunks import MessageBatch, decompress, parse_chunk_header, split_chunk
 from spice.log._decode import BatchDecoder
-from spice.log._guard import BAD_BYTES, guarded
-from spice.log._index import IndexedChunk, split_indexed
+from spice.log._guard import guarded
+from spice.log._indexed import indexed_batches
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode, parse_record
 from spice.log._stream import scan, streamed_batches
 from spice.log._types import ChannelInfo, ReadReport
@@ -36,7 +36,6 @@ __all__ = ["DEFAULT_LIMIT", "ChannelInfo", "LogReader", "ReadReport", "read_even
 DEFAULT_LIMIT = 64 << 20
 _FOOTER_SIZE = RECORD_HEADER.size + 20
 _NO_END = 1 << 64
-_AHEAD_BYTES = 1 << 20  # uncompressed chunk data split through the indexes at once
 
 
 class LogReader:
@@ -303,7 +302,7 @@ class LogReader:
         end = _NO_END if end_ns is None else end_ns
         wanted_topics = None if topics is None else set(topics)
         if self.report.clean:
-            yield from self._indexed_batches(wanted_topics, start, end)
+            yield from indexed_batches(self, wanted_topics, start, end)
         else:
             yield from streamed_batches(self, wanted_topics, start, end)
 
@@ -312,120 +311,9 @@ class LogReader:
             return None
         return {c.id for c in self.channels.values() if c.topic in topics}
 
-    def _indexed_batches(
-        self, topics: set[str] | None, start: int, end: int
-    ) -> Iterator[MessageBatch]:
-        wanted = self._wanted(topics)
-        chosen = [
-            index
-            for index in sorted(
-                self._chunk_indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset)
-            )
-            if index.message_start_time < end
-            and index.message_end_time >= start
-            # Without message indexes (allowed by MCAP) the chunk's channels are unknown.
-            and (
-                wanted is None
-                or not index.message_index_offsets
-                or not wanted.isdisjoint(index.message_index_offsets)
-            )
-        ]
-        group: list[MessageBatch] = []
-        group_end = -1
-        batches = self._chunk_batches(chosen, wanted, start, end)
-        for index, batch in zip(chosen, batches, strict=True):
-            if group and index.message_start_time < group_end:
-                group.append(batch)  # chunks overlap in time: merge them
-            else:
-                yield from merged(group)
-                group = [batch]
-            group_end = max(group_end, index.message_end_time)
-        yield from merged(group)
-
     #: Split chunks through their message indexes where they check out (False:
     #: walk every record of every chunk; the batches are the same, only slower).
     use_message_index = True
-
-    def _chunk_batches(
-        self, chosen: list[ChunkIndex], wanted: set[int] | None, start: int, end: int
-    ) -> Iterator[MessageBatch]:
-        """One batch per chunk of `chosen`, in order.
-
-        Chunks are read ahead up to `_AHEAD_BYTES` of data and split together
-        through their message indexes. A chunk that cannot be read ends the
-        read-ahead: the chunks before it are yielded first, then it fails just
-        as it does on the sequential path.
-        """
-        if not self.use_message_index:
-            for index in chosen:
-                yield self._chunk_batch(index.chunk_start_offset, wanted, start, end)
-            return
-        ahead: list[tuple[int, bytes, IndexedChunk | None]] = []
-        size = 0
-        for index in chosen:
-            try:
-                item = self._unpack(index)
-            except (LogError, *BAD_BYTES):
-                yield from self._split_ahead(ahead, wanted, start, end)
-                ahead, size = [], 0
-                yield self._chunk_batch(index.chunk_start_offset, wanted, start, end)
-                continue
-            ahead.append(item)
-            size += len(item[1])
-            if size >= _AHEAD_BYTES:
-                yield from self._split_ahead(ahead, wanted, start, end)
-                ahead, size = [], 0
-        yield from self._split_ahead(ahead, wanted, start, end)
-
-    def _unpack(self, index: ChunkIndex) -> tuple[int, bytes, IndexedChunk | None]:
-        """(offset, uncompressed data, message indexes or None) of an indexed chunk."""
-        offset = index.chunk_start_offset
-        body = self._chunk_body(offset)
-        where = self._where(offset)
-        raw = decompress(body, parse_chunk_header(body, where), self._max_chunk, where)
-        offsets = index.message_index_offsets
-        length = index.message_index_length
-        if not offsets or length > self._max_record:
-            return offset, raw, None
-        base = min(offsets.values())  # all of a chunk's indexes, in one read
-        return offset, raw, IndexedChunk(raw, self._read(base, length), base, offsets)
-
-    def _split_ahead(
-        self,
-        ahead: list[tuple[int, bytes, IndexedChunk | None]],
-        wanted: set[int] | None,
-        start: int,
-        end: int,
-    ) -> Iterator[MessageBatch]:
-        indexed = [chunk for _, _, chunk in ahead if chunk is not None]
-        split = split_indexed(indexed, wanted, start, end) if indexed else iter([])
-        for offset, raw, chunk in ahead:
-            self._at = offset
-            batch = None if chunk is None else next(split)
-            if batch is None:  # no index, or one that does not match the data
-                batch = split_chunk(raw, wanted, start, end, self._where(offset))
-            for opcode, record_body in batch.records:
-                self._on_record(opcode, record_body, offset)
-            yield batch
-
-    def _chunk_body(self, offset: int) -> bytes:
-        """The body of the chunk record at `offset`, which the chunk index points at."""
-        self._at = offset
-        head = self._read(offset, RECORD_HEADER.size)
-        if len(head) < RECORD_HEADER.size:
-            raise LogError(
-                f"{self._where(offset)}: the chunk index points past the end of the file"
-            )
-        opcode, length = RECORD_HEADER.unpack(head)
-        if opcode != Opcode.CHUNK or length > self.report.file_size - offset:
-            raise LogError(f"{self._where(offset)}: the chunk index points at no chunk")
-        self._check_record_size(opcode, length, offset)
-        return self._read(offset + RECORD_HEADER.size, length)
-
-    def _chunk_batch(
-        self, offset: int, wanted: set[int] | None, start: int, end: int
-    ) -> MessageBatch:
-        return self._split(self._chunk_body(offset), offset, wanted, start, end)
 
     def _split(
         self, body: bytes, offset: int, wanted: set[int] | None, start: int, end: int

@@ -19,6 +19,8 @@ from mcap.reader import make_reader
 from mcap.records import ChunkIndex
 from mcap.writer import CompressionType, IndexType, Writer
 
+import spice.log._indexed as indexed_module
+import spice.log._stream as stream_module
 import spice.log.reader as reader_module
 from spice.errors import LogError
 from spice.events import Event, Pose, schema_bytes
@@ -250,7 +252,9 @@ def fallbacks(monkeypatch: pytest.MonkeyPatch) -> list[int]:
         calls.append(len(raw))
         return split_chunk(raw, *args)
 
-    monkeypatch.setattr(reader_module, "split_chunk", counted)
+    # The reader's walk is called from its indexed and streaming parts too.
+    for module in (reader_module, indexed_module, stream_module):
+        monkeypatch.setattr(module, "split_chunk", counted)
     return calls
 
 
