@@ -15,7 +15,7 @@ NonNegInt = Annotated[int, msgspec.Meta(ge=0)]
 _TOPIC = re.compile(r"^/(?P<area>[a-z][a-z0-9_]*)/[a-z][a-z0-9_/]*$")
 
 
-class Event(msgspec.Struct, frozen=True, kw_only=True):
+class Event(msgspec.Struct, frozen=True, kw_only=True, gc=False):
     """A frozen, typed record of something that happened in a run.
 
     Subclasses name their MCAP topic in the class variable `topic`
@@ -23,6 +23,11 @@ class Event(msgspec.Struct, frozen=True, kw_only=True):
     (``class Pose(Event, frozen=True, kw_only=True)``), so the two common fields come first.
     The JSON Schema of each type is derived from its annotations
     (`spice.events.json_schema`), never written by hand.
+
+    Events are not tracked by the garbage collector (`gc=False`): they are
+    frozen and hold only scalars, strings and tuples of such, so they can
+    form no reference cycle, and a run's log is hundreds of thousands of
+    them, which every collection of the oldest generation would walk.
     """
 
     topic: ClassVar[str]

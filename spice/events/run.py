@@ -11,7 +11,7 @@ from spice.events._base import Event, NonNegInt
 __all__ = ["RunEnded", "RunStarted", "Version"]
 
 
-class Version(msgspec.Struct, frozen=True, kw_only=True):
+class Version(msgspec.Struct, frozen=True, kw_only=True, gc=False):
     """The version of one piece of software a run was made with."""
 
     name: str

@@ -11,7 +11,7 @@ from spice.events._base import Event, NonNegInt
 __all__ = ["GoalReached", "GoalSet", "PlanEmitted", "PlanFailed", "StepAdvanced", "Waypoint"]
 
 
-class Waypoint(msgspec.Struct, frozen=True, kw_only=True):
+class Waypoint(msgspec.Struct, frozen=True, kw_only=True, gc=False):
     """One point of a plan, world frame, metres."""
 
     x: float

@@ -43,6 +43,7 @@ __all__ = ["HEARTBEAT_TIMEOUT_NS", "StationSpec", "StationState", "Workstations"
 
 #: Silence after which a workstation drops a registered carrier (the report gives no value).
 HEARTBEAT_TIMEOUT_NS = 5_000_000_000
+_S = 1_000_000_000
 _IDLE = ("STARTUP", "READY_FOR_ROBOT")
 
 
@@ -84,11 +85,16 @@ class Workstations(Component):
         self._where: dict[str, str] = {}  # carrier -> workstation it is registered at
         self._allocated: dict[str, str] = {}  # carrier -> workstation it was sent to
         self._started = False
+        self._due_ns = 0
+        """Before this time, with no event folded since the last tick, the tick has
+        nothing to do: it is not worked through (a replay's ticks are most of its
+        periods, and few of them find anything due)."""
 
     # -- folding -------------------------------------------------------------
 
     @applies(StateChanged)
     def _state(self, event: Event) -> None:
+        self._due_ns = 0
         station = self.stations.get(event.source)
         if station is not None:
             assert isinstance(event, StateChanged)
@@ -96,21 +102,25 @@ class Workstations(Component):
 
     @applies(RegistrationRequested)
     def _asked(self, event: Event) -> None:
+        self._due_ns = 0
         if event.source in self.specs:
             self._started = True
 
     @applies(QueueMoved)
     def _point_moved(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, QueueMoved)
         self.points[event.workstation][event.slot] = Pose2D(event.x, event.y, event.theta)
 
     @applies(WorkstationAssigned)
     def _allocate(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, WorkstationAssigned)
         self._allocated[event.carrier] = event.workstation
 
     @applies(QueueAssigned)
     def _queued(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, QueueAssigned)
         self._allocated.pop(event.carrier, None)
         station = self.stations[event.workstation]
@@ -120,6 +130,7 @@ class Workstations(Component):
 
     @applies(QueueReleased)
     def _released(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, QueueReleased)
         station = self.stations[event.workstation]
         station.slots[event.slot] = None
@@ -133,6 +144,7 @@ class Workstations(Component):
 
     @applies(CarrierReady)
     def _ready(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, CarrierReady)
         station = self.stations[event.workstation]
         if event.carrier not in station.ready:
@@ -140,6 +152,7 @@ class Workstations(Component):
 
     @applies(CarrierCalled)
     def _called(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, CarrierCalled)
         station = self.stations[event.workstation]
         station.ready.remove(event.carrier)
@@ -147,17 +160,20 @@ class Workstations(Component):
 
     @applies(ProcessingStarted)
     def _processing(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, ProcessingStarted)
         spec = self.specs[event.workstation]
         self.stations[event.workstation].done_at_ns = event.t_ns + spec.processing_ns
 
     @applies(ProcessingDone)
     def _done(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, ProcessingDone)
         self.stations[event.workstation].done_at_ns = None
 
     @applies(Heartbeat)
     def _beat(self, event: Event) -> None:
+        # A later beat only puts the timeout off: the tick's due time stands.
         where = self._where.get(event.source)
         if where is not None:
             self.stations[where].last_seen[event.source] = event.t_ns
@@ -227,13 +243,34 @@ class Workstations(Component):
 
     def tick(self, t_ns: int) -> Emitted:
         """Register, beat each second, call carriers in, finish processing, drop silent carriers."""
+        if t_ns < self._due_ns:
+            return ()
+        out = self._tick(t_ns)
+        self._due_ns = self._next_due(t_ns)
+        return out
+
+    def _next_due(self, t_ns: int) -> int:
+        """The first time after `t_ns` the tick can find something to do, as things stand."""
+        if not self._started:
+            return t_ns + 1
+        due = -(-(t_ns + 1) // _S) * _S  # the next beat
+        for station in self.stations.values():
+            if station.state == "READY_FOR_ROBOT" and station.ready and station.current is None:
+                return t_ns + 1
+            if station.last_seen:
+                due = min(due, min(station.last_seen.values()) + HEARTBEAT_TIMEOUT_NS + 1)
+            if station.state == "PROCESSING" and station.done_at_ns is not None:
+                due = min(due, station.done_at_ns)
+        return due
+
+    def _tick(self, t_ns: int) -> list[Event]:
         out: list[Event] = []
         if not self._started:
             for spec in self.specs.values():
                 out.append(
                     RegistrationRequested(t_ns=t_ns, source=spec.id, agent=spec.id, kind=spec.type)
                 )
-        beat = t_ns % 1_000_000_000 == 0
+        beat = t_ns % _S == 0
         for ws, station in self.stations.items():
             if beat and station.state != "STARTUP":
                 out.append(Heartbeat(t_ns=t_ns, source=ws))
