@@ -26,12 +26,16 @@ import os
 import platform
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 from spice.runtime.log_segments import replay_path
 from spice.runtime.replay import SCOPES, load_recording
 from spice.runtime.simulation import RunConfig, simulate
 from spice.runtime.state import state_at, system_state
+
+T = TypeVar("T")
 
 
 def main() -> None:
@@ -63,9 +67,12 @@ def main() -> None:
         for n in args.carriers:
             path = Path(tmp) / f"stap-{n}.mcap"
             config = RunConfig(carriers=n, duration_s=args.duration)
-            made = min(
-                (simulate(config, path, overwrite=True) for _ in range(args.repeat)),
-                key=lambda m: m.wall_s,
+            # Both sides are timed as whole calls: the simulation from its config
+            # (the scenario loaded, the components built) to its log closed, the
+            # replay from the log's path to its verdict.
+            sim_s, made = min(
+                (_timed(simulate, config, path, overwrite=True) for _ in range(args.repeat)),
+                key=lambda timed: timed[0],
             )
             seek = []
             for at_ns in (made.end_ns // 2, made.end_ns):
@@ -91,10 +98,16 @@ def main() -> None:
                 replay_s = min(times)
                 label = scope if result.segments == 1 else f"{scope}/{result.segments}"
                 print(
-                    f"{n:>8} {label:>10} {result.events:>8} {made.wall_s:>7.2f} {replay_s:>8.2f} "
-                    f"{result.events / replay_s:>12,.0f} {made.wall_s / replay_s:>10.2f} "
+                    f"{n:>8} {label:>10} {result.events:>8} {sim_s:>7.2f} {replay_s:>8.2f} "
+                    f"{result.events / replay_s:>12,.0f} {sim_s / replay_s:>10.2f} "
                     f"{seek[0]:>11.2f} {seek[1]:>6.2f} {seek[2]:>11.2f} {seek[3]:>10.2f}"
                 )
+
+
+def _timed(f: Callable[..., T], *args: Any, **kwargs: Any) -> tuple[float, T]:
+    started = time.perf_counter()
+    out = f(*args, **kwargs)
+    return time.perf_counter() - started, out
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from typing import Any
 
 from mcap.data_stream import ReadDataStream, RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import McapRecord
+from mcap.records import ChunkIndex, McapRecord
 
 __all__ = [
     "MAGIC",
@@ -23,6 +23,7 @@ __all__ = [
     "Opcode",
     "encode_message_index",
     "encode_record",
+    "parse_chunk_index",
     "parse_record",
 ]
 
@@ -45,7 +46,6 @@ def _parsers() -> dict[int, Any]:
             (Opcode.FOOTER, records.Footer),
             (Opcode.SCHEMA, records.Schema),
             (Opcode.CHANNEL, records.Channel),
-            (Opcode.CHUNK_INDEX, records.ChunkIndex),
             (Opcode.MESSAGE_INDEX, records.MessageIndex),
             (Opcode.METADATA, records.Metadata),
             (Opcode.METADATA_INDEX, records.MetadataIndex),
@@ -82,8 +82,50 @@ def parse_record(opcode: int, body: bytes) -> McapRecord | None:
     Raises whatever the `mcap` parser raises on a malformed body; callers turn
     that into a `LogError` with the file and offset.
     """
+    if opcode == Opcode.CHUNK_INDEX:
+        return parse_chunk_index(body)
     read = _parsers().get(opcode)
     if read is None:
         return None
     record: McapRecord = read(ReadDataStream(io.BytesIO(body)))
     return record
+
+
+_CHUNK_INDEX_HEAD = struct.Struct("<QQQQI")  # start, end, chunk offset, chunk length, map bytes
+_U64 = struct.Struct("<Q")
+_U32 = struct.Struct("<I")
+_SIZES = struct.Struct("<QQ")  # compressed, uncompressed
+
+
+def parse_chunk_index(body: bytes) -> ChunkIndex:
+    """A ChunkIndex record's body, as `mcap`'s parser reads it, in a few `struct` calls.
+
+    A summary holds one per chunk, and field by field through a stream they
+    were a tenth of opening a 10-minute log. Raises ValueError (or
+    `struct.error`) on a body that is cut short or whose offsets map is not
+    whole entries; bytes after the last field (a later format's) are ignored.
+    """
+    start, end, offset, length, map_bytes = _CHUNK_INDEX_HEAD.unpack_from(body, 0)
+    at = _CHUNK_INDEX_HEAD.size
+    if map_bytes % 10 or at + map_bytes > len(body):
+        raise ValueError(f"chunk index offsets map of {map_bytes} bytes is not whole entries")
+    flat = struct.unpack_from("<" + "HQ" * (map_bytes // 10), body, at)
+    at += map_bytes
+    (index_length,) = _U64.unpack_from(body, at)
+    (name_length,) = _U32.unpack_from(body, at + 8)
+    at += 12
+    if at + name_length > len(body):
+        raise ValueError("chunk index compression name runs past the record")
+    compression = str(body[at : at + name_length], "utf-8")
+    compressed, uncompressed = _SIZES.unpack_from(body, at + name_length)
+    return ChunkIndex(
+        message_start_time=start,
+        message_end_time=end,
+        chunk_start_offset=offset,
+        chunk_length=length,
+        message_index_offsets=dict(zip(flat[::2], flat[1::2], strict=True)),
+        message_index_length=index_length,
+        compression=compression,
+        compressed_size=compressed,
+        uncompressed_size=uncompressed,
+    )

@@ -22,12 +22,13 @@ decisions, in the same order, bit for bit:
 
 from __future__ import annotations
 
-from bisect import bisect_left, bisect_right
+from bisect import bisect_right
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from operator import attrgetter
 
 import msgspec
+import numpy as np
 
 from spice.errors import SpiceError
 from spice.events import Event, FaultInjected, Pose, RunEnded
@@ -82,21 +83,22 @@ class InputFeed(Component):
     name = "operator"
 
     def __init__(self, inputs: Sequence[Event]) -> None:
-        """`inputs` in time order, as a log holds them (`LogReader` yields log-time order)."""
-        self._events = inputs
-        self._times = list(map(_T_NS, inputs))  # bisected without a key function, in C
-        self._at = 0
+        """`inputs` in time order, as a log holds them (`LogReader` yields log-time order).
+
+        An event recorded between periods is never delivered, as live.
+        """
+        events = tuple(inputs)
+        # One dict lookup a period: the plant's feed has events in every one.
+        times = np.fromiter(map(_T_NS, events), dtype=np.int64, count=len(events))
+        starts = [0, *(np.flatnonzero(times[1:] != times[:-1]) + 1).tolist()]
+        stops = [*starts[1:], len(events)]
+        self._at: dict[int, Sequence[Event]] = {
+            int(times[a]): events[a:b] for a, b in zip(starts, stops, strict=True) if b > a
+        }
 
     def tick(self, t_ns: int) -> Emitted:
         """The inputs recorded at this period's start."""
-        times, start = self._times, self._at
-        if start == len(times) or times[start] > t_ns:
-            return ()  # most periods: nothing recorded at this time
-        if times[start] < t_ns:  # recorded between periods: never delivered
-            start = bisect_left(times, t_ns, lo=start)
-        stop = bisect_right(times, t_ns, lo=start)
-        self._at = stop
-        return self._events[start:stop]
+        return self._at.get(t_ns, ())
 
 
 _T_NS = attrgetter("t_ns")
