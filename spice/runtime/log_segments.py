@@ -3,10 +3,13 @@
 `segments` forks its workers after the whole log is read, so reading (a third
 of a 5-carrier replay) stays on one core. Here the cuts come from the log's
 chunk index, before anything is decoded: the parent forks at once, reads the
-events before the first cut and checks them, while each worker reads the
-events up to its segment's end, folds those before its start and checks the
-rest. The last worker reads the whole log, so it also gives the digest, the
-decision count and whether the run ended.
+events before the first cut and checks them, while each worker reads and
+checks its own segment, after folding the history before it: the log less
+the poses a later pose overwrites (`history`), so a worker decodes little
+of what comes before its start.
+
+The parent takes the decision digest over its segment and goes on with the
+bytes each worker sends of its own, in order; the counts add up the same way.
 
 Anything but a clean pass (a mismatch anywhere, a worker that dies, a log the
 reader refuses) returns None, and the caller replays the log in one sequence:
@@ -15,38 +18,42 @@ a divergence is always reported as a sequential replay reports it.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import multiprocessing
 import os
-from bisect import bisect_left
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
-from spice.events import RunEnded
+from spice.events import Event, RunEnded
 from spice.log import LogReader
 from spice.runtime.config import RunConfig
-from spice.runtime.recording import load_recording
+from spice.runtime.history import history_before
+from spice.runtime.recording import decision_bytes, input_sources, load_recording
 from spice.runtime.replay import (
-    _T_NS,
     ReplayResult,
     _Checker,
     _End,
     _fed,
+    _fed_events,
     continue_as,
     replay,
     system,
 )
-from spice.runtime.segments import _balanced, can_fork
+from spice.runtime.segments import can_fork
 
-__all__ = ["LOAD_COST", "cuts_of", "replay_log_in_segments", "replay_path"]
+__all__ = ["HISTORY_COST", "LOAD_COST", "cuts_of", "replay_log_in_segments", "replay_path"]
 
 #: The cost of reading and decoding an event relative to checking it (0.6 for 5
 #: carriers, 0.9 for 50, bench/replay_speed.py).
 LOAD_COST = 0.75
+#: The cost, for a worker, of an event before its segment (read without the
+#: spent poses, folded) relative to checking one.
+HISTORY_COST = 0.3
 
-_Summary = tuple[int, int, str, bool, list[int]]
-"""The last worker's findings: events, decisions, digest, ended, the cut indices."""
+_Part = tuple[int, int, bytes, bool]
+"""A worker's findings on its segment: events, decisions, their digest bytes, run ended."""
 
 
 def cuts_of(spans: list[tuple[int, int, int]], jobs: int, period_ns: int) -> list[int]:
@@ -57,7 +64,7 @@ def cuts_of(spans: list[tuple[int, int, int]], jobs: int, period_ns: int) -> lis
     """
     total = sum(size for _, _, size in spans)
     cuts: list[int] = []
-    for k in _balanced(total, jobs, LOAD_COST):
+    for k in _balanced(total, jobs):
         seen = 0
         for start_ns, end_ns, size in spans:
             if seen + size >= k:
@@ -70,6 +77,34 @@ def cuts_of(spans: list[tuple[int, int, int]], jobs: int, period_ns: int) -> lis
         if at_ns > (cuts[-1] if cuts else 0) and at_ns <= spans[-1][1]:
             cuts.append(at_ns)
     return cuts
+
+
+def _balanced(total: float, jobs: int) -> list[float]:
+    """Cuts of `total` events (or bytes) into `jobs` segments of equal cost.
+
+    Segment i costs HISTORY_COST * k_i (its history) plus (1 + LOAD_COST) *
+    (k_{i+1} - k_i) (reading and checking its own events); with a cost c per
+    segment, k_{i+1} = k_i + (c - HISTORY_COST * k_i) / (1 + LOAD_COST), and c
+    is found by bisection so that the last segment ends at `total`.
+    """
+    if jobs <= 1 or total == 0:
+        return []
+
+    def ends(c: float) -> list[float]:
+        k, out = 0.0, []
+        for _ in range(jobs):
+            k += max(c - HISTORY_COST * k, 0.0) / (1 + LOAD_COST)
+            out.append(k)
+        return out
+
+    low, high = 0.0, float(total) * (1 + LOAD_COST)
+    for _ in range(60):
+        mid = (low + high) / 2
+        if ends(mid)[-1] < total:
+            low = mid
+        else:
+            high = mid
+    return ends(high)[:-1]
 
 
 def replay_path(path: str | os.PathLike[str], scope: str = "all", *, jobs: int = 1) -> ReplayResult:
@@ -96,10 +131,10 @@ def replay_log_in_segments(path: Path, jobs: int) -> ReplayResult | None:
     if not spans or "fork_ns" in run or "config" not in run:
         return None
     try:
-        period_ns = RunConfig(**json.loads(run["config"])).period_ms * 1_000_000
+        config = RunConfig(**json.loads(run["config"]))
     except (TypeError, ValueError):
         return None
-    cuts = cuts_of(spans, jobs, period_ns)
+    cuts = cuts_of(spans, jobs, config.period_ms * 1_000_000)
     if not cuts:
         return None
     bounds = [0, *cuts, None]
@@ -109,22 +144,28 @@ def replay_log_in_segments(path: Path, jobs: int) -> ReplayResult | None:
         for i in range(1, len(bounds) - 1):
             receive, send = context.Pipe(duplex=False)
             worker = context.Process(
-                target=_worker, args=(send, path, bounds[i], bounds[i + 1], cuts), daemon=True
+                target=_worker, args=(send, path, config, bounds[i], bounds[i + 1]), daemon=True
             )
             worker.start()
             send.close()
             workers.append((worker, receive))
-        head = _check_first(path, cuts[0])
+        hasher = hashlib.sha256()
+        head = _check_first(path, cuts[0], hasher)
         if head is None:
             return None
-        answers = [_answer(receive) for _, receive in workers]
-        if not all(passed for passed, _ in answers):
-            return None
-        summary = answers[-1][1]
-        if summary is None or summary[4][0] != head:
-            return None
-        events, decisions, digest, ended, _ = summary
-        return ReplayResult(events, decisions, digest, ended, "control", len(bounds) - 1)
+        events, decisions = head
+        ended = False
+        for _, receive in workers:
+            part = _answer(receive)
+            if part is None:
+                return None
+            count, made, digest_bytes, ended = part
+            events += count
+            decisions += made
+            hasher.update(digest_bytes)
+        return ReplayResult(
+            events, decisions, hasher.hexdigest(), ended, "control", len(bounds) - 1
+        )
     finally:
         for worker, receive in workers:
             receive.close()
@@ -132,10 +173,11 @@ def replay_log_in_segments(path: Path, jobs: int) -> ReplayResult | None:
             worker.join()
 
 
-def _check_first(path: Path, stop_ns: int) -> int | None:
-    """Check the events before `stop_ns` from the start; how many, or None if they fail."""
+def _check_first(path: Path, stop_ns: int, hasher: hashlib._Hash) -> tuple[int, int] | None:
+    """Check the events before `stop_ns` from the start, hashing its decisions into
+    `hasher`: (events, decisions), or None if they fail."""
     try:
-        recording = load_recording(path, until_ns=stop_ns)
+        recording = load_recording(path, until_ns=stop_ns, hasher=hasher)
         inputs, plant = _fed(recording, True)
         check = _Checker(recording.events)
         loop = system(recording.config, inputs, check, plant=plant)
@@ -145,49 +187,66 @@ def _check_first(path: Path, stop_ns: int) -> int | None:
         return None
     except Exception:
         return None
-    return check.index if check.index == len(recording.events) else None
+    if check.index != len(recording.events):
+        return None
+    return check.index, recording.decisions
 
 
-def _answer(receive: Connection) -> tuple[bool, _Summary | None]:
+def _answer(receive: Connection) -> _Part | None:
+    """A worker's findings, or None if it did not pass (or died without answering)."""
     try:
-        passed, summary = receive.recv()
-        return bool(passed), summary
-    except EOFError:  # the worker died without answering
-        return False, None
+        passed, part = receive.recv()
+    except EOFError:
+        return None
+    return part if passed else None
 
 
 def _worker(
-    send: Connection, path: Path, start_ns: int, stop_ns: int | None, cuts: list[int]
+    send: Connection, path: Path, config: RunConfig, start_ns: int, stop_ns: int | None
 ) -> None:
-    """In a forked worker: read up to the segment's end, fold before its start, check it."""
-    passed, summary = False, None
+    """In a forked worker: fold the history before the segment, read the segment, check it."""
+    passed, part = False, None
     try:
-        recording = load_recording(path, until_ns=stop_ns)
-        events = recording.events
-        start = bisect_left(events, start_ns, key=_T_NS)
-        inputs, plant = _fed(recording, True)
+        with LogReader(path) as log:
+            inputs = input_sources(log.metadata())
+            history = history_before(log, start_ns)
+            events, digest_bytes, decisions = _read_segment(log, inputs, start_ns, stop_ns)
+        fed, plant = _fed_events(events, inputs, True)
         check = _Checker(events)
-        check.index = start
-        loop = continue_as(recording.config, events[:start], inputs, check, plant=plant)
-        ended = events[-1] if isinstance(events[-1], RunEnded) else None
+        loop = continue_as(config, history, fed, check, plant=plant)
+        ended = events[-1] if events and isinstance(events[-1], RunEnded) else None
         last = stop_ns is None
         if stop_ns is None:
             stop_ns = events[-1].t_ns + 1 if ended is None else ended.t_ns
         end_ns = stop_ns
+        exhausted = False
         try:
             loop.run(lambda: end_ns)
             if last and ended is not None:
                 loop.emit([ended])
         except _End:  # the log is exhausted: the end of the run, or a failure mid-log
-            passed = last and check.index == len(events)
-        else:
-            passed = check.index == len(events)
-        if last:
-            found = [bisect_left(events, at, key=_T_NS) for at in cuts]
-            summary = (len(events), recording.decisions, recording.digest, ended is not None, found)
+            exhausted = True
+        passed = bool(events) and check.index == len(events) and (last or not exhausted)
+        part = (len(events), decisions, digest_bytes, ended is not None)
     except BaseException:
         passed = False
     finally:
-        send.send((passed, summary))
+        send.send((passed, part))
         send.close()
         os._exit(0)
+
+
+def _read_segment(
+    log: LogReader, inputs: frozenset[str], start_ns: int, stop_ns: int | None
+) -> tuple[list[Event], bytes, int]:
+    """The events in [start_ns, stop_ns), their decisions' digest bytes and how many."""
+    events: list[Event] = []
+    parts: list[bytes] = []
+    topics: dict[type[Event], bytes] = {}
+    for batch, payloads in log.event_batches(start_ns=start_ns, end_ns=stop_ns):
+        events += batch
+        parts += decision_bytes(batch, payloads, inputs, topics)
+    report = log.report
+    if report.unknown or report.unreadable:
+        raise _End  # events that cannot be checked: one sequence reports them
+    return events, b"".join(parts), len(parts) // 2

@@ -21,7 +21,7 @@ from spice.events import Event, RunEnded, RunStarted
 from spice.log import LogReader
 from spice.runtime.config import RunConfig
 
-__all__ = ["Recording", "decision_digest", "load_recording"]
+__all__ = ["Recording", "decision_bytes", "decision_digest", "input_sources", "load_recording"]
 
 
 @dataclass(frozen=True)
@@ -59,22 +59,28 @@ class Recording:
         return event.source in self.inputs or type(event) in _FRAME
 
 
-def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) -> Recording:
+def load_recording(
+    path: str | os.PathLike[str],
+    until_ns: int | None = None,
+    *,
+    hasher: hashlib._Hash | None = None,
+) -> Recording:
     """Read a run's log (its events before `until_ns`, or all) and the config it was made with.
 
-    LogError if it cannot be replayed.
+    The decisions are hashed into `hasher` when one is given (a SHA-256 to
+    go on with the decisions after `until_ns`), else into a new one.
+    LogError if the log cannot be replayed.
     """
     with LogReader(path) as log:
         metadata = log.metadata()
-        run = metadata.get("spice.run", {})
-        inputs = frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
+        inputs = input_sources(metadata)
         events: list[Event] = []
-        digest = hashlib.sha256()
+        digest = hashlib.sha256() if hasher is None else hasher
         topics: dict[type[Event], bytes] = {}
         decisions = 0
         for batch, payloads in log.event_batches(end_ns=until_ns):
             events += batch
-            parts = _decision_bytes(batch, payloads, inputs, topics)
+            parts = decision_bytes(batch, payloads, inputs, topics)
             decisions += len(parts) // 2
             digest.update(b"".join(parts))
         report = log.report
@@ -95,18 +101,27 @@ def load_recording(path: str | os.PathLike[str], until_ns: int | None = None) ->
         metadata,
         report.clean,
         report.end_reason,
-        digest.hexdigest(),
+        digest.copy().hexdigest(),
         decisions,
     )
 
 
-def _decision_bytes(
+def input_sources(metadata: dict[str, dict[str, str]]) -> frozenset[str]:
+    """The sources a log's metadata names as its run's inputs."""
+    run = metadata.get("spice.run", {})
+    return frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
+
+
+def decision_bytes(
     events: Sequence[Event],
     payloads: Sequence[bytes],
     inputs: frozenset[str],
     topics: dict[type[Event], bytes],
 ) -> list[bytes]:
-    """Topic and payload of each decision among `events`: what the digest covers."""
+    """Topic and payload of each decision among `events`: what the digest covers.
+
+    `topics` caches each event type's topic as bytes, across calls.
+    """
     kinds: list[type[Event]] = list(map(type, events))
     for kind in set(kinds).difference(topics):
         topics[kind] = kind.topic.encode()

@@ -227,10 +227,18 @@ def _check_in_segments(
 
 def _fed(recording: Recording, plant: bool) -> tuple[list[Event], list[Event] | None]:
     """The recorded inputs after the header, and with `plant` the simulator's events."""
-    inputs, fed, simulated = recording.inputs, [], []
+    return _fed_events(recording.events[1:], recording.inputs, plant)
+
+
+def _fed_events(
+    events: Sequence[Event], inputs: frozenset[str], plant: bool
+) -> tuple[list[Event], list[Event] | None]:
+    """The inputs among `events` (but the run's end), and with `plant` the simulator's."""
+    fed: list[Event] = []
+    simulated: list[Event] = []
     # One pass: the run's events are most of a replay's memory, and each pass
     # over them costs its cache misses.
-    for event in recording.events[1:]:
+    for event in events:
         source = event.source
         if source in inputs:
             if type(event) is not RunEnded:
