@@ -58,6 +58,7 @@ __all__ = ["NAVIGATION_TIMEOUT_NS", "READY_DISTANCE", "CarrierState", "Carriers"
 _S = 1_000_000_000
 NAVIGATION_TIMEOUT_NS = 120 * _S
 REGISTRATION_RETRY_NS = 10 * _S
+_NEVER = 1 << 63
 #: A queued carrier tells its workstation it is ready within this distance of its point.
 READY_DISTANCE = 1.0
 #: An enqueued carrier re-targets its moving queue point once it is this far away.
@@ -104,11 +105,17 @@ class Carriers(Component):
         self.carriers: dict[str, CarrierState] = {}
         self._by_id: tuple[tuple[str, CarrierState], ...] = ()
         """`carriers` sorted by id, for `tick`: it changes only when one joins."""
+        self._due_ns = 0
+        """Until then, with nothing folded since the last full tick but poses, a
+        tick need only look at `_waiting`: no beat, retry or timeout is due."""
+        self._waiting: tuple[tuple[str, CarrierState], ...] = ()
+        """The online carriers queued that have not said they are ready, by id."""
 
     # -- folding -------------------------------------------------------------
 
     @applies(CarrierJoined)
     def _joined(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, CarrierJoined)
         self.carriers[event.carrier] = CarrierState(x=event.x, y=event.y)
         self._by_id = tuple(sorted(self.carriers.items()))
@@ -122,6 +129,7 @@ class Carriers(Component):
 
     @applies(StateChanged)
     def _state(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, StateChanged)
         c = self.carriers.get(event.source)
         if c is None:
@@ -137,6 +145,7 @@ class Carriers(Component):
 
     @applies(Registered)
     def _registered(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, Registered)
         c = self.carriers.get(event.agent)
         if c is not None:
@@ -144,6 +153,7 @@ class Carriers(Component):
 
     @applies(RegistrationRejected)
     def _rejected(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, RegistrationRejected)
         c = self.carriers.get(event.agent)
         if c is not None:
@@ -151,23 +161,27 @@ class Carriers(Component):
 
     @applies(TaskAssigned)
     def _task(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, TaskAssigned)
         c = self.carriers[event.carrier]
         c.task_id, c.product = event.task_id, Product(event.variant, event.stages)
 
     @applies(WorkstationRequested)
     def _requested(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, WorkstationRequested)
         self.carriers[event.carrier].retry_at_ns = None
 
     @applies(WorkstationAssigned)
     def _assigned(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, WorkstationAssigned)
         c = self.carriers[event.carrier]
         c.workstation, c.step = event.workstation, event.step
 
     @applies(QueueAssigned)
     def _queued(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, QueueAssigned)
         c = self.carriers[event.carrier]
         c.queue, c.ready_sent = Pose2D(event.x, event.y, event.theta), False
@@ -175,11 +189,13 @@ class Carriers(Component):
 
     @applies(CarrierReady)
     def _ready(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, CarrierReady)
         self.carriers[event.carrier].ready_sent = True
 
     @applies(ProcessingDone)
     def _processed(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, ProcessingDone)
         c = self.carriers[event.carrier]
         assert c.product is not None
@@ -187,6 +203,7 @@ class Carriers(Component):
 
     @applies(GoalSet)
     def _goal(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, GoalSet)
         c = self.carriers[event.carrier]
         c.goal, c.goal_since_ns, c.parked = event.purpose, event.t_ns, False
@@ -195,12 +212,14 @@ class Carriers(Component):
 
     @applies(GoalReached)
     def _reached(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, GoalReached)
         c = self.carriers[event.carrier]
         c.goal, c.parked = None, event.purpose == "park"
 
     @applies(FaultInjected)
     def _fault(self, event: Event) -> None:
+        self._due_ns = 0
         assert isinstance(event, FaultInjected)
         c = self.carriers.get(event.target)
         if c is not None and event.kind in ("disconnect", "reconnect"):
@@ -344,25 +363,46 @@ class Carriers(Component):
 
     def tick(self, t_ns: int) -> Emitted:
         """Heartbeats, retries, readiness in the queue and navigation timeouts."""
+        if t_ns % _S == 0 or t_ns >= self._due_ns:
+            return self._tick_all(t_ns)
+        # Most periods: only a queued carrier's pose can make anything happen.
+        out: list[Event] = []
+        for cid, c in self._waiting:
+            if self._ready_in_queue(c):
+                assert c.workstation is not None
+                out.append(
+                    CarrierReady(t_ns=t_ns, source=cid, carrier=cid, workstation=c.workstation)
+                )
+        return out
+
+    def _tick_all(self, t_ns: int) -> list[Event]:
         out: list[Event] = []
         beat = t_ns % _S == 0
+        due = _NEVER
+        waiting = []
         for cid, c in self._by_id:
             if not c.online:
                 continue
             if beat and c.registered:
                 out.append(Heartbeat(t_ns=t_ns, source=cid))
-            retry = c.retry_at_ns is not None and t_ns >= c.retry_at_ns
-            if retry and c.state == "STARTUP":
-                out.append(self._registration(t_ns, cid))
-            # The cheap tests first: most carriers are not queued or have said
-            # so already, and this runs for every carrier every period.
-            if c.state == "ENQUEUED" and not c.ready_sent and self._ready_in_queue(c):
-                assert c.workstation is not None
-                out.append(
-                    CarrierReady(t_ns=t_ns, source=cid, carrier=cid, workstation=c.workstation)
-                )
-            if c.goal is not None and t_ns - c.goal_since_ns > NAVIGATION_TIMEOUT_NS:
-                out.extend(self._error(t_ns, cid, f"goal {c.goal!r} not reached in time"))
+            # Once due, a retry or a timeout is looked at every period, until
+            # something folded changes it.
+            if c.retry_at_ns is not None and c.state == "STARTUP":
+                if t_ns >= c.retry_at_ns:
+                    out.append(self._registration(t_ns, cid))
+                due = min(due, max(c.retry_at_ns, t_ns + 1))
+            if c.state == "ENQUEUED" and not c.ready_sent:
+                waiting.append((cid, c))
+                if self._ready_in_queue(c):
+                    assert c.workstation is not None
+                    out.append(
+                        CarrierReady(t_ns=t_ns, source=cid, carrier=cid, workstation=c.workstation)
+                    )
+            if c.goal is not None:
+                if t_ns - c.goal_since_ns > NAVIGATION_TIMEOUT_NS:
+                    out.extend(self._error(t_ns, cid, f"goal {c.goal!r} not reached in time"))
+                due = min(due, max(c.goal_since_ns + NAVIGATION_TIMEOUT_NS + 1, t_ns + 1))
+        self._due_ns, self._waiting = due, tuple(waiting)
         return out
 
     # -- helpers -------------------------------------------------------------
