@@ -162,10 +162,14 @@ class StapTraffic(TracksPositions):
                 out.append(
                     GoalReached(t_ns=t_ns, source=self.name, carrier=carrier, purpose=purpose)
                 )
-        if moving and all(
-            hypot(xy[c][0] - cx, xy[c][1] - cy) <= STEP_TOLERANCE for c, cx, cy in moving
-        ):
-            out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
+        if not moving:
+            return out
+        for carrier, cx, cy in moving:  # a loop, not all(): a generator costs more here
+            x, y = xy[carrier]
+            if hypot(x - cx, y - cy) <= STEP_TOLERANCE:
+                continue
+            return out  # (not `>`: a NaN position holds the step, as it always has)
+        out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
         return out
 
     # -- helpers -------------------------------------------------------------
