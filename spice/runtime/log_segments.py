@@ -50,7 +50,7 @@ __all__ = ["HISTORY_COST", "LOAD_COST", "cuts_of", "replay_log_in_segments", "re
 LOAD_COST = 0.75
 #: The cost, for a worker, of an event before its segment (read without the
 #: spent poses, folded) relative to checking one.
-HISTORY_COST = 0.3
+HISTORY_COST = 0.45
 
 _Part = tuple[int, int, bytes, bool]
 """A worker's findings on its segment: events, decisions, their digest bytes, run ended."""
