@@ -2,15 +2,15 @@
 
     .venv/bin/python bench/replay_speed.py [--carriers 5 50] [--duration 600] [--jobs 2]
 
-For each size: simulate a run (the `spice run` path, log written; the best
-of --repeat, after a short warm-up run that pays imports and first-use
-caches), then
-replay it (read the log, re-derive and check every event) in both scopes -
+For each size, in --repeat rounds (after a short warm-up run that pays imports
+and first-use caches): simulate a run (the `spice run` path, log written),
+then replay it (read the log, re-derive and check every event) in both scopes -
 `all` re-simulates the world too, `control` takes the simulator's events as
 recorded and checks the control system's decisions - and seek to its middle
 and its end: folding from the start, and as `spice state` does, from
 snapshots (the first seek takes them: "snap take"; "snap end" is a later
-seek to the end). Replay times include reading the log (best of --repeat). `control/N` is
+seek to the end). Replay times include reading the log; simulation and replay
+times are each the best of the rounds. `control/N` is
 the control scope checked in N time segments at once, one per core, each
 process reading its own part of the log (`spice replay -j N`; --jobs picks N,
 default the machine's cores). Prints events
@@ -50,7 +50,10 @@ def main() -> None:
         help="also replay the control scope in this many segments at once (default: cores)",
     )
     parser.add_argument(
-        "--repeat", type=int, default=3, help="best of this many simulations and replays"
+        "--repeat",
+        type=int,
+        default=5,
+        help="rounds, each a simulation and then every replay; the best of each is shown",
     )
     args = parser.parse_args()
     print(
@@ -69,11 +72,21 @@ def main() -> None:
             config = RunConfig(carriers=n, duration_s=args.duration)
             # Both sides are timed as whole calls: the simulation from its config
             # (the scenario loaded, the components built) to its log closed, the
-            # replay from the log's path to its verdict.
-            sim_s, made = min(
-                (_timed(simulate, config, path, overwrite=True) for _ in range(args.repeat)),
-                key=lambda timed: timed[0],
-            )
+            # replay from the log's path to its verdict. Each round simulates and
+            # then replays, so a slow spell of this shared machine hits both sides.
+            runs = [(scope, 1) for scope in SCOPES]
+            runs += [("control", jobs) for jobs in args.jobs if jobs > 1]
+            sims: list[float] = []
+            times: dict[tuple[str, int], list[float]] = {run: [] for run in runs}
+            results = {}
+            for _ in range(args.repeat):
+                sim_s, made = _timed(simulate, config, path, overwrite=True)
+                sims.append(sim_s)
+                for scope, jobs in runs:
+                    # What `spice replay` does: with jobs > 1 each process reads its part.
+                    replay_s, results[scope, jobs] = _timed(replay_path, path, scope, jobs=jobs)
+                    times[scope, jobs].append(replay_s)
+            sim_s = min(sims)
             seek = []
             for at_ns in (made.end_ns // 2, made.end_ns):
                 # What `spice state --at T` does: read up to T, fold, describe.
@@ -86,17 +99,9 @@ def main() -> None:
                 started = time.perf_counter()
                 state_at(path, at_ns)
                 seek.append(time.perf_counter() - started)
-            runs = [(scope, 1) for scope in SCOPES]
-            runs += [("control", jobs) for jobs in args.jobs if jobs > 1]
-            for scope, jobs in runs:
-                times = []
-                for _ in range(args.repeat):
-                    started = time.perf_counter()
-                    # What `spice replay` does: with jobs > 1 each process reads its part.
-                    result = replay_path(path, scope, jobs=jobs)
-                    times.append(time.perf_counter() - started)
-                replay_s = min(times)
-                label = scope if result.segments == 1 else f"{scope}/{result.segments}"
+            for run in runs:
+                result, replay_s = results[run], min(times[run])
+                label = run[0] if result.segments == 1 else f"{run[0]}/{result.segments}"
                 print(
                     f"{n:>8} {label:>10} {result.events:>8} {sim_s:>7.2f} {replay_s:>8.2f} "
                     f"{result.events / replay_s:>12,.0f} {sim_s / replay_s:>10.2f} "

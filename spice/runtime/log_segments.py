@@ -26,8 +26,10 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
+from spice.errors import SpiceError
 from spice.events import Event, RunEnded
 from spice.log import LogReader
+from spice.runtime.component import Component
 from spice.runtime.config import RunConfig
 from spice.runtime.history import history_before
 from spice.runtime.recording import decision_bytes, input_sources, load_recording
@@ -38,6 +40,7 @@ from spice.runtime.replay import (
     _fed,
     _fed_events,
     continue_as,
+    prebuilt,
     replay,
     system,
 )
@@ -137,6 +140,10 @@ def replay_log_in_segments(path: Path, jobs: int) -> ReplayResult | None:
     cuts = cuts_of(spans, jobs, config.period_ms * 1_000_000)
     if not cuts:
         return None
+    try:
+        components = prebuilt(config)  # once, before forking, not in each process at once
+    except SpiceError:
+        return None
     bounds = [0, *cuts, None]
     context = multiprocessing.get_context("fork")
     workers: list[tuple[Any, Connection]] = []
@@ -144,13 +151,15 @@ def replay_log_in_segments(path: Path, jobs: int) -> ReplayResult | None:
         for i in range(1, len(bounds) - 1):
             receive, send = context.Pipe(duplex=False)
             worker = context.Process(
-                target=_worker, args=(send, path, config, bounds[i], bounds[i + 1]), daemon=True
+                target=_worker,
+                args=(send, path, config, components, bounds[i], bounds[i + 1]),
+                daemon=True,
             )
             worker.start()
             send.close()
             workers.append((worker, receive))
         hasher = hashlib.sha256()
-        head = _check_first(path, cuts[0], hasher)
+        head = _check_first(path, config, components, cuts[0], hasher)
         if head is None:
             return None
         events, decisions = head
@@ -173,14 +182,22 @@ def replay_log_in_segments(path: Path, jobs: int) -> ReplayResult | None:
             worker.join()
 
 
-def _check_first(path: Path, stop_ns: int, hasher: hashlib._Hash) -> tuple[int, int] | None:
+def _check_first(
+    path: Path,
+    config: RunConfig,
+    components: list[Component],
+    stop_ns: int,
+    hasher: hashlib._Hash,
+) -> tuple[int, int] | None:
     """Check the events before `stop_ns` from the start, hashing its decisions into
     `hasher`: (events, decisions), or None if they fail."""
     try:
         recording = load_recording(path, until_ns=stop_ns, hasher=hasher)
+        if recording.config != config:  # the header and the metadata disagree
+            return None
         inputs, plant = _fed(recording, True)
         check = _Checker(recording.events)
-        loop = system(recording.config, inputs, check, plant=plant)
+        loop = system(config, inputs, check, plant=plant, components=components)
         loop.emit([recording.header])
         loop.run(lambda: stop_ns)
     except _End:  # more events re-derived than recorded before the cut
@@ -202,7 +219,12 @@ def _answer(receive: Connection) -> _Part | None:
 
 
 def _worker(
-    send: Connection, path: Path, config: RunConfig, start_ns: int, stop_ns: int | None
+    send: Connection,
+    path: Path,
+    config: RunConfig,
+    components: list[Component],
+    start_ns: int,
+    stop_ns: int | None,
 ) -> None:
     """In a forked worker: fold the history before the segment, read the segment, check it."""
     passed, part = False, None
@@ -213,7 +235,7 @@ def _worker(
             events, digest_bytes, decisions = _read_segment(log, inputs, start_ns, stop_ns)
         fed, plant = _fed_events(events, inputs, True)
         check = _Checker(events)
-        loop = continue_as(config, history, fed, check, plant=plant)
+        loop = continue_as(config, history, fed, check, plant=plant, components=components)
         ended = events[-1] if events and isinstance(events[-1], RunEnded) else None
         last = stop_ns is None
         if stop_ns is None:

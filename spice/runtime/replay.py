@@ -255,6 +255,7 @@ def system(
     *,
     counterfactual: bool = False,
     plant: Sequence[Event] | None = None,
+    components: Sequence[Component] | None = None,
 ) -> Loop:
     """A loop over the components of `config` fed the recorded inputs instead of an operator.
 
@@ -262,19 +263,43 @@ def system(
     external inputs are (the carriers' joins and the faults), but not the
     operator's rescues of the parent run: the new run's operator decides its
     own, as the testers would have. With `plant` (the simulator's recorded
-    events), a feed of them takes the simulator's place.
+    events), a feed of them takes the simulator's place. `components`, from
+    `prebuilt(config)`, are used instead of building them here.
     """
     assert plant is None or not counterfactual, "a counterfactual re-simulates its world"
-    feed = None if plant is None else PlantFeed(plant)
-    components, operator = build(config, load_scenario(config.scenario), plant=feed)
-    if counterfactual:
-        external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
-        components[0] = Operator(
-            operator.to_join, operator.start, operator.duration_ns, operator.rescue, external
-        )
+    if components is not None:
+        assert not counterfactual and plant is not None, "prebuilt for a control replay"
+        parts = [_filled(c, inputs, plant) for c in components]
     else:
-        components[0] = InputFeed(inputs)
-    return Loop(components, sink, period_ns=config.period_ms * 1_000_000)
+        feed = None if plant is None else PlantFeed(plant)
+        parts, operator = build(config, load_scenario(config.scenario), plant=feed)
+        if counterfactual:
+            external = [e for e in inputs if not (e.source == "operator" and _is_rescue(e))]
+            parts[0] = Operator(
+                operator.to_join, operator.start, operator.duration_ns, operator.rescue, external
+            )
+        else:
+            parts[0] = InputFeed(inputs)
+    return Loop(parts, sink, period_ns=config.period_ms * 1_000_000)
+
+
+def prebuilt(config: RunConfig) -> list[Component]:
+    """The components a control replay of `config` runs, with empty feeds `system` fills.
+
+    Built ahead of the log, they can be shared: a replay in segments builds
+    them once before forking instead of once in every process.
+    """
+    components, _ = build(config, load_scenario(config.scenario), plant=PlantFeed(()))
+    components[0] = InputFeed(())
+    return components
+
+
+def _filled(component: Component, inputs: Sequence[Event], plant: Sequence[Event]) -> Component:
+    if type(component) is InputFeed:
+        return InputFeed(inputs)
+    if type(component) is PlantFeed:
+        return PlantFeed(plant)
+    return component
 
 
 def _is_rescue(event: Event) -> bool:
@@ -291,6 +316,7 @@ def continue_as(
     *,
     counterfactual: bool = False,
     plant: Sequence[Event] | None = None,
+    components: Sequence[Component] | None = None,
 ) -> Loop:
     """Components of `config` with `history` folded in, positioned to go on after it.
 
@@ -300,7 +326,9 @@ def continue_as(
     later = [e for e in inputs if e.t_ns > after]
     if plant is not None:
         plant = plant[bisect_right(plant, after, key=_T_NS) :]
-    loop = system(config, later, sink, counterfactual=counterfactual, plant=plant)
+    loop = system(
+        config, later, sink, counterfactual=counterfactual, plant=plant, components=components
+    )
     for event in history:
         for apply in loop.appliers.get(type(event), ()):
             apply(event)
