@@ -7,11 +7,13 @@ payloads that still fail are counted, never dropped silently.
 
 from __future__ import annotations
 
-from collections import Counter
-from collections.abc import Callable
+import itertools
+from collections.abc import Callable, Sequence
+from operator import itemgetter
 from typing import Any
 
 import msgspec
+import numpy as np
 
 from spice.events import Event
 from spice.log._chunks import MessageBatch
@@ -42,27 +44,32 @@ class BatchDecoder:
         channels, payloads = batch.channels, batch.payloads
         if not channels:
             return [], []
-        counts = Counter(channels)
-        if len(counts) == 1:
+        ids = np.array(channels)
+        order = np.argsort(ids, kind="stable")
+        ids = ids[order]
+        edges = (np.flatnonzero(ids[1:] != ids[:-1]) + 1).tolist()
+        if not edges:
             flat = self._decode_channel(channels[0], payloads)
         else:
-            # Group the payloads by channel (ascending id) with one C-level
-            # sort, decode each group, then put every event back at its
-            # message's place: `order` lists the messages as `flat` holds
-            # them, its inverse where each one goes.
-            order = sorted(range(len(channels)), key=channels.__getitem__)
-            grouped = [payloads[i] for i in order]
-            flat, at = [], 0
-            for channel in sorted(counts):
-                flat += self._decode_channel(channel, grouped[at : at + counts[channel]])
-                at += counts[channel]
-            flat = [flat[i] for i in sorted(range(len(order)), key=order.__getitem__)]
+            # Group the payloads by channel (ascending id) with one stable
+            # argsort, decode each group, then put every event back at its
+            # message's place through the inverse permutation: the grouping
+            # and the putting back in C (itemgetter over 2 or more indexes
+            # gives a tuple), the decoding one msgspec call per group.
+            grouped = itemgetter(*order.tolist())(payloads)
+            cuts = [0, *edges, len(channels)]
+            decoded: list[Event | None] = []
+            for a, b in itertools.pairwise(cuts):
+                decoded += self._decode_channel(int(ids[a]), grouped[a:b])
+            inverse = np.empty(len(order), dtype=np.intp)
+            inverse[order] = np.arange(len(order))
+            flat = list(itemgetter(*inverse.tolist())(decoded))
         if None not in flat:
             return flat, payloads  # type: ignore[return-value]
         kept = [(e, p) for e, p in zip(flat, payloads, strict=True) if e is not None]
         return [e for e, _ in kept], [p for _, p in kept]
 
-    def _decode_channel(self, channel: int, payloads: list[bytes]) -> list[Event | None]:
+    def _decode_channel(self, channel: int, payloads: Sequence[bytes]) -> list[Event | None]:
         """One event per payload; None for those that are unknown or unreadable (counted)."""
         info = self.channels[channel]
         decoder = self._decoder(channel)
@@ -75,7 +82,7 @@ class BatchDecoder:
         except (msgspec.DecodeError, msgspec.ValidationError):
             return self._decode_each(info, payloads)
 
-    def _decode_each(self, info: ChannelInfo, payloads: list[bytes]) -> list[Event | None]:
+    def _decode_each(self, info: ChannelInfo, payloads: Sequence[bytes]) -> list[Event | None]:
         assert info.event_type is not None
         decode: Callable[[bytes], Event] = msgspec.json.Decoder(info.event_type).decode
         out: list[Event | None] = []

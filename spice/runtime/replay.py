@@ -280,6 +280,10 @@ def system(
             )
         else:
             parts[0] = InputFeed(inputs)
+    if isinstance(sink, _Checker):
+        # The loop calls its sink for every event: a bound method is called
+        # faster than an instance's __call__ (3 ms of a 5-carrier replay).
+        sink = sink.__call__
     return Loop(parts, sink, period_ns=config.period_ms * 1_000_000)
 
 
