@@ -39,7 +39,16 @@ class Grid:
     read-only); the distance cache only memoises a pure function of it.
     """
 
-    __slots__ = ("_cache", "_graph", "blocked", "free_count", "height", "neighbours", "width")
+    __slots__ = (
+        "_cache",
+        "_graph",
+        "_neighbours",
+        "_walls",
+        "blocked",
+        "free_count",
+        "height",
+        "width",
+    )
 
     def __init__(self, blocked: npt.ArrayLike, closed: Iterable[tuple[Cell, Cell]] = ()) -> None:
         """Build the grid from a 2-D bool array, True where a cell is blocked.
@@ -55,14 +64,30 @@ class Grid:
         self.height, self.width = (int(n) for n in cells.shape)
         self.free_count = int(np.count_nonzero(~cells))
         width = self.width
-        walls = {
+        self._walls = {
             (a[0] * width + a[1], b[0] * width + b[1])
             for pair in closed
             for a, b in (pair, pair[::-1])
         }
-        self.neighbours = _neighbour_lists(cells, walls)
-        self._graph = _adjacency(cells, walls)
+        # Both built on first use: a STAP layout has a grid per way through
+        # each workstation, and a run plans on only some of them.
+        self._neighbours: list[tuple[int, ...]] | None = None
+        self._graph: csr_matrix | None = None
         self._cache: OrderedDict[int, array[int]] = OrderedDict()
+
+    @property
+    def neighbours(self) -> list[tuple[int, ...]]:
+        """Per cell index: itself (wait) then its free N, E, S, W neighbours not walled off."""
+        if self._neighbours is None:
+            self._neighbours = _neighbour_lists(self.blocked, self._walls)
+        return self._neighbours
+
+    @property
+    def adjacency(self) -> csr_matrix:
+        """The symmetric 4-connected adjacency matrix of the free cells, less the walls."""
+        if self._graph is None:
+            self._graph = _adjacency(self.blocked, self._walls)
+        return self._graph
 
     @property
     def size(self) -> int:
@@ -100,7 +125,7 @@ class Grid:
         g = self.index(goal)
         table = self._cache.get(g)
         if table is None:
-            table = _bfs(self._graph, g)
+            table = _bfs(self.adjacency, g)
             self._cache[g] = table
             if len(self._cache) > _CACHE_SIZE:
                 self._cache.popitem(last=False)

@@ -110,6 +110,6 @@ def test_moves_and_adjacency_match_a_plain_definition(
     expected = _reference_moves(blocked, walls)
     assert g.neighbours == expected
     # The BFS graph has exactly the same moves, waits aside.
-    adjacency = g._graph.toarray()
+    adjacency = g.adjacency.toarray()
     for i, moves in enumerate(expected):
         assert sorted(np.flatnonzero(adjacency[i]).tolist()) == sorted(moves[1:])
