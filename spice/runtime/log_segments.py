@@ -44,7 +44,7 @@ from spice.runtime.replay import (
     replay,
     system,
 )
-from spice.runtime.segments import can_fork
+from spice.runtime.segments import balanced, can_fork
 
 __all__ = ["HISTORY_COST", "LOAD_COST", "cuts_of", "replay_log_in_segments", "replay_path"]
 
@@ -67,7 +67,8 @@ def cuts_of(spans: list[tuple[int, int, int]], jobs: int, period_ns: int) -> lis
     """
     total = sum(size for _, _, size in spans)
     cuts: list[int] = []
-    for k in _balanced(total, jobs):
+    # Each segment pays for its history and reads and checks its own events.
+    for k in balanced(total, jobs, HISTORY_COST, 1 + LOAD_COST):
         seen = 0
         for start_ns, end_ns, size in spans:
             if seen + size >= k:
@@ -80,34 +81,6 @@ def cuts_of(spans: list[tuple[int, int, int]], jobs: int, period_ns: int) -> lis
         if at_ns > (cuts[-1] if cuts else 0) and at_ns <= spans[-1][1]:
             cuts.append(at_ns)
     return cuts
-
-
-def _balanced(total: float, jobs: int) -> list[float]:
-    """Cuts of `total` events (or bytes) into `jobs` segments of equal cost.
-
-    Segment i costs HISTORY_COST * k_i (its history) plus (1 + LOAD_COST) *
-    (k_{i+1} - k_i) (reading and checking its own events); with a cost c per
-    segment, k_{i+1} = k_i + (c - HISTORY_COST * k_i) / (1 + LOAD_COST), and c
-    is found by bisection so that the last segment ends at `total`.
-    """
-    if jobs <= 1 or total == 0:
-        return []
-
-    def ends(c: float) -> list[float]:
-        k, out = 0.0, []
-        for _ in range(jobs):
-            k += max(c - HISTORY_COST * k, 0.0) / (1 + LOAD_COST)
-            out.append(k)
-        return out
-
-    low, high = 0.0, float(total) * (1 + LOAD_COST)
-    for _ in range(60):
-        mid = (low + high) / 2
-        if ends(mid)[-1] < total:
-            low = mid
-        else:
-            high = mid
-    return ends(high)[:-1]
 
 
 def replay_path(path: str | os.PathLike[str], scope: str = "all", *, jobs: int = 1) -> ReplayResult:

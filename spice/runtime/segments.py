@@ -39,7 +39,7 @@ from spice.runtime.replay import (
     system,
 )
 
-__all__ = ["FOLD_COST", "Segment", "can_fork", "check_in_segments", "segments_of"]
+__all__ = ["FOLD_COST", "Segment", "balanced", "can_fork", "check_in_segments", "segments_of"]
 
 #: The cost of folding an event relative to checking it: 0.3 for 5 carriers, up to 0.6 for
 #: 50, where Poses (as cheap to fold as to check) are most of the events.
@@ -68,7 +68,8 @@ def segments_of(events: Sequence[Event], jobs: int, period_ns: int, end_ns: int)
     shorter towards the end of the run. Cuts fall on control periods; a
     segment that would be empty is left out.
     """
-    cuts = [int(k) for k in _balanced(len(events), jobs)]
+    # In memory: a later segment folds the events before it and checks its own.
+    cuts = [int(k) for k in balanced(len(events), jobs, FOLD_COST, 1.0)]
     bounds = [0]
     starts = [0]
     for k in cuts:
@@ -84,13 +85,13 @@ def segments_of(events: Sequence[Event], jobs: int, period_ns: int, end_ns: int)
     return [Segment(starts[i], stops[i], bounds[i], bounds[i + 1]) for i in range(len(starts))]
 
 
-def _balanced(total: float, jobs: int, load: float = 0.0) -> list[float]:
+def balanced(total: float, jobs: int, history: float, own: float) -> list[float]:
     """Cuts of `total` events (or bytes) into `jobs` segments of equal cost.
 
-    Segment i costs FOLD_COST * k_i (the fold) + (k_{i+1} - k_i) (the check),
-    plus `load` * k_{i+1} when each process reads the log up to its segment's
-    end itself; so with a cost c per segment k_{i+1} = (c + (1 - FOLD_COST) k_i)
-    / (1 + load), and c is found by bisection so that the last cut ends at `total`.
+    Segment i costs `history` * k_i (what it pays for the events before it)
+    plus `own` * (k_{i+1} - k_i) (for its own events); with a cost c per
+    segment, k_{i+1} = k_i + (c - history * k_i) / own, and c is found by
+    bisection so that the last segment ends at `total`.
     """
     if jobs <= 1 or total == 0:
         return []
@@ -98,11 +99,11 @@ def _balanced(total: float, jobs: int, load: float = 0.0) -> list[float]:
     def ends(c: float) -> list[float]:
         k, out = 0.0, []
         for _ in range(jobs):
-            k = (c + (1 - FOLD_COST) * k) / (1 + load)
+            k += max(c - history * k, 0.0) / own
             out.append(k)
         return out
 
-    low, high = 0.0, float(total) * (1 + load)
+    low, high = 0.0, float(total) * own
     for _ in range(60):
         mid = (low + high) / 2
         if ends(mid)[-1] < total:
