@@ -123,6 +123,7 @@ class Carriers(Component):
     @applies(Pose)
     def _pose(self, event: Pose) -> None:
         # Typed as what the loop delivers instead of asserted: the most frequent event.
+        # Only an overwrite, read by no applier (see `TracksPositions`).
         c = self.carriers.get(event.carrier)
         if c is not None:
             c.x, c.y = event.x, event.y

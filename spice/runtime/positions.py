@@ -12,6 +12,10 @@ class TracksPositions(Component):
     """A component that knows every carrier's latest position, `xy[carrier]`.
 
     From `CarrierJoined` (where it was switched on) and every `Pose` after.
+    A Pose applier only overwrites its carrier's position, and no applier
+    reads one (a decision that needs it reads it when it reacts or ticks):
+    a replay in segments folds the history without the poses a later one
+    overwrites (`spice.runtime.history`), and relies on both.
     """
 
     def __init__(self) -> None:
