@@ -69,6 +69,13 @@ def _num(x: float | None, digits: int = 3) -> str:
     return "n/a" if x is None else f"{x:.{digits}g}"
 
 
+def _with_ci(value: float | None, ci: list[float] | None) -> str:
+    """An effect size and its CI where it has one (older report.json files have none)."""
+    if value is None or value != value:  # None or nan
+        return "n/a"
+    return f"{value:.2f}" if ci is None else f"{value:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]"
+
+
 def _effect(e: dict[str, float | None] | None) -> str:
     if e is None or None in e.values():
         return "n/a"
@@ -214,16 +221,22 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
                 fmt_p(r["kruskal"]["p"], r["marks"]["kruskal"]),
                 fmt_p(r["assumptions"]["bartlett_p"]),
                 fmt_p(r["holm_p"]),
-                _num(r["effects"]["eta_squared"], 2),
-                _num(r["effects"]["epsilon_squared"], 2),
+                _with_ci(r["effects"]["eta_squared"], r["effects"].get("eta_squared_ci")),
+                _with_ci(r["effects"]["epsilon_squared"], r["effects"].get("epsilon_squared_ci")),
                 post,
             ]
         )
     header = [
         ["within", "across", "n", "ANOVA p", "Kruskal-Wallis p", "Bartlett p", "Holm p",
-         "eta^2", "epsilon^2", "post hoc (adjusted p)"]
+         "eta^2 [95% CI]", "epsilon^2 [95% CI]", "post hoc (adjusted p)"]
     ]  # fmt: skip
-    note = " ".join(["* marks ANOVA where its assumptions fail, as in table A.4.", *skipped])
+    note = " ".join(
+        [
+            "* marks ANOVA where its assumptions fail, as in table A.4. The CI of eta^2 is "
+            "from the noncentral F, that of epsilon^2 a seeded BCa bootstrap.",
+            *skipped,
+        ]
+    )
     return Table(f"Table {i}.3: across levels, {m['label']}", header, rows, note, 2)
 
 

@@ -24,6 +24,7 @@ cannot be computed is None with the reason in `reason` or `notes`:
 from __future__ import annotations
 
 import itertools
+import math
 import warnings
 from collections.abc import Sequence
 from typing import Any
@@ -247,7 +248,12 @@ def _omnibus(
         applies=r.applies,
         marks=r.marks,
         assumptions=_assumption_record(r),
-        effects={"eta_squared": r.eta_squared, "epsilon_squared": r.epsilon_squared},
+        effects={
+            "eta_squared": r.eta_squared,
+            "eta_squared_ci": _bounds(r.eta_squared_ci) if f_ok else None,
+            "epsilon_squared": r.epsilon_squared,
+            "epsilon_squared_ci": _bounds(r.epsilon_squared_ci),
+        },
         posthoc=[
             {
                 "a": by_label[h.a],
@@ -266,3 +272,9 @@ def _omnibus(
 
 def _effect(e: Any) -> Record:
     return {"value": e.value, "low": e.low, "high": e.high}
+
+
+def _bounds(ci: tuple[float, float]) -> list[float] | None:
+    """A CI for the JSON report: [low, high], or None where it is not defined."""
+    low, high = ci
+    return None if math.isnan(low) or math.isnan(high) else [low, high]

@@ -32,7 +32,9 @@ from spice.report.stats_effects import (
     cohens_d,
     dunn,
     epsilon_squared,
+    epsilon_squared_ci,
     eta_squared,
+    eta_squared_ci,
     holm,
     rank_biserial,
     tukey,
@@ -165,4 +167,6 @@ def compare_many(groups: Mapping[str, ArrayLike], alpha: float = ALPHA) -> Omnib
         eta_squared=eta_squared(values),
         epsilon_squared=epsilon_squared(float(kw.statistic), n),
         posthoc=posthoc,
+        eta_squared_ci=eta_squared_ci(float(f.statistic), len(values) - 1, n - len(values)),
+        epsilon_squared_ci=epsilon_squared_ci(values),
     )

@@ -6,11 +6,13 @@ Kept apart from `stats` so each module stays small; all functions are pure.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats as sps
+from scipy.optimize import brentq
 from statsmodels.stats.multitest import multipletests
 
 Z975 = float(sps.norm.ppf(0.975))
@@ -87,9 +89,106 @@ def eta_squared(groups: Sequence[np.ndarray]) -> float:
     return ss_between / ss_total if ss_total > 0 else 0.0
 
 
+def eta_squared_ci(f: float, df1: float, df2: float) -> tuple[float, float]:
+    """The 95% CI of a one-way ANOVA's eta-squared, from its F by the noncentral F.
+
+    Steiger (2004): the noncentrality parameters lambda for which the observed F
+    is the 97.5th and the 2.5th percentile of F(df1, df2, lambda) bound lambda,
+    and eta-squared = lambda / (lambda + df1 + df2 + 1); a bound whose lambda
+    would be negative is 0. R's effectsize::F_to_eta2 with alternative =
+    "two.sided". (nan, nan) when F is not a finite number.
+    """
+    if not math.isfinite(f) or f < 0:
+        return (math.nan, math.nan)
+    n = df1 + df2 + 1
+
+    def bound(tail: float) -> float:
+        def below(lam: float) -> float:
+            return float(sps.ncf.cdf(f, df1, df2, lam)) - tail
+
+        if below(0.0) <= 0:  # F is small enough that lambda = 0 already puts it there
+            return 0.0
+        high = max(10.0, 2.0 * f * df1)
+        while below(high) > 0:
+            high *= 2.0
+        lam = float(brentq(below, 0.0, high, xtol=1e-10, rtol=1e-10))
+        return lam / (lam + n)
+
+    return (bound(0.975), bound(0.025))
+
+
 def epsilon_squared(h: float, n: int) -> float:
     """Kruskal-Wallis epsilon-squared H / ((n^2 - 1) / (n + 1)) (Tomczak & Tomczak 2014)."""
     return h / ((n * n - 1) / (n + 1)) if n > 1 else math.nan
+
+
+#: Bootstrap resamples for epsilon-squared's CI, and the fixed seed that makes the
+#: interval the same every time for the same data.
+BOOTSTRAP_RESAMPLES = 2000
+BOOTSTRAP_SEED = 2023
+
+
+def epsilon_squared_ci(groups: Sequence[np.ndarray]) -> tuple[float, float]:
+    """The 95% BCa bootstrap CI of epsilon-squared, each group resampled alone.
+
+    Kruskal-Wallis has no closed-form interval; R's effectsize bootstraps one
+    too. `scipy.stats.bootstrap` with BCa: resampling inflates H, and the
+    percentile interval of a small campaign can miss its own estimate; BCa
+    corrects for that bias. Seeded (`BOOTSTRAP_SEED`), so the same data give
+    the same interval; H is worked out for all resamples at once (`kruskal_h`,
+    tie-corrected as scipy's). (nan, nan) where it is not defined.
+    """
+    n = sum(g.size for g in groups)
+    if n < 2 or len(groups) < 2:
+        return (math.nan, math.nan)
+    scale = (n * n - 1) / (n + 1)
+
+    def statistic(*samples: np.ndarray, axis: int = -1) -> np.ndarray:
+        return kruskal_h([np.moveaxis(x, axis, -1) for x in samples]) / scale
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # degenerate resamples: reported as nan below
+        result = sps.bootstrap(
+            tuple(groups),
+            statistic,
+            vectorized=True,
+            n_resamples=BOOTSTRAP_RESAMPLES,
+            method="BCa",
+            rng=np.random.default_rng(BOOTSTRAP_SEED),
+        )
+    low, high = (float(b) for b in result.confidence_interval)
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return (math.nan, math.nan)
+    return (low, high)
+
+
+def kruskal_h(groups: Sequence[np.ndarray]) -> np.ndarray:
+    """Kruskal-Wallis H, tie-corrected, along the last axis of each group's array.
+
+    Each group is an array (..., n_i) of samples with the same leading shape;
+    the result has that shape. nan where all values of a sample are tied.
+    """
+    sizes = [g.shape[-1] for g in groups]
+    values = np.concatenate(groups, axis=-1)
+    big_n = values.shape[-1]
+    ranks = sps.rankdata(values, axis=-1)
+    sums = np.add.reduceat(ranks, np.cumsum([0, *sizes[:-1]]), axis=-1)
+    h = 12.0 / (big_n * (big_n + 1)) * (sums**2 / np.array(sizes)).sum(axis=-1)
+    h -= 3.0 * (big_n + 1)
+    # Ties: sum of t^3 - t over each run of equal values, in sorted order.
+    ordered = np.sort(values, axis=-1)
+    starts = np.ones(ordered.shape, dtype=bool)
+    starts[..., 1:] = ordered[..., 1:] != ordered[..., :-1]
+    run = np.cumsum(starts, axis=-1)  # 1-based run number within each sample
+    flat_run = run.reshape(-1, big_n) + (np.arange(run.size // big_n) * (big_n + 1))[:, None]
+    t = np.bincount(flat_run.ravel()).astype(float)
+    per = np.bincount(
+        np.repeat(np.arange(run.size // big_n), big_n + 1)[: t.size], weights=t**3 - t
+    )
+    ties = per.reshape(run.shape[:-1]) if run.ndim > 1 else per[0]
+    correction = 1.0 - ties / (big_n**3 - big_n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(correction > 0, h / correction, np.nan)
 
 
 def dunn(groups: Mapping[str, np.ndarray]) -> tuple[PostHoc, ...]:

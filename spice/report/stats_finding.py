@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from spice.report.stats_types import ALPHA, OmnibusResult, PairResult
@@ -50,9 +51,9 @@ def finding(
         return text[0].upper() + text[1:]
     test = "ANOVA" if result.applies == "anova" else "Kruskal-Wallis"
     size = (
-        f"eta-squared = {result.eta_squared:.2f}"
+        f"eta-squared = {result.eta_squared:.2f}{_ci(result.eta_squared_ci)}"
         if result.applies == "anova"
-        else f"epsilon-squared = {result.epsilon_squared:.2f}"
+        else f"epsilon-squared = {result.epsilon_squared:.2f}{_ci(result.epsilon_squared_ci)}"
     )
     groups = ", ".join(names) if names != ("a", "b") else "the groups"
     if result.pvalue < alpha:
@@ -67,3 +68,8 @@ def finding(
         stat = f"{test} p {format_p(result.pvalue)}, {size}"
         text = f"{lead}{metric} did not differ significantly across {groups} ({stat})."
     return text[0].upper() + text[1:]
+
+
+def _ci(bounds: tuple[float, float]) -> str:
+    low, high = bounds
+    return "" if math.isnan(low) or math.isnan(high) else f" [{low:.2f}, {high:.2f}]"

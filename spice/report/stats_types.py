@@ -76,6 +76,10 @@ class OmnibusResult:
     epsilon_squared: float
     posthoc: tuple[PostHoc, ...]
     """Tukey HSD or Dunn-Holm pairs; empty unless the applying test is significant."""
+    eta_squared_ci: tuple[float, float] = (float("nan"), float("nan"))
+    """95% CI of eta-squared (noncentral F, `stats_effects.eta_squared_ci`)."""
+    epsilon_squared_ci: tuple[float, float] = (float("nan"), float("nan"))
+    """95% CI of epsilon-squared (seeded BCa bootstrap, `stats_effects.epsilon_squared_ci`)."""
 
     @property
     def pvalue(self) -> float:
