@@ -27,12 +27,21 @@ A scenario is a TOML file (read with `tomllib`)::
 
     [params]                             # free-form, for the strategies (queue gains ...)
 
+    [[faults]]                           # optional: a carrier loses its link (report 5.2.2)
+    carrier = "polybot02"
+    at_s = 120.0                         # seconds after the last carrier was switched on
+    kind = "disconnect"                  # disconnect or reconnect
+    for_s = 8.0                          # optional, with disconnect: back on after this long
+
 Carrier ids are the prefix and a 1-based number zero-padded to two digits (or
 more for 100 carriers and up): `polybot01`, `polybot02`, ... Workstations are
 kept sorted by id, so iteration order does not depend on the file's order.
 Shipped scenarios and their map are package data in `spice/data/` (found next
 to this module, so they work from an installed wheel); `fixtures/` is test data.
-Every mistake raises one ConfigError line naming the file and the field, e.g.
+A fault is injected as an input of the run (`FaultInjected`, source `faults`),
+at the first control period at or after its time: replay feeds it back as
+recorded, and a counterfactual keeps it. Every mistake raises one ConfigError
+line naming the file and the field, e.g.
 `lab.toml: workstations[2].type: 'lids' is not a workstation type (...)`.
 """
 
@@ -60,8 +69,10 @@ from spice.floor import (
 
 __all__ = [
     "DEFAULT_PROCESSING_S",
+    "FAULT_KINDS",
     "WORKSTATION_TYPES",
     "Carriers",
+    "Fault",
     "Scenario",
     "Workstation",
     "load_scenario",
@@ -75,7 +86,9 @@ DEFAULT_PROCESSING_S = 5.0
 
 _DATA = Path(__file__).parent / "data" / "scenarios"
 _ID = re.compile(r"^[a-z][a-z0-9_]*$")
-_TOP = {"name", "floor", "carriers", "start", "processing", "workstations", "params"}
+_TOP = {"name", "floor", "carriers", "start", "processing", "workstations", "params", "faults"}
+#: What a scheduled fault does to a carrier: its link drops, or comes back.
+FAULT_KINDS = ("disconnect", "reconnect")
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,6 +122,17 @@ class Carriers:
         return tuple(f"{self.prefix}{n:0{width}d}" for n in range(1, self.count + 1))
 
 
+@dataclass(frozen=True, slots=True)
+class Fault:
+    """A fault the scenario schedules: `kind` for `carrier`, `at_s` after the protocol's start."""
+
+    carrier: str
+    at_s: float
+    kind: str
+    for_s: float | None = None
+    """With `disconnect`: the carrier reconnects this long after."""
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario; `floor` is the absolute path of the map YAML."""
@@ -120,6 +144,7 @@ class Scenario:
     carriers: Carriers
     start: Pose2D
     params: Mapping[str, Any]
+    faults: tuple[Fault, ...] = ()
 
     def floor_map(self) -> OccupancyMap:
         """Load the floor map (the scenario was validated against it)."""
@@ -171,7 +196,7 @@ class _Reader:
         return ConfigError(f"{self.path.name}: {field}: {message}")
 
     def scenario(self, doc: dict[str, Any]) -> Scenario:
-        self.keys("", doc, required=_TOP - {"processing", "params"}, optional=_TOP)
+        self.keys("", doc, required=_TOP - {"processing", "params", "faults"}, optional=_TOP)
         name = self.string("name", doc["name"])
         floor = (self.path.parent / self.string("floor", doc["floor"])).resolve()
         carriers = self.carriers(doc["carriers"])
@@ -187,6 +212,7 @@ class _Reader:
             raise self.fail("floor", str(err)) from err
         self.check_layout(omap, stations, start)
         params = self.table("params", doc.get("params", {}))
+        faults = self.faults(doc.get("faults", []), carriers)
         return Scenario(
             name=name,
             source=self.path.resolve(),
@@ -195,6 +221,7 @@ class _Reader:
             carriers=carriers,
             start=start,
             params=_freeze(params),
+            faults=faults,
         )
 
     def carriers(self, value: Any) -> Carriers:
@@ -248,6 +275,41 @@ class _Reader:
             x, y, heading = (self.number(f"{at}.{k}", table[k]) for k in ("x", "y", "heading"))
             stations.append(Workstation(ident, kind, x, y, heading, processing[kind], side))
         return stations
+
+    def faults(self, value: Any, carriers: Carriers) -> tuple[Fault, ...]:
+        if not isinstance(value, list):
+            raise self.fail("faults", "needs [[faults]] tables.")
+        out: list[Fault] = []
+        for i, item in enumerate(value):
+            at = f"faults[{i}]"
+            table = self.table(at, item)
+            fields = {"carrier", "at_s", "kind", "for_s"}
+            self.keys(at, table, required=fields - {"for_s"}, optional=fields)
+            carrier = self.string(f"{at}.carrier", table["carrier"])
+            if carrier not in carriers.ids:
+                raise self.fail(
+                    f"{at}.carrier",
+                    f"{carrier!r} is not one of the {carriers.count} carriers "
+                    f"({carriers.ids[0]} .. {carriers.ids[-1]}).",
+                )
+            kind = table["kind"]
+            if kind not in FAULT_KINDS:
+                expected = ", ".join(FAULT_KINDS)
+                raise self.fail(
+                    f"{at}.kind", f"{kind!r} is not a fault kind (expected {expected})."
+                )
+            at_s = self.number(f"{at}.at_s", table["at_s"])
+            if at_s < 0:
+                raise self.fail(f"{at}.at_s", f"{at_s:g} s is before the protocol's start.")
+            for_s = None
+            if "for_s" in table:
+                if kind != "disconnect":
+                    raise self.fail(f"{at}.for_s", "is only for a disconnect (how long it lasts).")
+                for_s = self.number(f"{at}.for_s", table["for_s"])
+                if for_s <= 0:
+                    raise self.fail(f"{at}.for_s", f"{for_s:g} s is not a positive time.")
+            out.append(Fault(carrier, at_s, kind, for_s))
+        return tuple(out)
 
     def check_layout(self, omap: OccupancyMap, stations: list[Workstation], start: Pose2D) -> None:
         placed = [(s.id, s.geometry()) for s in stations]

@@ -18,8 +18,12 @@ lifted to the nearest free spot of `rescue` at least `LIFT_MIN` away (the
 testers moved it *clear*), and the lift is logged as an
 intervention (`FaultInjected` kind `moved_clear`, then the new `Pose`).
 
-The carriers it switches on, and its interventions, are the run's inputs: a re-planned run keeps
-them as recorded instead of deciding them again.
+It also injects the faults the scenario schedules (`[[faults]]`: a carrier's
+link drops, or comes back), each at the first period at or after its time
+after the protocol's start, with source `faults`.
+
+The carriers it switches on, its interventions and the faults are the run's inputs: a
+re-planned run keeps them as recorded instead of deciding them again.
 """
 
 from __future__ import annotations
@@ -38,8 +42,9 @@ from spice.events import (
 )
 from spice.floor import Pose2D
 from spice.runtime.component import Component, Emitted, applies
+from spice.scenario import Fault
 
-__all__ = ["CLEAR_DISTANCE", "JOIN_LIMIT_NS", "LIFT_MIN", "STUCK_NS", "Operator"]
+__all__ = ["CLEAR_DISTANCE", "FAULTS", "JOIN_LIMIT_NS", "LIFT_MIN", "STUCK_NS", "Operator"]
 
 CLEAR_DISTANCE = 1.0
 JOIN_LIMIT_NS = 600_000_000_000
@@ -47,6 +52,9 @@ STUCK_NS = 20_000_000_000
 #: A lift takes a carrier at least this far (m), off the spot it was stuck on.
 LIFT_MIN = 0.5
 _MOVED = 0.05
+_S = 1_000_000_000
+#: The source of the faults a scenario schedules (an input of the run).
+FAULTS = "faults"
 
 
 class Operator(Component):
@@ -61,8 +69,19 @@ class Operator(Component):
         duration_ns: int,
         rescue: tuple[tuple[float, float], ...] = (),
         recorded: Sequence[Event] | None = None,
+        faults: Sequence[Fault] = (),
     ) -> None:
         self.to_join = carriers
+        schedule: list[tuple[int, str, str]] = []
+        for fault in faults:
+            schedule.append((round(fault.at_s * _S), fault.carrier, fault.kind))
+            if fault.for_s is not None:
+                back = round((fault.at_s + fault.for_s) * _S)
+                schedule.append((back, fault.carrier, "reconnect"))
+        self.faults = tuple(sorted(schedule, key=lambda f: f[0]))  # stable: file order at a tie
+        """(ns after the protocol's start, carrier, kind) of each scheduled fault."""
+        self.faults_done = 0
+        """How many of `faults` the log holds (counted as they are folded)."""
         self._recorded: dict[int, list[Event]] | None = None
         if recorded is not None:
             # A counterfactual: switch carriers on (and inject faults) as recorded.
@@ -115,10 +134,12 @@ class Operator(Component):
         self.still_since.pop(event.carrier, None)
 
     @applies(FaultInjected)
-    def _lifted(self, event: Event) -> None:
+    def _fault(self, event: Event) -> None:
         assert isinstance(event, FaultInjected)
         if event.kind == "moved_clear":
             self.still_since.pop(event.target, None)  # its clock starts again where it lands
+        elif event.source == FAULTS:
+            self.faults_done += 1
 
     @applies(GoalReached)
     def _reached(self, event: Event) -> None:
@@ -132,13 +153,31 @@ class Operator(Component):
             self.states[event.source] = event.new
 
     def tick(self, t_ns: int) -> Emitted:
-        """Lift a stuck carrier clear; switch the next carrier on when the start pose is clear."""
+        """Inject the faults due; lift a stuck carrier clear; switch the next carrier on when
+        the start pose is clear."""
+        faults = self._faults_due(t_ns) if self.faults_done < len(self.faults) else ()
+        acts = self._act(t_ns)
+        return (*faults, *acts) if faults else acts
+
+    def _act(self, t_ns: int) -> Emitted:
         if self.rescue:
             for cid in sorted(self.still_since):
                 since = self.still_since[cid][0]
                 if self.goal.get(cid) and t_ns - since >= STUCK_NS:
                     return self._lift(t_ns, cid)
         return self._join(t_ns)
+
+    def _faults_due(self, t_ns: int) -> list[Event]:
+        start_ns = self.end_ns - self.duration_ns  # the protocol's start, as far as known
+        out: list[Event] = []
+        for offset_ns, carrier, kind in self.faults[self.faults_done :]:
+            if start_ns + offset_ns > t_ns:
+                break
+            detail = f"scheduled {offset_ns / _S:g} s after the protocol's start"
+            out.append(
+                FaultInjected(t_ns=t_ns, source=FAULTS, target=carrier, kind=kind, detail=detail)
+            )
+        return out
 
     def _lift(self, t_ns: int, cid: str) -> Emitted:
         x, y = self.xy[cid]

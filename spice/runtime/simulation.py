@@ -23,6 +23,7 @@ import msgspec
 import numpy as np
 
 from spice import __version__
+from spice.errors import ConfigError
 from spice.events import Event, RunEnded, RunStarted, Version
 from spice.floor import FREE
 from spice.floor.costmap import build_costmap
@@ -81,7 +82,10 @@ def build(
     parking = tuple(layout.centre(c) for c in layout.parking)
     # The testers rescued stuck carriers by hand in the FPSP runs (report 5.2.2).
     rescue = parking if config.strategy.startswith("fpsp") else ()
-    operator = Operator(carriers, scenario.start, round(config.duration_s * _S), rescue)
+    _check_faults(scenario, carriers, config.duration_s)
+    operator = Operator(
+        carriers, scenario.start, round(config.duration_s * _S), rescue, faults=scenario.faults
+    )
     components: list[Component] = [
         operator,
         SwarmManager(),
@@ -111,6 +115,22 @@ def build(
         # Before the workstations, so a point handed out is where the field has put it.
         components.insert(4, DynamicQueues(scenario_queue_floor(scenario)))
     return components, operator
+
+
+def _check_faults(scenario: Scenario, carriers: Sequence[str], duration_s: float) -> None:
+    """ConfigError for a scheduled fault this run cannot have."""
+    where = scenario.source.name if scenario.source else scenario.name
+    for i, fault in enumerate(scenario.faults):
+        if fault.carrier not in carriers:
+            raise ConfigError(
+                f"{where}: faults[{i}].carrier: {fault.carrier!r} is not one of this run's "
+                f"{len(carriers)} carriers ({carriers[0]} .. {carriers[-1]})."
+            )
+        if fault.at_s >= duration_s:
+            raise ConfigError(
+                f"{where}: faults[{i}].at_s: {fault.at_s:g} s is not before the run's end, "
+                f"{duration_s:g} s after the protocol's start."
+            )
 
 
 def _simulator(
