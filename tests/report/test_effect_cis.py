@@ -31,6 +31,8 @@ small_groups = st.lists(
 )
 
 
+# scipy warns before it refuses all-equal values; that case is checked here.
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
 @settings(max_examples=300, deadline=None)
 @given(small_groups)
 def test_h_is_scipys_kruskal_ties_included(groups: list[np.ndarray]) -> None:
