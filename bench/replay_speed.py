@@ -52,7 +52,7 @@ def main() -> None:
     parser.add_argument(
         "--repeat",
         type=int,
-        default=5,
+        default=7,
         help="rounds, each a simulation and then every replay; the best of each is shown",
     )
     args = parser.parse_args()
