@@ -17,9 +17,9 @@ switched off, or a gap in its poses), the whole history is read instead.
 
 from __future__ import annotations
 
-from spice.errors import LogError
 from spice.events import CarrierJoined, Event, Pose
 from spice.log import LogReader
+from spice.runtime.recording import check_readable
 
 __all__ = ["WINDOW_NS", "history_before"]
 
@@ -48,8 +48,5 @@ def _read(log: LogReader, topics: list[str] | None, start_ns: int, end_ns: int) 
     events: list[Event] = []
     for batch in log.event_batches(topics, start_ns, end_ns):
         events += batch[0]
-    report = log.report
-    if report.unknown or report.unreadable:
-        counts = {**report.unknown, **report.unreadable}
-        raise LogError(f"{log.path}: events that cannot be checked: {counts}")
+    check_readable(log.path, log.report)
     return events

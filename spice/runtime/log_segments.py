@@ -32,7 +32,12 @@ from spice.log import LogReader
 from spice.runtime.component import Component
 from spice.runtime.config import RunConfig
 from spice.runtime.history import history_before
-from spice.runtime.recording import decision_bytes, input_sources, load_recording
+from spice.runtime.recording import (
+    check_readable,
+    decision_bytes,
+    input_sources,
+    load_recording,
+)
 from spice.runtime.replay import (
     ReplayResult,
     _Checker,
@@ -241,7 +246,5 @@ def _read_segment(
     for batch, payloads in log.event_batches(start_ns=start_ns, end_ns=stop_ns):
         events += batch
         parts += decision_bytes(batch, payloads, inputs, topics)
-    report = log.report
-    if report.unknown or report.unreadable:
-        raise _End  # events that cannot be checked: one sequence reports them
+    check_readable(log.path, log.report)  # a failed worker: one sequence reports them
     return events, b"".join(parts), len(parts) // 2

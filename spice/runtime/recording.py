@@ -18,10 +18,17 @@ from pathlib import Path
 
 from spice.errors import LogError
 from spice.events import Event, RunEnded, RunStarted
-from spice.log import LogReader
+from spice.log import LogReader, ReadReport
 from spice.runtime.config import RunConfig
 
-__all__ = ["Recording", "decision_bytes", "decision_digest", "input_sources", "load_recording"]
+__all__ = [
+    "Recording",
+    "check_readable",
+    "decision_bytes",
+    "decision_digest",
+    "input_sources",
+    "load_recording",
+]
 
 
 @dataclass(frozen=True)
@@ -84,9 +91,7 @@ def load_recording(
             decisions += len(parts) // 2
             digest.update(b"".join(parts))
         report = log.report
-    if report.unknown or report.unreadable:
-        counts = {**report.unknown, **report.unreadable}
-        raise LogError(f"{path}: events that cannot be checked: {counts}")
+    check_readable(path, report)
     if not events or not isinstance(events[0], RunStarted):
         raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
     try:
@@ -104,6 +109,13 @@ def load_recording(
         digest.copy().hexdigest(),
         decisions,
     )
+
+
+def check_readable(path: str | os.PathLike[str], report: ReadReport) -> None:
+    """LogError if the reader met events it could not decode: a replay cannot check them."""
+    if report.unknown or report.unreadable:
+        counts = {**report.unknown, **report.unreadable}
+        raise LogError(f"{path}: events that cannot be checked: {counts}")
 
 
 def input_sources(metadata: dict[str, dict[str, str]]) -> frozenset[str]:
