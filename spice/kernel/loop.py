@@ -1,8 +1,9 @@
-"""The run loop: owns the run clock, the order of delivery and the log.
+"""The run loop: owns the run clock, the order of delivery and the sink.
 
 Each control period the loop delivers the inputs due, then calls every
 component's `tick` in the fixed component order. Every event emitted is
-logged and folded into every component that applies its type at once, then
+sent to the sink (the log writer, or a replay's checker) and folded into
+every component that applies its type at once (`Projection.fold`), then
 offered to every component that reacts to it, breadth first. Nothing else
 orders events, so a run is a function of its components, inputs and seed,
 and the state behind every decision is the fold of the log up to it.
@@ -17,15 +18,12 @@ from dataclasses import dataclass
 
 from spice.errors import SpiceError
 from spice.events import Event
-from spice.runtime.component import Component, Emitted
+from spice.kernel.component import Component, Emitted
+from spice.kernel.fold import Pending, Projection
 
 __all__ = ["CascadeError", "Loop", "Pace"]
 
 _CASCADE_LIMIT = 100_000
-
-_Reactors = tuple[Callable[[Event], Emitted], ...]
-_Handlers = tuple[tuple[Callable[[Event], None], ...], _Reactors]
-"""An event type's `apply` handlers and its `react` handlers, in component order."""
 
 
 class CascadeError(SpiceError):
@@ -42,7 +40,7 @@ class Pace:
 
 
 class Loop:
-    """Run components over time, sending every event to `sink` (the log writer)."""
+    """Run components over time, sending every event to `sink`."""
 
     def __init__(
         self,
@@ -51,36 +49,19 @@ class Loop:
         *,
         period_ns: int,
         pace: Pace | None = None,
+        now_ns: int = 0,
     ) -> None:
         self.components = tuple(components)
+        self.projection = Projection(self.components)
         self.period_ns = period_ns
-        self.now_ns = 0
+        self.now_ns = now_ns
         self._sink = sink
         self._pace = pace or Pace()
-        self._appliers: dict[type[Event], list[Callable[[Event], None]]] = {}
-        self._reactors: dict[type[Event], list[Callable[[Event], Emitted]]] = {}
-        for component in self.components:
-            for t, handlers in component.appliers().items():
-                self._appliers.setdefault(t, []).extend(handlers)
-            for t, reactors in component.reactors().items():
-                self._reactors.setdefault(t, []).extend(reactors)
-        # Built once, because a run delivers hundreds of thousands of events and
-        # ticks every component thousands of times: one dict lookup per event
-        # gives both its appliers and its reactors, and components that keep
-        # the default (empty) `tick` are not called each period at all.
-        self._dispatch: dict[type[Event], _Handlers] = {
-            t: (tuple(self._appliers.get(t, ())), tuple(self._reactors.get(t, ())))
-            for t in (*self._appliers, *self._reactors)
-        }
+        # Components that keep the default (empty) `tick` are not called each period.
         self._ticks: tuple[Callable[[int], Emitted], ...] = tuple(
             c.tick for c in self.components if type(c).tick is not Component.tick
         )
         self.stopped = False
-
-    @property
-    def appliers(self) -> dict[type[Event], list[Callable[[Event], None]]]:
-        """Every component's `apply` handlers by event type, in component order."""
-        return self._appliers
 
     def emit(self, events: Iterable[Event]) -> None:
         """Log and fold events at once, then let components react, breadth first.
@@ -90,41 +71,22 @@ class Loop:
         log written so far (what a replay rebuilds); reactions run afterwards
         in emission order, and their events are treated the same way.
         """
-        pending: deque[tuple[Event, _Reactors]] = deque()
-        self._record(events, pending)
+        pending: Pending = deque()
+        fold, sink = self.projection.fold, self._sink
+        fold(events, sink, pending)
         handled = 0
         while pending:
             event, reactors = pending.popleft()
             for react in reactors:
                 emitted = react(event)
                 if emitted:
-                    self._record(emitted, pending)
+                    fold(emitted, sink, pending)
             handled += 1  # a runaway cascade is of events something reacts to
             if handled > _CASCADE_LIMIT:
                 raise CascadeError(
                     f"more than {_CASCADE_LIMIT} events in one period at t_ns={self.now_ns}, "
                     f"last {type(event).__name__}; components are answering each other without end"
                 )
-
-    def _record(
-        self,
-        events: Iterable[Event],
-        pending: deque[tuple[Event, _Reactors]],
-    ) -> None:
-        """Log and fold `events`; queue those some component reacts to."""
-        dispatch, sink = self._dispatch, self._sink
-        for event in events:
-            sink(event)
-            handlers = dispatch.get(type(event))
-            if handlers is None:
-                continue
-            appliers, reactors = handlers
-            for apply in appliers:
-                apply(event)
-            # Most events (every Pose) have no reactor: not queueing them keeps
-            # the reaction order of the others and saves a queue round trip.
-            if reactors:
-                pending.append((event, reactors))
 
     def step(self, inputs: Iterable[Event] = ()) -> None:
         """One control period at `now_ns`: inputs first, then each component's tick."""
@@ -157,3 +119,11 @@ class Loop:
             if progress is not None:
                 progress(self.now_ns)
             self.now_ns += self.period_ns
+
+    def resume_after(self, t_ns: int) -> None:
+        """Position the clock at the first period after `t_ns` (a fold up to it is done)."""
+        self.now_ns = (t_ns // self.period_ns + 1) * self.period_ns
+
+    def resume_at(self, t_ns: int) -> None:
+        """Position the clock at the first period at or after `t_ns`."""
+        self.now_ns = -(-t_ns // self.period_ns) * self.period_ns

@@ -11,7 +11,8 @@ import json
 from dataclasses import dataclass
 
 from spice.errors import UsageError
-from spice.runtime.choices import ALLOCATORS, QUEUES, SCHEMES, STRATEGIES
+from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
+from spice.kernel.strategies import strategy, strategy_names
 
 __all__ = ["RunConfig"]
 
@@ -22,8 +23,9 @@ class RunConfig:
 
     scenario: str = "lab"
     strategy: str = "stap"
+    """A registered strategy's name (`spice.kernel.strategies`)."""
     queues: str = ""
-    """`static` or `dynamic` queue points; empty: the strategy's (dynamic only for fpsp-dq)."""
+    """`static` or `dynamic` queue points; empty: the strategy's own."""
     allocator: str = "nearest"
     priority: str = "fixed"
     """FPSP's priority scheme: `fixed` (by id, the report's), `shortest-remaining` or
@@ -35,23 +37,19 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         if not self.queues:
-            queues = "dynamic" if self.strategy == "fpsp-dq" else "static"
+            known = self.strategy in strategy_names()
+            queues = strategy(self.strategy).queues if known else "static"
             object.__setattr__(self, "queues", queues)
 
     def check(self) -> None:
         """Raise UsageError for values no run can have."""
-        if self.strategy not in STRATEGIES:
-            raise UsageError(
-                f"--strategy {self.strategy!r}: expected one of {', '.join(STRATEGIES)} "
-                "(stap: space-time A*; fpsp-sq, fpsp-dq: prioritised A*, static or dynamic queues)"
-            )
+        chosen = strategy(self.strategy)  # UsageError naming the known ones
         if self.queues not in QUEUES:
             raise UsageError(f"--queues {self.queues!r}: expected one of {', '.join(QUEUES)}")
-        wanted = "dynamic" if self.strategy == "fpsp-dq" else "static"
-        if self.queues != wanted:
+        if self.queues != chosen.queues:
             raise UsageError(
                 f"--queues {self.queues!r} with --strategy {self.strategy}: that strategy has "
-                f"{wanted} queue points (fpsp-dq is FPSP with dynamic ones)"
+                f"{chosen.queues} queue points ({chosen.name}: {chosen.summary})"
             )
         if self.allocator not in ALLOCATORS:
             raise UsageError(

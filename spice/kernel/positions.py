@@ -21,12 +21,10 @@ class TracksPositions(Component):
     def __init__(self) -> None:
         self.xy: dict[str, tuple[float, float]] = {}
 
-    @applies(CarrierJoined)
-    def _track_joined(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
+    @applies
+    def _track_joined(self, event: CarrierJoined) -> None:
         self.xy[event.carrier] = (event.x, event.y)
 
-    @applies(Pose)
+    @applies
     def _track_pose(self, event: Pose) -> None:
-        # Typed as what the loop delivers instead of asserted: the most frequent event.
         self.xy[event.carrier] = (event.x, event.y)
