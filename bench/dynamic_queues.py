@@ -27,7 +27,7 @@ import numpy.typing as npt
 
 from spice.floor import Pose2D
 from spice.scenario import load_scenario
-from spice.traffic.dynamic_queues import QueueField, QueueFloor, scenario_queue_floor
+from spice.traffic.queues.dynamic import QueueField, QueueFloor, scenario_queue_floor
 
 CARRIERS = 5
 RATE = 3.0  # Hz, report 4.5.2

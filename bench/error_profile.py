@@ -30,8 +30,9 @@ from tqdm import tqdm
 from spice.analysis import metrics_of_reader
 from spice.analysis.taxonomy import CATEGORIES, TOPICS, classify_errors
 from spice.events import Contact, FaultInjected
+from spice.kernel.config import RunConfig
 from spice.log import LogReader
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 from spice.scenario import load_scenario
 
 #: Report tables 5.1 to 5.3, totals over 10 runs; None is the report's '-' (not applicable).

@@ -48,9 +48,9 @@ import numpy.typing as npt
 
 from spice.floor import Costmap, build_costmap
 from spice.scenario import load_scenario
-from spice.traffic import FpspPlanner, path_is_clear, prioritised_mask
-from spice.traffic.fpsp_graph import COST_SCALE, CostGraph
-from spice.traffic.fpsp_search import cheapest_path, connected, dijkstra_path, static_path
+from spice.traffic.fpsp import FpspPlanner, path_is_clear, prioritised_mask
+from spice.traffic.fpsp.graph import COST_SCALE, CostGraph
+from spice.traffic.fpsp.search import cheapest_path, connected, dijkstra_path, static_path
 
 CARRIERS = 5
 SPACING = 0.6  # metres between any two starts or goals of a round

@@ -21,7 +21,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from spice.runtime.simulation import RunConfig, simulate
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
 
 RUNS = 90
 DURATION_S = 600.0

@@ -30,9 +30,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-from spice.runtime.log_segments import replay_path
-from spice.runtime.replay import SCOPES, load_recording
-from spice.runtime.simulation import RunConfig, simulate
+from spice.kernel.choices import SCOPES
+from spice.kernel.config import RunConfig
+from spice.runtime.recording import load_recording
+from spice.runtime.replay import replay
+from spice.runtime.segments import ByChunks
+from spice.runtime.simulation import simulate
 from spice.runtime.state import state_at, system_state
 
 T = TypeVar("T")
@@ -84,7 +87,10 @@ def main() -> None:
                 sims.append(sim_s)
                 for scope, jobs in runs:
                     # What `spice replay` does: with jobs > 1 each process reads its part.
-                    replay_s, results[scope, jobs] = _timed(replay_path, path, scope, jobs=jobs)
+                    segmenter = ByChunks(jobs) if jobs > 1 else None
+                    replay_s, results[scope, jobs] = _timed(
+                        replay, path, scope, segmenter=segmenter
+                    )
                     times[scope, jobs].append(replay_s)
             sim_s = min(sims)
             seek = []

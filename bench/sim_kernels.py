@@ -27,14 +27,13 @@ import numpy as np
 import numpy.typing as npt
 
 from spice.floor import load_map
+from spice.floor.discs import disc_hits_grid, disc_hits_polygon
 from spice.sim import (
     BodyState,
     NoiseSource,
     StaticWorld,
     can_escape,
     carrier_pairs_in_contact,
-    disc_hits_grid,
-    disc_hits_polygon,
     relative_speed,
     resolve,
     step,

@@ -19,12 +19,14 @@ import tempfile
 from pathlib import Path
 
 from spice.analysis import metrics_of_log
-from spice.runtime.simulation import STRATEGIES, RunConfig, simulate
+from spice.kernel.config import RunConfig
+from spice.kernel.strategies import strategy_names
+from spice.runtime.simulation import simulate
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES))
+    parser.add_argument("--strategies", nargs="+", default=list(strategy_names()))
     parser.add_argument("--carriers", type=int, nargs="+", default=[5, 20, 50])
     parser.add_argument("--duration", type=float, default=600.0)
     parser.add_argument("--repeat", type=int, default=1, help="best of N runs per size")

@@ -20,7 +20,8 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from spice.traffic import Grid, Plan, Token, conflicts, plan
+from spice.traffic import Plan, conflicts
+from spice.traffic.stap import Grid, Token, plan
 
 
 def open_grid(size: int = 64) -> npt.NDArray[np.bool_]:

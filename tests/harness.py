@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from spice.events import Event
-from spice.runtime.component import Component
-from spice.runtime.loop import Loop
+from spice.kernel.component import Component
+from spice.kernel.loop import Loop
 
 
 class Harness:

@@ -9,7 +9,6 @@ scan per table.
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -22,15 +21,14 @@ import numpy as np
 import pandas as pd  # type: ignore[import-untyped]  # no stubs installed
 from numpy.typing import NDArray
 
-from spice.analysis.schema import Column, EventTable, event_tables, run_origin
+from spice.analysis.schema import Column, EventTable, event_tables
 from spice.errors import LogError
 from spice.events import Event, RunStarted
-from spice.log import LogReader
+from spice.log import RUN, LogReader, RunMetadata
 
 __all__ = ["Columns", "RunData", "read_run", "stack"]
 
 #: The metadata record of a run (written by `spice.runtime.simulation`).
-RUN_METADATA = "spice.run"
 
 #: One table's columns of one run: `seq` and one numpy array per event column.
 Columns = dict[str, NDArray[Any]]
@@ -64,7 +62,7 @@ def read_run(path: str | os.PathLike[str]) -> RunData:
             bucket[1].append(event)
             if started is None and isinstance(event, RunStarted):
                 started = event
-        meta = log.metadata().get(RUN_METADATA, {})
+        meta = log.run_metadata()
         span = log.time_range() or (0, 0)
         report = log.report
         row = _run_row(Path(path), meta, started)
@@ -115,25 +113,28 @@ def _values(column: Column, values: list[Any]) -> NDArray[Any]:
     return np.array(values, dtype=object)
 
 
-def _run_row(path: Path, meta: dict[str, str], started: RunStarted | None) -> dict[str, Any]:
+def _run_row(path: Path, meta: RunMetadata, started: RunStarted | None) -> dict[str, Any]:
     """The run's facts: the `spice.run` metadata first, else its `RunStarted`."""
-    run_id = meta.get("run_id") or (started.run_id if started is not None else "")
+    run_id = meta.run_id or (started.run_id if started is not None else "")
     if not run_id:
         raise LogError(
-            f"{path}: no run id: the file has neither a {RUN_METADATA!r} metadata record "
+            f"{path}: no run id: the file has neither a {RUN!r} metadata record "
             "nor a /run/started event"
         )
 
     def text(key: str) -> str | None:
-        value = meta.get(key)
+        value = getattr(meta, key, None)
         if value is None and started is not None:
             value = getattr(started, key, None)
         return None if value is None else str(value)
 
-    duration = _number(path, meta, "duration_s", float)
+    def number(key: str) -> Any:
+        value = getattr(meta, key)
+        return getattr(started, key, None) if value is None else value
+
+    duration = meta.duration_s
     if duration is None and started is not None:
         duration = started.duration_ns / 1e9
-    inputs = meta.get("inputs")
     return {
         "run_id": run_id,
         "scenario": text("scenario"),
@@ -141,32 +142,17 @@ def _run_row(path: Path, meta: dict[str, str], started: RunStarted | None) -> di
         "strategy": text("strategy"),
         "queues": text("queues"),
         "allocator": text("allocator"),
-        "carriers": _number(path, meta, "carriers", int, started),
-        "seed": _number(path, meta, "seed", int, started),
+        "carriers": number("carriers"),
+        "seed": number("seed"),
         "duration_s": duration,
-        "parent_run": meta.get("parent_run") or None,
-        "fork_ns": _number(path, meta, "fork_ns", int),
-        "imported_from": meta.get("imported_from") or None,
-        "origin": run_origin(path, meta),
-        "inputs": None if inputs is None else [s for s in inputs.split(",") if s],
+        "parent_run": meta.parent_run or None,
+        "fork_ns": meta.fork_ns,
+        "imported_from": meta.imported_from or None,
+        "origin": meta.run_origin(path),
+        "inputs": None if meta.inputs is None else list(meta.inputs),
         "config": _json_text(text("config")),
-        "created_at": _timestamp(meta.get("created_at")),
+        "created_at": _timestamp(meta.created_at),
     }
-
-
-def _number(
-    path: Path, meta: dict[str, str], key: str, kind: type[Any], started: RunStarted | None = None
-) -> Any:
-    value = meta.get(key)
-    if value is None:
-        return getattr(started, key, None)
-    try:
-        number = kind(value)
-    except ValueError:
-        number = math.nan
-    if isinstance(number, float) and not math.isfinite(number):
-        raise LogError(f"{path}: metadata {key}={value!r} is not a finite number")
-    return number
 
 
 def _json_text(value: str | None) -> str | None:

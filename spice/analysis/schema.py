@@ -33,15 +33,14 @@ rows, and a sample of empty lists guesses wrong.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 from typing import Any, Literal
 
 from msgspec import inspect as mi
 
-from spice.errors import LogError
 from spice.events import CATALOG, EventType
+from spice.log import ORIGINS
 
 __all__ = [
     "KEY_COLUMNS",
@@ -50,7 +49,6 @@ __all__ = [
     "Column",
     "EventTable",
     "event_tables",
-    "run_origin",
     "runs_ddl",
     "table_name",
     "upgrade_runs",
@@ -131,10 +129,6 @@ RUNS_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
-#: Where a run's events come from: a real recording (`spice import`) or the simulator.
-ORIGINS = ("real", "sim")
-
-
 def runs_ddl() -> str:
     """`CREATE TABLE IF NOT EXISTS runs (...)`."""
     cols = ", ".join(f"{name} {sql_type}" for name, sql_type in RUNS_COLUMNS)
@@ -157,18 +151,6 @@ def upgrade_runs(con: Any) -> None:
     if ("origin",) not in columns:
         con.execute("ALTER TABLE runs ADD COLUMN origin VARCHAR DEFAULT 'sim'")
         con.execute("UPDATE runs SET origin = 'real' WHERE imported_from IS NOT NULL")
-
-
-def run_origin(path: object, meta: Mapping[str, str]) -> str:
-    """A run's `origin` from its `spice.run` metadata: the `origin` it names, else `real`
-    when it was imported (`imported_from`), else `sim`. LogError for any other value."""
-    origin = meta.get("origin") or ("real" if meta.get("imported_from") else "sim")
-    if origin not in ORIGINS:
-        raise LogError(
-            f"{path}: metadata origin={origin!r} is not an origin; expected one of "
-            f"{', '.join(ORIGINS)}"
-        )
-    return origin
 
 
 def table_name(topic: str) -> str:

@@ -14,7 +14,7 @@ is a rule over the events of the metrics window (see `spice.analysis.metrics`):
   (report: "unable to move further ... one robot would manually be moved
   away"): one of them was lifted clear by the operator while the two still
   touched, or they stayed together for `HELD_S` (the operator's 20 s of
-  patience, `spice.runtime.operator.STUCK_NS`; STAP runs have no operator).
+  patience, `spice.fleets.operator.STUCK_NS`; STAP runs have no operator).
   One still open at the window's end, shorter than that, is judged by its
   first contact's flags: fatal when neither could move away
   (`a_can_escape` and `b_can_escape` both false).
@@ -51,14 +51,15 @@ Every category is reported for every strategy: a zero is a zero.
 
 from __future__ import annotations
 
+import json
 import math
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from spice.errors import SpiceError
 from spice.events import (
     CarrierArrived,
     CarrierCalled,
@@ -72,10 +73,10 @@ from spice.events import (
     StateChanged,
 )
 from spice.floor import Pose2D
-from spice.sim.contacts import disc_hits_polygon
-
-if TYPE_CHECKING:
-    from spice.scenario import Scenario
+from spice.floor.discs import disc_hits_polygon
+from spice.kernel.strategies import strategy, strategy_names
+from spice.log import LogReader
+from spice.scenario import Scenario, load_scenario
 
 __all__ = [
     "CATEGORIES",
@@ -83,7 +84,9 @@ __all__ = [
     "MERGE_S",
     "TOPICS",
     "Gantries",
+    "NoFloor",
     "classify_errors",
+    "errors_of",
     "gantries_of",
 ]
 
@@ -202,6 +205,48 @@ def gantries_of(scenario: Scenario) -> Gantries:
     return out
 
 
+class NoFloor(SpiceError):
+    """A run's errors cannot be put in categories: there is no floor to judge them by."""
+
+
+def errors_of(
+    log: LogReader,
+    window: tuple[int, int],
+    scenario: str | None = None,
+    floors: dict[str, Gantries | NoFloor] | None = None,
+) -> dict[str, int]:
+    """Counts per category of a log's events in `window`: the one way to classify a run.
+
+    `scenario` names the floor the rules judge by (a database's `runs.scenario`);
+    None reads it from the log's `RunStarted`. `floors` keeps the floors
+    loaded, by scenario, across calls. NoFloor says why there is none.
+    """
+    if scenario is None:
+        header = next(iter(log.events([RunStarted.topic])), None)
+        if not isinstance(header, RunStarted):
+            raise NoFloor("the log has no RunStarted to name its scenario")
+        try:
+            scenario = str(json.loads(header.config)["scenario"])
+        except (KeyError, ValueError, TypeError):
+            raise NoFloor("its RunStarted.config names no scenario") from None
+    floors = {} if floors is None else floors
+    if scenario not in floors:
+        try:
+            floors[scenario] = gantries_of(load_scenario(scenario))
+        except SpiceError as err:
+            floors[scenario] = NoFloor(f"its scenario cannot be loaded ({err})")
+    floor = floors[scenario]
+    if isinstance(floor, NoFloor):
+        raise NoFloor(str(floor))
+    return classify_errors(log.events(list(TOPICS)), window, floor)
+
+
+def _spatial(name: str) -> bool:
+    """Whether a strategy's plans are paths (its entries are poses), not stepped cells; a
+    strategy SPICE does not know (an imported run's `unknown`) counts as spatial."""
+    return name not in strategy_names() or not strategy(name).stepped
+
+
 def classify_errors(
     events: Iterable[Event],
     window: tuple[int, int],
@@ -224,7 +269,7 @@ def classify_errors(
             break
         inside = e.t_ns >= start
         if isinstance(e, RunStarted):
-            spatial = e.strategy != "stap"
+            spatial = _spatial(e.strategy)
         elif isinstance(e, Pose) and e.source != "operator":
             xy[e.carrier] = (e.x, e.y)
             encounters.pose(e.t_ns, e.carrier, xy)

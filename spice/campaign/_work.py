@@ -18,7 +18,8 @@ from pathlib import Path
 
 from spice.campaign.errors import CampaignError
 from spice.campaign.plan import PlannedRun
-from spice.runtime.simulation import RunConfig, simulate
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
 
 __all__ = ["PART_SUFFIX", "die_with_parent", "failure", "partials_of", "simulate_into"]
 

@@ -32,7 +32,8 @@ from pathlib import Path
 from typing import Any
 
 from spice.errors import ConfigError, SpiceError, UsageError
-from spice.runtime.config import RunConfig
+from spice.kernel.config import RunConfig
+from spice.kernel.strategies import registered
 
 __all__ = ["FACTORS", "Campaign", "Plan", "PlannedRun", "load_plan", "plan_runs", "run_seed"]
 
@@ -214,7 +215,9 @@ def _levels(path: str | Path, key: str, value: object) -> tuple[Level, ...]:
         level = float(level) if kind is float else level
         one: dict[str, Any] = {key: level}
         if key == "queues":  # with a strategy that has them; pairs are checked in `plan_runs`
-            one["strategy"] = "fpsp-dq" if level == "dynamic" else "stap"
+            having = [s.name for s in registered() if s.queues == level]
+            if having:
+                one["strategy"] = having[0]
         try:
             RunConfig(**one).check()
         except SpiceError as err:

@@ -28,8 +28,8 @@ from spice.campaign._local import run_local
 from spice.campaign._work import partials_of
 from spice.campaign.plan import Plan, PlannedRun
 from spice.errors import LogError, UsageError
+from spice.kernel.config import RunConfig
 from spice.log.reader import LogReader
-from spice.runtime.config import RunConfig
 
 if TYPE_CHECKING:
     from spice.analysis.ingest import IngestReport
@@ -69,7 +69,7 @@ def is_done(path: Path, config: RunConfig) -> bool:
             if not log.clean:
                 return False
             # A log of another config (say, the same folder run with --duration) is stale.
-            return log.metadata().get("spice.run", {}).get("config") == config.canonical()
+            return log.run_metadata().config == config.canonical()
     except LogError:
         return False
 

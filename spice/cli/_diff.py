@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import msgspec
 
 if TYPE_CHECKING:
-    from spice.runtime.replay import Recording
+    from spice.runtime.recording import Recording
 
 __all__ = ["first_divergence", "register"]
 
@@ -49,21 +49,19 @@ def first_divergence(a: Recording, b: Recording) -> tuple[int, Any, Any] | None:
 
 def _run(args: argparse.Namespace) -> int:
     from spice.analysis import metrics_of_log
-    from spice.runtime.replay import load_recording
+    from spice.runtime.recording import load_recording
 
     last = None if args.last == 0 else args.last
     ma, mb = (metrics_of_log(p, last_s=last).to_json() for p in (args.a, args.b))
     ra, rb = load_recording(args.a), load_recording(args.b)
     divergence = first_divergence(ra, rb)
-    fork = rb.metadata.get("spice.run", {}).get("fork_ns") or ra.metadata.get("spice.run", {}).get(
-        "fork_ns"
-    )
+    fork = rb.run.fork_ns or ra.run.fork_ns
     rows = [{"metric": k, "a": ma[k], "b": mb[k], "delta": _delta(ma[k], mb[k])} for k in _KEYS]
     result: dict[str, Any] = {
         "a": str(args.a),
         "b": str(args.b),
         "metrics": rows,
-        "fork_s": None if fork is None else int(fork) / 1e9,
+        "fork_s": None if fork is None else fork / 1e9,
         "first_divergence": None
         if divergence is None
         else {

@@ -8,7 +8,7 @@ import sys
 from typing import Any
 
 from spice.analysis import Metrics, metrics_of_reader
-from spice.errors import SpiceError, UsageError
+from spice.errors import UsageError
 from spice.log import LogReader
 
 __all__ = ["register"]
@@ -97,16 +97,10 @@ def _print_table(metrics: Metrics) -> None:
 
 def _taxonomy(log: LogReader, metrics: Metrics) -> dict[str, int] | None:
     """The error categories of report 5.2.2 in the metrics window; None without a scenario."""
-    from spice.analysis.taxonomy import TOPICS, classify_errors, gantries_of
-    from spice.events import RunStarted
-    from spice.scenario import load_scenario
+    from spice.analysis.taxonomy import NoFloor, errors_of
 
-    header = next(iter(log.events(["/run/started"])), None)
-    if not isinstance(header, RunStarted):
-        return None
-    try:
-        scenario = load_scenario(json.loads(header.config)["scenario"])
-    except (SpiceError, KeyError, ValueError):
-        return None  # e.g. an imported recording: no simulated gantries to judge by
     start, end = (round(t * 1e9) for t in metrics.window_s)
-    return classify_errors(log.events(list(TOPICS)), (start, end), gantries_of(scenario))
+    try:
+        return errors_of(log, (start, end))
+    except NoFloor:
+        return None  # e.g. a log without a scenario: no simulated gantries to judge by

@@ -10,7 +10,7 @@ from typing import Any
 
 # The command line is built before any command runs: only light modules at the top.
 from spice.errors import SpiceError
-from spice.runtime.choices import SCOPES
+from spice.kernel.choices import SCOPES
 
 __all__ = ["register"]
 
@@ -41,15 +41,15 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.runtime.log_segments import replay_path
-    from spice.runtime.replay import Divergence
+    from spice.runtime.replay import Divergence, replay
+    from spice.runtime.segments import ByChunks
 
     if args.jobs < 0:
         raise SpiceError(f"--jobs {args.jobs}: expected a number of cores, 1 or more (0: all)")
     jobs = args.jobs or _cores()
     started = time.perf_counter()
     try:
-        result = replay_path(args.log, args.scope, jobs=jobs)
+        result = replay(args.log, args.scope, segmenter=ByChunks(jobs) if jobs > 1 else None)
     except Divergence as err:
         print(f"spice: {args.log}: diverges at {err}", file=sys.stderr)
         return 1

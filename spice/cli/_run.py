@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from spice.runtime.choices import ALLOCATORS, QUEUES, STRATEGIES
+from spice.kernel.choices import ALLOCATORS, QUEUES
+from spice.kernel.strategies import strategy_names
 
 __all__ = ["register"]
 
@@ -21,7 +22,7 @@ def register(commands: Any) -> None:
         default="lab",
         help="a shipped scenario (lab) or a scenario TOML file",
     )
-    parser.add_argument("--strategy", default="stap", help=f"one of {', '.join(STRATEGIES)}")
+    parser.add_argument("--strategy", default="stap", help=f"one of {', '.join(strategy_names())}")
     parser.add_argument(
         "--queues", default="", help=f"one of {', '.join(QUEUES)} (default: the strategy's)"
     )
@@ -53,7 +54,7 @@ def register(commands: Any) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spice.runtime.config import RunConfig
+    from spice.kernel.config import RunConfig
     from spice.runtime.simulation import simulate
 
     config = RunConfig(

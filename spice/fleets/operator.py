@@ -40,8 +40,9 @@ from spice.events import (
     Pose,
     StateChanged,
 )
+from spice.events.kinds import CarrierStateName, carrier_state
 from spice.floor import Pose2D
-from spice.runtime.component import Component, Emitted, applies
+from spice.kernel.component import Component, Emitted, applies
 from spice.scenario import Fault
 
 __all__ = ["CLEAR_DISTANCE", "FAULTS", "JOIN_LIMIT_NS", "LIFT_MIN", "STUCK_NS", "Operator"]
@@ -95,7 +96,7 @@ class Operator(Component):
         self.start = start
         self.duration_ns = duration_ns
         self.joined: list[str] = []
-        self.states: dict[str, str] = {}
+        self.states: dict[str, CarrierStateName] = {}
         self.xy: dict[str, tuple[float, float]] = {}
         self.all_joined_ns: int | None = None
 
@@ -109,48 +110,42 @@ class Operator(Component):
         """How many carriers were switched on, for the run's end."""
         return f"{len(self.joined)} of {len(self.to_join)} carriers switched on"
 
-    @applies(CarrierJoined)
-    def _joined(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
+    @applies
+    def _joined(self, event: CarrierJoined) -> None:
         self.joined.append(event.carrier)
         self.states[event.carrier] = "STARTUP"
         self.xy[event.carrier] = (event.x, event.y)
         if len(self.joined) == len(self.to_join):
             self.all_joined_ns = event.t_ns
 
-    @applies(Pose)
-    def _pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
+    @applies
+    def _pose(self, event: Pose) -> None:
         cid = event.carrier
         self.xy[cid] = (event.x, event.y)
         since = self.still_since.get(cid)
         if since is None or math.hypot(event.x - since[1], event.y - since[2]) > _MOVED:
             self.still_since[cid] = (event.t_ns, event.x, event.y)
 
-    @applies(GoalSet)
-    def _goal(self, event: Event) -> None:
-        assert isinstance(event, GoalSet)
+    @applies
+    def _goal(self, event: GoalSet) -> None:
         self.goal[event.carrier] = True
         self.still_since.pop(event.carrier, None)
 
-    @applies(FaultInjected)
-    def _fault(self, event: Event) -> None:
-        assert isinstance(event, FaultInjected)
+    @applies
+    def _fault(self, event: FaultInjected) -> None:
         if event.kind == "moved_clear":
             self.still_since.pop(event.target, None)  # its clock starts again where it lands
         elif event.source == FAULTS:
             self.faults_done += 1
 
-    @applies(GoalReached)
-    def _reached(self, event: Event) -> None:
-        assert isinstance(event, GoalReached)
+    @applies
+    def _reached(self, event: GoalReached) -> None:
         self.goal[event.carrier] = False
 
-    @applies(StateChanged)
-    def _state(self, event: Event) -> None:
+    @applies
+    def _state(self, event: StateChanged) -> None:
         if event.source in self.states:
-            assert isinstance(event, StateChanged)
-            self.states[event.source] = event.new
+            self.states[event.source] = carrier_state(event.new)
 
     def tick(self, t_ns: int) -> Emitted:
         """Inject the faults due; lift a stuck carrier clear; switch the next carrier on when
@@ -201,7 +196,7 @@ class Operator(Component):
 
     def _join(self, t_ns: int) -> Emitted:
         if self._recorded is not None:
-            return self._recorded.pop(t_ns, ())
+            return self._recorded.get(t_ns, ())
         if len(self.joined) == len(self.to_join) or t_ns >= JOIN_LIMIT_NS:
             return ()
         if self.joined and self.states[self.joined[-1]] == "STARTUP":

@@ -19,7 +19,7 @@ time continues exactly as the original did.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,14 +40,12 @@ from spice.events import (
     StateChanged,
     StepAdvanced,
 )
-from spice.runtime.component import Component, Emitted, applies
-from spice.sim.contacts import (
-    can_escape,
-    carrier_pairs_in_contact,
-    disc_hits_polygon,
-    relative_speed,
-    resolve,
-)
+from spice.fleets.contact_events import new_contacts
+from spice.floor.discs import disc_hits_polygon
+from spice.kernel.component import Emitted, applies
+from spice.kernel.roles import Plant
+from spice.kernel.strategies import PlanKind
+from spice.sim.contacts import resolve, slide
 from spice.sim.controller import track
 from spice.sim.follow import FOLLOWER, blocked_ahead, follow
 from spice.sim.kinematics import POLYBOT, BodyState, Limits, step
@@ -63,8 +61,6 @@ LOCALISATION_SIGMA = (0.02, 0.02, 0.01)
 SLIP_SIGMA = (0.02, 0.01)
 #: A contact ends when the carrier is this far clear of the wall or other carrier.
 _WALL_MARGIN = 0.01
-#: Carriers this close beyond touching are in contact (sliding keeps them at the edge).
-_TOUCH_MARGIN = 0.01
 
 
 @dataclass(frozen=True)
@@ -82,7 +78,7 @@ class World:
     """(workstation id, 4 x 2 corners), sorted by id."""
 
 
-class Simulator(Component):
+class Simulator(Plant):
     """Simulate the carriers' bodies; source id `sim`."""
 
     name = "sim"
@@ -94,9 +90,13 @@ class Simulator(Component):
         *,
         seed: int,
         period_ns: int,
+        plan_kinds: Mapping[str, PlanKind],
         limits: Limits = POLYBOT,
     ) -> None:
+        """`plan_kinds` says how each planner's plans are driven: `steps`, cell by cell with
+        the tracking controller; `path` (and any planner not named), followed."""
         self.world = world
+        self.plan_kinds = dict(plan_kinds)
         self.limits = limits
         self.dt = period_ns / 1e9
         # Precomputed disc-versus-walls tables: the check runs twice per carrier and tick.
@@ -132,16 +132,19 @@ class Simulator(Component):
             for ws, c in world.footprints
         ]
 
+    def forget(self) -> None:
+        """Drop the noise blocks drawn so far (each is drawn again as it was)."""
+        for source in (*self._loc.values(), *self._slip.values()):
+            source.forget()
+
     # -- folding -------------------------------------------------------------
 
-    @applies(CarrierJoined)
-    def _joined(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
+    @applies
+    def _joined(self, event: CarrierJoined) -> None:
         self.bodies[event.carrier] = BodyState(event.x, event.y, event.theta)
 
-    @applies(Pose)
-    def _pose(self, event: Event) -> None:
-        assert isinstance(event, Pose)
+    @applies
+    def _pose(self, event: Pose) -> None:
         cid = event.carrier
         self.bodies[cid] = BodyState(event.x, event.y, event.theta, event.v, event.omega)
         if cid in self._leaving and self._gantry_hit(cid, event.x, event.y, 0.0, own=True) is None:
@@ -160,9 +163,8 @@ class Simulator(Component):
             i += 1
         return i
 
-    @applies(Contact)
-    def _touch(self, event: Event) -> None:
-        assert isinstance(event, Contact)
+    @applies
+    def _touch(self, event: Contact) -> None:
         self.touching.add((event.a, event.b))
 
     def _clearance(self) -> float:
@@ -188,14 +190,13 @@ class Simulator(Component):
             if clear:
                 self.touching.discard((a, b))
 
-    @applies(CarrierCalled)
-    def _called(self, event: Event) -> None:
-        assert isinstance(event, CarrierCalled)
+    @applies
+    def _called(self, event: CarrierCalled) -> None:
         self.inside[event.carrier] = event.workstation
         self._leaving.discard(event.carrier)
 
-    @applies(CarrierArrived, StateChanged)
-    def _leave(self, event: Event) -> None:
+    @applies
+    def _leave(self, event: CarrierArrived | StateChanged) -> None:
         # Out of the gantry once clear of it: after its exit, or when it erred inside.
         if isinstance(event, CarrierArrived) and event.at == "exit":
             self._leaving.add(event.carrier)
@@ -204,52 +205,54 @@ class Simulator(Component):
         ):
             self._leaving.add(event.source)
 
-    @applies(PlanEmitted)
-    def _plan(self, event: Event) -> None:
-        assert isinstance(event, PlanEmitted)
+    @applies
+    def _plan(self, event: PlanEmitted) -> None:
         points = tuple((w.x, w.y) for w in event.waypoints)
         self.paths[event.carrier] = (event.start_step, points)
-        # STAP plans are stepped cell by cell; any other planner's are paths to follow.
-        self.following[event.carrier] = event.planner != "stap"
+        # Stepped plans (STAP) are tracked cell by cell; any other planner's are followed.
+        self.following[event.carrier] = self._follows(event.planner)
         self.progress[event.carrier] = 0
 
-    @applies(PlanFailed)
-    def _wait(self, event: Event) -> None:
+    @applies
+    def _wait(self, event: PlanFailed) -> None:
         # The wait condition (report 4.4.4): a spatial planner's "wait" (or "no
         # path") withdraws the carrier's plan, and the robot waits in place until
         # a new plan comes. Following the old path instead drove waiting carriers
         # into the very carrier that blocked it (71 s of such driving in a 5-carrier
         # FPSP run; see bench/RESULTS.md). STAP's failures come between plans.
-        assert isinstance(event, PlanFailed)
-        if event.planner != "stap" and self.following.get(event.carrier):
+        if self._follows(event.planner) and self.following.get(event.carrier):
             self.paths.pop(event.carrier, None)
             self.following[event.carrier] = False
 
-    @applies(StepAdvanced)
-    def _step(self, event: Event) -> None:
-        assert isinstance(event, StepAdvanced)
+    def _follows(self, planner: str) -> bool:
+        return self.plan_kinds.get(planner, "path") == "path"
+
+    @applies
+    def _step(self, event: StepAdvanced) -> None:
         self.step = event.step
 
-    @applies(GoalSet)
-    def _goal(self, event: Event) -> None:
-        assert isinstance(event, GoalSet)
+    @applies
+    def _goal(self, event: GoalSet) -> None:
         self.goal_theta[event.carrier] = None if event.purpose == "park" else event.theta
 
-    @applies(GoalReached)
-    def _reached(self, event: Event) -> None:
-        assert isinstance(event, GoalReached)
+    @applies
+    def _reached(self, event: GoalReached) -> None:
         start, points = self.paths.pop(event.carrier, (0, ()))
         if points:  # hold the goal: keep steering onto it and its heading
             self.paths[event.carrier] = (start, points[-1:])
             self.progress[event.carrier] = 0
 
-    @applies(FaultInjected)
-    def _fault(self, event: Event) -> None:
-        assert isinstance(event, FaultInjected)
+    @applies
+    def _fault(self, event: FaultInjected) -> None:
         if event.kind == "disconnect":
             self.offline.add(event.target)
         elif event.kind == "reconnect":
             self.offline.discard(event.target)
+
+    def pose_of(self, carrier: str) -> tuple[float, float, float] | None:
+        """The carrier's true pose."""
+        body = self.bodies.get(carrier)
+        return None if body is None else (body.x, body.y, body.theta)
 
     # -- deciding ------------------------------------------------------------
 
@@ -267,7 +270,7 @@ class Simulator(Component):
         radius = self.limits.radius
         for k, cid in enumerate(ids):
             others = start_xy[:k] + start_xy[k + 1 :]
-            slid = _slide(before[k], proposed[k], others, radius)
+            slid = slide(before[k], proposed[k], others, radius)
             # A contact with the static world is the drive pushing into it, even
             # where the carrier then slides along it.
             hit = self._static_hit(cid, slid.x, slid.y)
@@ -279,7 +282,11 @@ class Simulator(Component):
                     out.append(self._static_contact(t_ns, cid, hit, before[k]))
             blocked = hit is not None and self._static_hit(cid, slid.x, slid.y) is not None
             moved.append(resolve(before[k], slid, others, radius, blocked).state)
-        out.extend(self._carrier_contacts(t_ns, ids, before, proposed, moved))
+        out.extend(
+            new_contacts(
+                t_ns, ids, before, proposed, moved, self.touching, self.limits.radius, self.name
+            )
+        )
         poses = [
             Pose(
                 t_ns=t_ns,
@@ -378,68 +385,3 @@ class Simulator(Component):
             a_can_escape=True,
             b_can_escape=False,
         )
-
-    def _carrier_contacts(
-        self,
-        t_ns: int,
-        ids: list[str],
-        before: list[BodyState],
-        proposed: list[BodyState],
-        moved: list[BodyState],
-    ) -> list[Event]:
-        """A Contact for each pair touching after this period that was not touching already."""
-        radius = self.limits.radius
-        # Sliding keeps touching carriers at the contact distance, so touching
-        # is "within half a centimetre of it".
-        reach = radius + _TOUCH_MARGIN / 2
-        now = carrier_pairs_in_contact([b.x for b in moved], [b.y for b in moved], reach)
-        if not now:
-            return []
-        was = {p for p in now if (ids[p[0]], ids[p[1]]) in self.touching}
-        out: list[Event] = []
-        for i, j in now:
-            if (i, j) in was:
-                continue
-            a, b = moved[i], moved[j]
-            out.append(
-                Contact(
-                    t_ns=t_ns,
-                    source=self.name,
-                    a=ids[i],
-                    b=ids[j],
-                    relative_speed=max(relative_speed(before[i], before[j]), 0.0),
-                    a_can_escape=can_escape(proposed[i], (b.x, b.y), reach),
-                    b_can_escape=can_escape(proposed[j], (a.x, a.y), reach),
-                )
-            )
-        return out
-
-
-def _slide(
-    prev: BodyState, proposed: BodyState, others: list[tuple[float, float]], radius: float
-) -> BodyState:
-    """The move with its component towards each carrier it would touch taken out.
-
-    Two carriers that scrape slide along each other and go on (the report's
-    "small collision"); a move straight at another carrier has nothing left
-    and stalls in `resolve` (a "fatal collision": facing each other, both
-    driving forwards).
-    """
-    mx, my = proposed.x - prev.x, proposed.y - prev.y
-    limit = 4.0 * radius * radius
-    touched = False
-    for ox, oy in others:
-        dx, dy = ox - prev.x, oy - prev.y
-        if (proposed.x - ox) ** 2 + (proposed.y - oy) ** 2 >= limit:
-            continue
-        norm = math.hypot(dx, dy)
-        if norm == 0.0:
-            continue
-        ux, uy = dx / norm, dy / norm
-        towards = mx * ux + my * uy
-        if towards > 0.0:
-            mx, my = mx - towards * ux, my - towards * uy
-            touched = True
-    if not touched:
-        return proposed
-    return BodyState(prev.x + mx, prev.y + my, proposed.theta, proposed.v, proposed.omega)

@@ -15,6 +15,7 @@ from spice.floor.costmap import (
     Costmap,
     build_costmap,
 )
+from spice.floor.discs import disc_hits_grid, disc_hits_polygon
 from spice.floor.grid import (
     CARRIER_RADIUS,
     PLANNER_CELL,
@@ -59,6 +60,8 @@ __all__ = [
     "RasterFrame",
     "WorkstationGeometry",
     "build_costmap",
+    "disc_hits_grid",
+    "disc_hits_polygon",
     "footprint_clearance",
     "free_space_polygon",
     "grid_from_map",

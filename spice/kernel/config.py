@@ -10,7 +10,7 @@ import dataclasses
 import json
 from dataclasses import dataclass
 
-from spice.errors import UsageError
+from spice.errors import LogError, UsageError
 from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
 from spice.kernel.strategies import strategy, strategy_names
 
@@ -65,6 +65,14 @@ class RunConfig:
             raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
         if not 10 <= self.period_ms <= 1000:
             raise UsageError(f"period {self.period_ms} ms: expected 10 to 1000 ms")
+
+    @classmethod
+    def from_json(cls, text: str, where: object = "config") -> RunConfig:
+        """The config `canonical` wrote; LogError naming `where` if `text` is not one."""
+        try:
+            return cls(**json.loads(text))
+        except (TypeError, ValueError) as err:
+            raise LogError(f"{where}: not a run configuration: {err}") from err
 
     def canonical(self) -> str:
         """The config as canonical JSON (sorted keys, compact)."""

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from spice.events import CarrierJoined, Event, Pose
-from spice.runtime.component import Component, applies
+from spice.events import CarrierJoined, Pose
+from spice.kernel.component import Component, applies
 
 __all__ = ["TracksPositions"]
 
@@ -12,10 +12,10 @@ class TracksPositions(Component):
     """A component that knows every carrier's latest position, `xy[carrier]`.
 
     From `CarrierJoined` (where it was switched on) and every `Pose` after.
-    A Pose applier only overwrites its carrier's position, and no applier
-    reads one (a decision that needs it reads it when it reacts or ticks):
-    a replay in segments folds the history without the poses a later one
-    overwrites (`spice.runtime.history`), and relies on both.
+    The Pose applier only overwrites its carrier's position, and no applier
+    reads one (a decision that needs it reads it when it reacts or ticks), so
+    it is `latest_wins`: a replay in segments folds the history without the
+    poses a later one overwrites (`spice.runtime.history`).
     """
 
     def __init__(self) -> None:
@@ -25,6 +25,6 @@ class TracksPositions(Component):
     def _track_joined(self, event: CarrierJoined) -> None:
         self.xy[event.carrier] = (event.x, event.y)
 
-    @applies
+    @applies(latest_wins=True)
     def _track_pose(self, event: Pose) -> None:
         self.xy[event.carrier] = (event.x, event.y)

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any, Literal, TypeVar
 from spice.errors import UsageError
 from spice.kernel.choices import QueueKind, SchemeName
 from spice.kernel.component import Component
+from spice.kernel.roles import Traffic
 
 if TYPE_CHECKING:
     # For annotations only: the command line reads the registry's names, and
@@ -93,7 +94,7 @@ class Strategy:
     """As the command line, campaigns and the report name it (`stap`, `fpsp-dq`)."""
     summary: str
     """One line for help and error messages."""
-    traffic: Callable[[Site], Component]
+    traffic: Callable[[Site], Traffic]
     """The traffic component: plans the carriers' paths (source id: its `name`)."""
     planners: Mapping[str, PlanKind]
     """The `PlanEmitted.planner` names its plans carry, each with its kind; the first

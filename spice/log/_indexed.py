@@ -20,7 +20,7 @@ from spice.log._index import IndexedChunk, split_indexed
 from spice.log._records import RECORD_HEADER, Opcode
 
 if TYPE_CHECKING:
-    from spice.log.reader import LogReader
+    from spice.log._file import McapFile
 
 __all__ = ["indexed_batches"]
 
@@ -28,7 +28,7 @@ _AHEAD_BYTES = 1 << 20  # uncompressed chunk data split through the indexes at o
 
 
 def indexed_batches(
-    reader: LogReader, topics: set[str] | None, start: int, end: int
+    reader: McapFile, topics: set[str] | None, start: int, end: int
 ) -> Iterator[MessageBatch]:
     wanted = reader._wanted(topics)
     chosen = [
@@ -59,7 +59,7 @@ def indexed_batches(
 
 
 def _chunk_batches(
-    reader: LogReader, chosen: list[ChunkIndex], wanted: set[int] | None, start: int, end: int
+    reader: McapFile, chosen: list[ChunkIndex], wanted: set[int] | None, start: int, end: int
 ) -> Iterator[MessageBatch]:
     """One batch per chunk of `chosen`, in order.
 
@@ -90,7 +90,7 @@ def _chunk_batches(
     yield from _split_ahead(reader, ahead, wanted, start, end)
 
 
-def _unpack(reader: LogReader, index: ChunkIndex) -> tuple[int, bytes, IndexedChunk | None]:
+def _unpack(reader: McapFile, index: ChunkIndex) -> tuple[int, bytes, IndexedChunk | None]:
     """(offset, uncompressed data, message indexes or None) of an indexed chunk."""
     offset = index.chunk_start_offset
     body = chunk_body(reader, offset)
@@ -105,7 +105,7 @@ def _unpack(reader: LogReader, index: ChunkIndex) -> tuple[int, bytes, IndexedCh
 
 
 def _split_ahead(
-    reader: LogReader,
+    reader: McapFile,
     ahead: list[tuple[int, bytes, IndexedChunk | None]],
     wanted: set[int] | None,
     start: int,
@@ -123,7 +123,7 @@ def _split_ahead(
         yield batch
 
 
-def chunk_body(reader: LogReader, offset: int) -> bytes:
+def chunk_body(reader: McapFile, offset: int) -> bytes:
     """The body of the chunk record at `offset`, which the chunk index points at."""
     reader._at = offset
     head = reader._read(offset, RECORD_HEADER.size)
@@ -137,6 +137,6 @@ def chunk_body(reader: LogReader, offset: int) -> bytes:
 
 
 def _chunk_batch(
-    reader: LogReader, offset: int, wanted: set[int] | None, start: int, end: int
+    reader: McapFile, offset: int, wanted: set[int] | None, start: int, end: int
 ) -> MessageBatch:
     return reader._split(chunk_body(reader, offset), offset, wanted, start, end)

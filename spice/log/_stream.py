@@ -15,14 +15,14 @@ from spice.log._chunks import MessageBatch, parse_chunk_header, split_chunk
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode
 
 if TYPE_CHECKING:
-    from spice.log.reader import LogReader
+    from spice.log._file import McapFile
 
 __all__ = ["records", "scan", "streamed_batches"]
 
 _NO_END = 1 << 64
 
 
-def records(reader: LogReader) -> Iterator[tuple[int, int, int]]:
+def records(reader: McapFile) -> Iterator[tuple[int, int, int]]:
     """(offset, opcode, length) of each complete record, from the start of the file.
 
     Stops at the footer or at the first record that does not fit in the
@@ -50,13 +50,13 @@ def records(reader: LogReader) -> Iterator[tuple[int, int, int]]:
             return
 
 
-def _stop(reader: LogReader, offset: int, reason: str) -> None:
+def _stop(reader: McapFile, offset: int, reason: str) -> None:
     reader.report.end_offset = offset
     reader.report.end_reason = reason
 
 
 def streamed_batches(
-    reader: LogReader, topics: set[str] | None, start: int, end: int
+    reader: McapFile, topics: set[str] | None, start: int, end: int
 ) -> Iterator[MessageBatch]:
     wanted = reader._wanted(topics)
     for offset, opcode, length in records(reader):
@@ -76,7 +76,7 @@ def streamed_batches(
 
 
 def _keep(
-    reader: LogReader, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None
+    reader: McapFile, batch: MessageBatch, topics: set[str] | None, wanted: set[int] | None
 ) -> MessageBatch:
     """Filter a batch by topic, with channels that may have appeared in it."""
     if topics is None:
@@ -93,7 +93,7 @@ def _keep(
 
 
 def scan(
-    reader: LogReader,
+    reader: McapFile,
 ) -> tuple[Counter[int], dict[str, dict[str, str]], tuple[int, int] | None]:
     """One pass over every record: message counts per channel, metadata and the time range."""
     counts: Counter[int] = Counter()

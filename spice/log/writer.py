@@ -47,11 +47,12 @@ from spice import __version__
 from spice.errors import LogError
 from spice.events import Event, EventType, schema_bytes
 from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_message_index, encode_record
+from spice.log.metadata import RUN, RunMetadata
 
 __all__ = ["PROFILE", "LogWriter"]
 
 PROFILE = "spice"
-RUN_METADATA = "spice.run"
+RUN_METADATA = RUN
 _SECOND = 1_000_000_000
 
 
@@ -66,7 +67,7 @@ class LogWriter:
         self,
         path: str | os.PathLike[str],
         *,
-        metadata: Mapping[str, str] | None = None,
+        metadata: RunMetadata | Mapping[str, str] | None = None,
         overwrite: bool = False,
         chunk_bytes: int = 1 << 20,
         flush_run_ns: int = _SECOND,
@@ -109,7 +110,8 @@ class LogWriter:
         header = Header(profile=PROFILE, library=f"spice {__version__}")
         self._emit(MAGIC + encode_record(header))
         if metadata is not None:
-            self.add_metadata(RUN_METADATA, metadata)
+            record = metadata.encode() if isinstance(metadata, RunMetadata) else metadata
+            self.add_metadata(RUN_METADATA, record)
 
     # -- public API -------------------------------------------------------
 

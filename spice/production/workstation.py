@@ -36,15 +36,16 @@ from spice.events import (
     TaskAborted,
     WorkstationAssigned,
 )
+from spice.events.kinds import StationStateName, station_state
 from spice.floor import Pose2D
-from spice.runtime.component import Component, Emitted, applies, reacts
+from spice.kernel.component import Component, Emitted, applies, reacts
 
 __all__ = ["HEARTBEAT_TIMEOUT_NS", "StationSpec", "StationState", "Workstations"]
 
 #: Silence after which a workstation drops a registered carrier (the report gives no value).
 HEARTBEAT_TIMEOUT_NS = 5_000_000_000
 _S = 1_000_000_000
-_IDLE = ("STARTUP", "READY_FOR_ROBOT")
+_IDLE: tuple[StationStateName, ...] = ("STARTUP", "READY_FOR_ROBOT")
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,7 +62,7 @@ class StationSpec:
 class StationState:
     """The live state of one workstation."""
 
-    state: str = "STARTUP"
+    state: StationStateName = "STARTUP"
     slots: list[str | None] = field(default_factory=list)
     ready: list[str] = field(default_factory=list)
     """Queued carriers within 1 m of their point, in the order they said so."""
@@ -74,6 +75,7 @@ class Workstations(Component):
     """All workstations of the floor; each is its own agent (`source` = its id)."""
 
     name = "workstations"
+    memos = ("_due_ns",)
 
     def __init__(self, specs: Sequence[StationSpec]) -> None:
         self.specs = {s.id: s for s in sorted(specs, key=lambda s: s.id)}
@@ -90,48 +92,47 @@ class Workstations(Component):
         nothing to do: it is not worked through (a replay's ticks are most of its
         periods, and few of them find anything due)."""
 
+    def forget(self) -> None:
+        """Drop the due time: the next tick looks at every workstation."""
+        self._due_ns = 0
+
     # -- folding -------------------------------------------------------------
 
-    @applies(StateChanged)
-    def _state(self, event: Event) -> None:
+    @applies
+    def _state(self, event: StateChanged) -> None:
         self._due_ns = 0
         station = self.stations.get(event.source)
         if station is not None:
-            assert isinstance(event, StateChanged)
-            station.state = event.new
+            station.state = station_state(event.new)
 
-    @applies(RegistrationRequested)
-    def _asked(self, event: Event) -> None:
+    @applies
+    def _asked(self, event: RegistrationRequested) -> None:
         self._due_ns = 0
         if event.source in self.specs:
             self._started = True
 
-    @applies(QueueMoved)
-    def _point_moved(self, event: Event) -> None:
+    @applies
+    def _point_moved(self, event: QueueMoved) -> None:
         self._due_ns = 0
-        assert isinstance(event, QueueMoved)
         self.points[event.workstation][event.slot] = Pose2D(event.x, event.y, event.theta)
 
-    @applies(WorkstationAssigned)
-    def _allocate(self, event: Event) -> None:
+    @applies
+    def _allocate(self, event: WorkstationAssigned) -> None:
         self._due_ns = 0
-        assert isinstance(event, WorkstationAssigned)
         self._allocated[event.carrier] = event.workstation
 
-    @applies(QueueAssigned)
-    def _queued(self, event: Event) -> None:
+    @applies
+    def _queued(self, event: QueueAssigned) -> None:
         self._due_ns = 0
-        assert isinstance(event, QueueAssigned)
         self._allocated.pop(event.carrier, None)
         station = self.stations[event.workstation]
         station.slots[event.slot] = event.carrier
         station.last_seen[event.carrier] = event.t_ns
         self._where[event.carrier] = event.workstation
 
-    @applies(QueueReleased)
-    def _released(self, event: Event) -> None:
+    @applies
+    def _released(self, event: QueueReleased) -> None:
         self._due_ns = 0
-        assert isinstance(event, QueueReleased)
         station = self.stations[event.workstation]
         station.slots[event.slot] = None
         station.last_seen.pop(event.carrier, None)
@@ -142,37 +143,33 @@ class Workstations(Component):
             station.done_at_ns = None
         self._where.pop(event.carrier, None)
 
-    @applies(CarrierReady)
-    def _ready(self, event: Event) -> None:
+    @applies
+    def _ready(self, event: CarrierReady) -> None:
         self._due_ns = 0
-        assert isinstance(event, CarrierReady)
         station = self.stations[event.workstation]
         if event.carrier not in station.ready:
             station.ready.append(event.carrier)
 
-    @applies(CarrierCalled)
-    def _called(self, event: Event) -> None:
+    @applies
+    def _called(self, event: CarrierCalled) -> None:
         self._due_ns = 0
-        assert isinstance(event, CarrierCalled)
         station = self.stations[event.workstation]
         station.ready.remove(event.carrier)
         station.current = event.carrier
 
-    @applies(ProcessingStarted)
-    def _processing(self, event: Event) -> None:
+    @applies
+    def _processing(self, event: ProcessingStarted) -> None:
         self._due_ns = 0
-        assert isinstance(event, ProcessingStarted)
         spec = self.specs[event.workstation]
         self.stations[event.workstation].done_at_ns = event.t_ns + spec.processing_ns
 
-    @applies(ProcessingDone)
-    def _done(self, event: Event) -> None:
+    @applies
+    def _done(self, event: ProcessingDone) -> None:
         self._due_ns = 0
-        assert isinstance(event, ProcessingDone)
         self.stations[event.workstation].done_at_ns = None
 
-    @applies(Heartbeat)
-    def _beat(self, event: Event) -> None:
+    @applies
+    def _beat(self, event: Heartbeat) -> None:
         # A later beat only puts the timeout off: the tick's due time stands.
         where = self._where.get(event.source)
         if where is not None:
@@ -180,18 +177,16 @@ class Workstations(Component):
 
     # -- reacting ------------------------------------------------------------
 
-    @reacts(Registered)
-    def _registered(self, event: Event) -> Emitted:
-        assert isinstance(event, Registered)
+    @reacts
+    def _registered(self, event: Registered) -> Emitted:
         station = self.stations.get(event.agent)
         if station is None or station.state != "STARTUP":
             return ()
         return (self._to(event.t_ns, event.agent, "READY_FOR_ROBOT"),)
 
-    @reacts(StateChanged)
-    def _register_carrier(self, event: Event) -> Emitted:
+    @reacts
+    def _register_carrier(self, event: StateChanged) -> Emitted:
         """A carrier in REGISTER_WORK gets the lowest free queue point (report 3.3.1)."""
-        assert isinstance(event, StateChanged)
         ws = self._allocated.get(event.source)
         if ws is None or event.new != "REGISTER_WORK":
             return ()
@@ -211,9 +206,8 @@ class Workstations(Component):
             ),
         )
 
-    @reacts(CarrierArrived)
-    def _arrived(self, event: Event) -> Emitted:
-        assert isinstance(event, CarrierArrived)
+    @reacts
+    def _arrived(self, event: CarrierArrived) -> Emitted:
         station = self.stations[event.workstation]
         if station.current != event.carrier:
             return ()
@@ -233,9 +227,8 @@ class Workstations(Component):
             )
         return ()
 
-    @reacts(TaskAborted)
-    def _aborted(self, event: Event) -> Emitted:
-        assert isinstance(event, TaskAborted)
+    @reacts
+    def _aborted(self, event: TaskAborted) -> Emitted:
         where = self._where.get(event.carrier)
         if where is None:
             return ()
@@ -301,7 +294,7 @@ class Workstations(Component):
 
     # -- helpers -------------------------------------------------------------
 
-    def _to(self, t_ns: int, ws: str, new: str, reason: str = "") -> StateChanged:
+    def _to(self, t_ns: int, ws: str, new: StationStateName, reason: str = "") -> StateChanged:
         return StateChanged(
             t_ns=t_ns, source=ws, old=self.stations[ws].state, new=new, reason=reason
         )

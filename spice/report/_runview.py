@@ -26,6 +26,7 @@ from spice.events import (
     StateChanged,
     StepAdvanced,
 )
+from spice.kernel.strategies import plan_kinds
 from spice.log import LogReader
 from spice.scenario import Carriers, Scenario, load_scenario
 
@@ -47,7 +48,6 @@ _S = 1_000_000_000
 _STALE_NS = 2 * _S
 #: The trail drawn behind each carrier in a snapshot.
 TRAIL_NS = 10 * _S
-_STAP = "stap"
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,6 +213,7 @@ def _rest_of_plan(plan: PlanEmitted | None, step: int) -> tuple[tuple[float, flo
     """
     if plan is None or not plan.waypoints:
         return ()
-    first = step - plan.start_step if plan.planner == _STAP else 0
+    stepped = plan_kinds().get(plan.planner) == "steps"
+    first = step - plan.start_step if stepped else 0
     first = min(max(first, 0), len(plan.waypoints) - 1)
     return tuple((w.x, w.y) for w in plan.waypoints[first:])

@@ -19,7 +19,7 @@ from typing import Any
 from tqdm import tqdm
 
 from spice.analysis.ingest import file_digest
-from spice.analysis.taxonomy import CATEGORIES, TOPICS, Gantries, classify_errors, gantries_of
+from spice.analysis.taxonomy import CATEGORIES, Gantries, NoFloor, errors_of
 from spice.errors import SpiceError
 from spice.report.document_data import Dataset, Level, Run, level_key
 
@@ -32,7 +32,7 @@ def fold_errors(
     """Counts per category of every run (None where not computable), and why not."""
     from spice.log import LogReader
 
-    gantries: dict[str, Gantries | str] = {}
+    floors: dict[str, Gantries | NoFloor] = {}
     counts: dict[str, dict[str, int] | None] = {}
     why: dict[str, list[str]] = {}
     bar: Iterator[Run] = tqdm(
@@ -45,14 +45,19 @@ def fold_errors(
     )
     for run in bar:
         reason = _unreadable(run)
-        floor = _gantries(run.scenario, gantries) if reason is None else reason
-        if isinstance(floor, str):
+        if reason is None and run.scenario is None:
+            reason = "the run names no scenario (an imported recording has no simulated gantries)"
+        if reason is not None:
             counts[run.run_id] = None
-            why.setdefault(floor, []).append(run.run_id)
+            why.setdefault(reason, []).append(run.run_id)
             continue
+        assert run.scenario is not None
         try:
             with LogReader(run.file) as log:
-                counts[run.run_id] = classify_errors(log.events(list(TOPICS)), run.window_ns, floor)
+                counts[run.run_id] = errors_of(log, run.window_ns, run.scenario, floors)
+        except NoFloor as err:
+            counts[run.run_id] = None
+            why.setdefault(str(err), []).append(run.run_id)
         except SpiceError as err:
             counts[run.run_id] = None
             why.setdefault(f"its log cannot be read ({err})", []).append(run.run_id)
@@ -74,22 +79,6 @@ def _unreadable(run: Run) -> str | None:
     if digest != run.digest:
         return "the log has changed since it was ingested (re-ingest it)"
     return None
-
-
-def _gantries(scenario: str | None, cache: dict[str, Gantries | str]) -> Gantries | str:
-    """The workstations' entry poses and footprints of a scenario, or why there are none."""
-    from spice.scenario import load_scenario
-
-    if scenario is None:
-        return "the run names no scenario (an imported recording has no simulated gantries)"
-    if scenario not in cache:
-        try:
-            loaded = load_scenario(scenario)
-        except SpiceError as err:
-            cache[scenario] = f"its scenario cannot be loaded ({err})"
-        else:
-            cache[scenario] = gantries_of(loaded)
-    return cache[scenario]
 
 
 def error_tables(data: Dataset, counts: dict[str, dict[str, int] | None]) -> list[dict[str, Any]]:

@@ -29,6 +29,7 @@ from matplotlib.lines import Line2D
 
 from spice.errors import LogError, UsageError
 from spice.events import RunStarted
+from spice.kernel.strategies import strategy, strategy_names
 from spice.log import LogReader
 from spice.report._floor import Z_RUN, draw_map, draw_stations, known_extent, legend_keys
 from spice.report._runview import (
@@ -107,8 +108,8 @@ def plot_run(
             colours = carrier_colours(carrier_order(scene, header, seen))
             discs = draw_snapshot(ax, snapshot, colours, scene)
             keys = snapshot_keys(colours) + _dynamic_queue_points(ax, log, round(at_s * _S))
-            stap = header is not None and header.strategy == "stap"
-            when = f"t = {at_s:.1f} s" + (f" (STAP step {snapshot.step})" if stap else "")
+            stepped = header is not None and _stepped(header.strategy)
+            when = f"t = {at_s:.1f} s" + (f" (STAP step {snapshot.step})" if stepped else "")
         ax.set_title(_title(header, log.path, when), fontsize=9, loc="left")
         _legend(ax, keys)
         if at_s is not None:
@@ -133,6 +134,11 @@ def _traces_layer(
     keys: list[Artist] = [Line2D([], [], color=c, linewidth=2, label=k) for k, c in colours.items()]
     keys.append(Line2D([], [], label=f"contact ({len(contacts)})", **_CONTACT_MARK))
     return keys
+
+
+def _stepped(name: str) -> bool:
+    """Whether the run's strategy executes its plans in synchronised steps (STAP)."""
+    return name in strategy_names() and strategy(name).stepped
 
 
 def save_plot(fig: Figure, out: str | os.PathLike[str], dpi: float) -> Path:

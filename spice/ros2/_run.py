@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import platform
 from collections.abc import Collection
+from datetime import UTC, datetime
 from functools import cache
 from pathlib import Path
 
@@ -33,24 +34,25 @@ from spice.events import (
     TaskCompleted,
     Version,
 )
-from spice.log import LogWriter
+from spice.kernel.config import RunConfig
+from spice.kernel.strategies import strategy, strategy_names
+from spice.log import LogWriter, RunMetadata
 from spice.ros2._stream import Stream
 from spice.ros2.bag import Bag
 from spice.ros2.control import Control, ControlMessage, build_control
 from spice.ros2.definitions import bag_types
-from spice.ros2.importer import created_at
 from spice.ros2.markers import standard_markers
 from spice.ros2.report import ImportReport, TopicCounts
 from spice.ros2.sim_topics import ROLES as SIM_ROLES
 from spice.ros2.states import CARRIER
 from spice.ros2.tf import base_robot, decode_tf, standard_tf
+from spice.runtime.record import record
 
 __all__ = ["ImportRun"]
 
 _NS = 1_000_000_000
 _TF = "tf2_msgs/msg/TFMessage"
 _MARKERS = "visualization_msgs/msg/MarkerArray"
-_PLANNERS = {"stap": "stap", "fpsp-sq": "fpsp", "fpsp-dq": "fpsp"}
 _CARRIER_EVENTS = (
     CarrierArrived,
     CarrierCalled,
@@ -63,10 +65,8 @@ _CARRIER_EVENTS = (
 
 def _recorded_strategy(bag: Bag) -> str:
     """The strategy a bag names (`spice export` writes `spice.strategy`), else `unknown`."""
-    from spice.runtime.choices import STRATEGIES
-
     named = bag.custom_data.get("spice.strategy", "")
-    return named if named in STRATEGIES else "unknown"
+    return named if named in strategy_names() else "unknown"
 
 
 class ImportRun:
@@ -219,11 +219,8 @@ class ImportRun:
         report.window_s = ((start - t0) / _NS, (last - t0) / _NS)
         header = self._header(t0, carriers, last - start)
         metadata = self._metadata(header, t0, start)
-        # Chunks of 10 s of bag time: an import is redone, not resumed, so fewer, larger
-        # chunks (each with its indexes) cost less than the 1 s a live run needs.
-        with LogWriter(
-            out, overwrite=overwrite, metadata=metadata, flush_wall_s=None, flush_run_ns=10 * _NS
-        ) as log:
+
+        def run(log: LogWriter) -> int:
             log.write(header)
             stream = Stream(
                 log,
@@ -236,7 +233,7 @@ class ImportRun:
                 wanted=self.wanted,
                 fast_tf=standard_tf(self.types.store),
                 fast_markers=standard_markers(self.types.store),
-                planner=_PLANNERS.get(self.strategy, "recorded"),
+                planner=self._planner(),
             )
             pending: list[Event] = [_at(e, t - t0) for t, e in events]
             for t, i, data in statics:
@@ -253,9 +250,31 @@ class ImportRun:
             log.write(RunEnded(t_ns=last - t0, source="import", reason="completed", detail=""))
             report.events = log.message_count
             self._finish_report()
-            log.add_metadata("spice.import", self._import_metadata())
-            log.add_metadata("spice.ros2.types", self._definitions(stream.raw_types))
+            raw_types.update(stream.raw_types)
+            return last - t0
+
+        raw_types: set[str] = set()
+        # Chunks of 10 s of bag time: an import is redone, not resumed, so fewer, larger
+        # chunks (each with its indexes) cost less than the 1 s a live run needs. An
+        # import's log has no wall time: the same bag gives the same log.
+        record(
+            out,
+            metadata,
+            run,
+            overwrite=overwrite,
+            records=lambda: {
+                "spice.import": self._import_metadata(),
+                "spice.ros2.types": self._definitions(raw_types),
+            },
+            timed=False,
+        )
         return report
+
+    def _planner(self) -> str:
+        """The planner the recorded plans are said to come from: the strategy's own."""
+        if self.strategy not in strategy_names():
+            return "recorded"
+        return strategy(self.strategy).planner
 
     def _finish_report(self) -> None:
         topics = self.report.topics
@@ -279,8 +298,6 @@ class ImportRun:
         return list(found)
 
     def _header(self, t0: int, carriers: list[str], duration_ns: int) -> RunStarted:
-        from spice.runtime.config import RunConfig
-
         config = RunConfig(
             scenario="lab",
             strategy=self.strategy,
@@ -314,33 +331,33 @@ class ImportRun:
         suffix = "" if self.last_s is None else f"-last{self.last_s:g}"
         return f"real-{name}{suffix}"
 
-    def _metadata(self, header: RunStarted, t0: int, start: int) -> dict[str, str]:
+    def _metadata(self, header: RunStarted, t0: int, start: int) -> RunMetadata:
         agents = sorted(
             a
             for a in self.kinds
             if self.wanted is None or self.kinds[a] != CARRIER or a in self.wanted
         )
-        return {
-            "run_id": header.run_id,
-            "origin": "real",
-            "imported_from": str(self.bag.path.resolve()),
-            "t0_unix_ns": str(t0),
-            "window": "whole bag" if self.last_s is None else f"last {self.last_s:g} s",
-            "window_start_ns": str(start - t0),
-            "robots": "" if self.wanted is None else ",".join(sorted(self.wanted)),
-            "storage": self.bag.storage,
-            "scenario": header.scenario,
-            "strategy": header.strategy,
-            "queues": header.queues,
-            "allocator": header.allocator,
-            "carriers": str(header.carriers),
-            "seed": "0",
-            "duration_s": repr(header.duration_ns / _NS),
-            "inputs": ",".join(["tf", *agents]),
-            "config": header.config,
-            "spice_version": __version__,
-            "created_at": created_at(t0),
-        }
+        return RunMetadata(
+            run_id=header.run_id,
+            origin="real",
+            imported_from=str(self.bag.path.resolve()),
+            t0_unix_ns=t0,
+            window="whole bag" if self.last_s is None else f"last {self.last_s:g} s",
+            window_start_ns=start - t0,
+            robots="" if self.wanted is None else ",".join(sorted(self.wanted)),
+            storage=self.bag.storage,
+            scenario=header.scenario,
+            strategy=header.strategy,
+            queues=header.queues,
+            allocator=header.allocator,
+            carriers=header.carriers,
+            seed=0,
+            duration_s=header.duration_ns / _NS,
+            inputs=("tf", *agents),
+            config=header.config,
+            spice_version=__version__,
+            created_at=created_at(t0),
+        )
 
     def _import_metadata(self) -> dict[str, str]:
         report = self.report
@@ -372,6 +389,11 @@ def _lab_floor() -> Path:
     path = Path(spice.__file__).parent / "data" / "scenarios" / "lab.toml"
     floor: str = tomllib.loads(path.read_text())["floor"]
     return (path.parent / floor).resolve()
+
+
+def created_at(t0_unix_ns: int) -> str:
+    """The recording's start as an ISO 8601 UTC time, for the `created_at` metadata."""
+    return datetime.fromtimestamp(t0_unix_ns // _NS, UTC).isoformat(timespec="seconds")
 
 
 def _at(event: Event, t_ns: int) -> Event:

@@ -38,7 +38,7 @@ from tqdm import tqdm
 
 from spice.errors import ConfigError, UsageError
 from spice.events import Event, RunEnded, RunStarted
-from spice.log import LogReader
+from spice.log import RUN, LogReader
 from spice.ros2 import export_messages as m
 from spice.ros2.export_events import Message, Translator
 from spice.ros2.types import typestore
@@ -149,7 +149,7 @@ def _check_target(target: Path, overwrite: bool) -> None:
 
 
 def _write(log: LogReader, bag: Path, report: ExportReport, progress: bool) -> None:
-    meta = log.metadata().get("spice.run", {})
+    meta = log.metadata().get(RUN, {})  # as recorded: copied into the bag verbatim
     base = _start_ns(meta.get("created_at", ""))
     total = sum(log.topics().values())
     events: Iterator[Event] = tqdm(

@@ -71,10 +71,11 @@ from __future__ import annotations
 
 import os
 from collections.abc import Collection
-from datetime import UTC, datetime
 from pathlib import Path
 
 from spice.errors import UsageError
+from spice.kernel.strategies import strategy as registered
+from spice.ros2._run import ImportRun
 from spice.ros2.bag import open_bag
 from spice.ros2.errors import BagError
 from spice.ros2.report import ImportReport
@@ -100,14 +101,10 @@ def import_bag(
 
     Raises BagError when the path is no bag or nothing in it could be imported.
     """
-    from spice.runtime.choices import STRATEGIES
-
-    if strategy is not None and strategy not in STRATEGIES:
-        raise UsageError(f"--strategy {strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    if strategy is not None:
+        registered(strategy)  # UsageError naming the known ones
     if last_s is not None and not last_s > 0:
         raise UsageError(f"--last {last_s}: expected a window of more than 0 seconds")
-    from spice.ros2._run import ImportRun
-
     with open_bag(Path(bag)) as opened:
         run = ImportRun(opened, robots=robots, last_s=last_s, strategy=strategy)
         report = run.write(Path(out), overwrite=overwrite, progress=progress)
@@ -124,8 +121,3 @@ def _why(report: ImportReport) -> str:
             f" ({'; '.join(report.notes)})" if report.notes else ""
         )
     return f"all {totals.read} messages were skipped by --robots or --last"
-
-
-def created_at(t0_unix_ns: int) -> str:
-    """The recording's start as an ISO 8601 UTC time, for the `created_at` metadata."""
-    return datetime.fromtimestamp(t0_unix_ns // _NS, UTC).isoformat(timespec="seconds")

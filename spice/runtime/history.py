@@ -1,23 +1,28 @@
 """The history a later segment's worker folds: the log before its start, less spent poses.
 
-A `Pose` applier only overwrites the carrier's position with the event's
-(`Carriers._pose`, `TracksPositions._track_pose`), and no other applier reads
-a position (a decision that needs one reads it when it reacts or ticks). So
-a pose followed by a later pose of the same carrier changes nothing in the
-fold, and the state before a time S is the fold of every event before S but
-those poses. Poses are most of a log (80% at 5 carriers, more with more), so
-a worker that folds the history before its segment reads only the other
-topics up to the last `WINDOW_NS` before S, and everything in that window,
-where each carrier's last pose is. `tests/runtime/test_history.py` checks
-that the two folds are the same state, for every strategy.
+Where every `Pose` applier of the system is declared `latest_wins` (it only
+overwrites the carrier's position, and no applier reads one: the control
+system's `Carriers._pose` and `TracksPositions._track_pose`; not the
+simulator's or the operator's, which keep what poses did before), a pose
+followed by a later pose of the same carrier changes nothing in the fold, and
+the state before a time S is the fold of every event before S but those
+poses. The kernel checks the declaration (`Projection.latest_wins`).
+
+Poses are most of a log (80% at 5 carriers, more with more), so a worker that
+folds the history before its segment reads only the other topics up to the
+last `WINDOW_NS` before S, and everything in that window, where each carrier's
+last pose is. `tests/runtime/test_history.py` checks that the two folds are
+the same state, for every strategy.
 
 Where the window does not hold a pose of every carrier that has joined (one
-switched off, or a gap in its poses), the whole history is read instead.
+switched off, or a gap in its poses), or some Pose applier is not
+`latest_wins`, the whole history is read instead.
 """
 
 from __future__ import annotations
 
 from spice.events import CarrierJoined, Event, Pose
+from spice.kernel.fold import Projection
 from spice.log import LogReader
 from spice.runtime.recording import check_readable
 
@@ -28,11 +33,12 @@ __all__ = ["WINDOW_NS", "history_before"]
 WINDOW_NS = 2_000_000_000
 
 
-def history_before(log: LogReader, start_ns: int) -> list[Event]:
-    """The events before `start_ns` to fold for the state at `start_ns`, in log order.
-
-    LogError if some of them cannot be read.
+def history_before(log: LogReader, start_ns: int, projection: Projection) -> list[Event]:
+    """The events before `start_ns` to fold into `projection`'s components for the state at
+    `start_ns`, in log order. LogError if some of them cannot be read.
     """
+    if not projection.latest_wins(Pose):
+        return _read(log, None, 0, start_ns)
     edge = max(start_ns - WINDOW_NS, 0)
     others = [topic for topic in log.topics() if topic != Pose.topic]
     early = _read(log, others, 0, edge)

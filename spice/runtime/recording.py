@@ -9,7 +9,6 @@ decisions' topics and JSON payloads, in order, as recorded.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,15 +17,13 @@ from pathlib import Path
 
 from spice.errors import LogError
 from spice.events import Event, RunEnded, RunStarted
-from spice.log import LogReader, ReadReport
-from spice.runtime.config import RunConfig
+from spice.kernel.config import RunConfig
+from spice.log import LogReader, ReadReport, RunMetadata
 
 __all__ = [
     "Recording",
     "check_readable",
     "decision_bytes",
-    "decision_digest",
-    "input_sources",
     "load_recording",
 ]
 
@@ -40,6 +37,9 @@ class Recording:
     inputs: frozenset[str]
     events: tuple[Event, ...]
     metadata: dict[str, dict[str, str]]
+    """Every metadata record by name, as read."""
+    run: RunMetadata
+    """The `spice.run` record, typed."""
     clean: bool
     end_reason: str
     digest: str
@@ -56,10 +56,12 @@ class Recording:
 
     def fork(self) -> tuple[int, RunConfig | None]:
         """Where this run was forked from its parent, and the parent's config (or None)."""
-        run = self.metadata.get("spice.run", {})
-        if "fork_ns" not in run:
+        run = self.run
+        if run.fork_ns is None:
             return 0, None
-        return int(run["fork_ns"]), RunConfig(**json.loads(run["parent_config"]))
+        if run.parent_config is None:
+            raise LogError(f"{self.path}: metadata names a fork but no parent_config")
+        return run.fork_ns, RunConfig.from_json(run.parent_config, self.path)
 
     def is_input(self, event: Event) -> bool:
         """Whether the event came from outside the system in this run."""
@@ -80,7 +82,8 @@ def load_recording(
     """
     with LogReader(path) as log:
         metadata = log.metadata()
-        inputs = input_sources(metadata)
+        run = log.run_metadata()
+        inputs = run.source_inputs
         events: list[Event] = []
         digest = hashlib.sha256() if hasher is None else hasher
         topics: dict[type[Event], bytes] = {}
@@ -94,16 +97,14 @@ def load_recording(
     check_readable(path, report)
     if not events or not isinstance(events[0], RunStarted):
         raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
-    try:
-        config = RunConfig(**json.loads(events[0].config))
-    except (TypeError, ValueError) as err:
-        raise LogError(f"{path}: RunStarted.config is not a run configuration: {err}") from err
+    config = RunConfig.from_json(events[0].config, f"{path}: RunStarted.config")
     return Recording(
         Path(path),
         config,
         inputs,
         tuple(events),
         metadata,
+        run,
         report.clean,
         report.end_reason,
         digest.copy().hexdigest(),
@@ -116,12 +117,6 @@ def check_readable(path: str | os.PathLike[str], report: ReadReport) -> None:
     if report.unknown or report.unreadable:
         counts = {**report.unknown, **report.unreadable}
         raise LogError(f"{path}: events that cannot be checked: {counts}")
-
-
-def input_sources(metadata: dict[str, dict[str, str]]) -> frozenset[str]:
-    """The sources a log's metadata names as its run's inputs."""
-    run = metadata.get("spice.run", {})
-    return frozenset(s for s in run.get("inputs", "operator,faults").split(",") if s)
 
 
 def decision_bytes(
@@ -154,8 +149,3 @@ def decision_bytes(
 _SOURCE = attrgetter("source")
 _FRAME = frozenset({RunStarted, RunEnded})
 """The run's first and last events: inputs whatever their source."""
-
-
-def decision_digest(recording: Recording) -> str:
-    """SHA-256 over a run's decision events (topic and JSON payload of each, in order)."""
-    return recording.digest

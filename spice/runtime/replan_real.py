@@ -20,7 +20,7 @@ import json
 import math
 import os
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -38,12 +38,16 @@ from spice.events import (
     RunStarted,
     StateChanged,
 )
-from spice.log import LogReader
-from spice.runtime.component import Emitted, applies
-from spice.runtime.loop import Loop
-from spice.runtime.operator import CLEAR_DISTANCE, Operator
-from spice.runtime.replan import RUN_METADATA, check_swap, child_id, run_metadata, simulate
-from spice.runtime.simulation import RunConfig, RunResult, build, run_header
+from spice.fleets.operator import CLEAR_DISTANCE, Operator
+from spice.kernel.component import Emitted, applies
+from spice.kernel.config import RunConfig
+from spice.kernel.loop import Loop
+from spice.kernel.strategies import strategy_names
+from spice.log import LogReader, LogWriter
+from spice.runtime.assemble import assemble
+from spice.runtime.counterfactual import check_swap, child_id, with_parent
+from spice.runtime.record import RunResult, record
+from spice.runtime.simulation import run_header, run_metadata
 from spice.scenario import Carriers, Scenario, load_scenario
 
 __all__ = ["Join", "RecordedJoins", "derive_joins", "replan_imported"]
@@ -119,7 +123,7 @@ class RecordedJoins(Operator):
     strategy may not have cleared the spot by then: a join waits, as the test
     protocol's do (report 5.1.1), until the carrier before it has registered
     and no carrier is within `CLEAR_DISTANCE` of its pose. The rescues of FPSP
-    runs are those of `built`, the operator `build` made for the run's config.
+    runs are those of `built`, the operator `assemble` made for the run's config.
     """
 
     def __init__(self, joins: Sequence[Join], built: Operator) -> None:
@@ -128,9 +132,8 @@ class RecordedJoins(Operator):
         self.planned = sorted(joins, key=lambda j: (j.t_ns, j.carrier))
         self.joined_at: dict[str, int] = {}
 
-    @applies(CarrierJoined)
-    def _joined_at(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
+    @applies
+    def _joined_at(self, event: CarrierJoined) -> None:
         self.joined_at[event.carrier] = event.t_ns
 
     def _join(self, t_ns: int) -> Emitted:
@@ -165,15 +168,15 @@ def replan_imported(
     if "strategy" not in swap:
         raise UsageError(
             f"{path} is an imported recording: it has no simulator strategy to keep; "
-            "give --strategy (stap, fpsp-sq or fpsp-dq)"
+            f"give --strategy ({', '.join(strategy_names())})"
         )
     check_swap(swap)
     with LogReader(path) as log:
         events = tuple(log.events())
-        meta = log.metadata().get(RUN_METADATA, {})
+        meta = log.run_metadata()
     scenario = load_scenario(FLOOR)
     joins, config, end_ns = _derive(path, events, scenario, swap)
-    parent_id = meta.get("run_id") or next(
+    parent_id = meta.run_id or next(
         (e.run_id for e in events if isinstance(e, RunStarted)), Path(path).stem
     )
     header = run_header(config, scenario, len(joins))
@@ -191,24 +194,38 @@ def replan_imported(
     }
     with open(path, "rb") as f:
         digest = hashlib.file_digest(f, "sha256").hexdigest()
-    metadata = run_metadata(config, header, scenario.name) | {
-        "parent_run": parent_id,
-        "parent_digest": digest,
-        "parent_file": str(path),
-        "parent_origin": "real",
-        "derived": json.dumps(derived, sort_keys=True),
-        "swapped": json.dumps(swap, sort_keys=True),
-    }
-    operators: list[RecordedJoins] = []
+    metadata = with_parent(
+        run_metadata(config, header, scenario.name),
+        run=parent_id,
+        digest=digest,
+        file=str(path),
+        swap=swap,
+        origin="real",
+        derived=json.dumps(derived, sort_keys=True),
+    )
+    system = assemble(config, scenario)
+    built = system.operator
+    assert isinstance(built, Operator)
+    operator = RecordedJoins(joins, built)
+    system.replace(built, operator)
 
-    def make_loop(sink: Callable[[Event], None]) -> Loop:
-        components, built = build(config, scenario)
-        operators.append(RecordedJoins(joins, built))
-        components[0] = operators[-1]
-        return Loop(components, sink, period_ns=config.period_ms * 1_000_000)
+    def run(log: LogWriter) -> int:
+        loop = Loop(system.components, log.write, period_ns=config.period_ms * 1_000_000)
+        loop.emit([header])
+        loop.run(lambda: end_ns)
+        loop.emit(
+            [RunEnded(t_ns=loop.now_ns, source="runtime", reason="completed", detail="replan")]
+        )
+        return loop.now_ns
 
-    notes = lambda: operators[-1].notes()  # noqa: E731  # the operator exists once the run has
-    return simulate(out, metadata, header, end_ns, overwrite, make_loop, notes=notes)
+    return record(
+        out,
+        metadata,
+        run,
+        overwrite=overwrite,
+        chunk_s=1,
+        records=lambda: {"spice.replan": operator.notes()},
+    )
 
 
 def _derive(

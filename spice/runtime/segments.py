@@ -1,88 +1,91 @@
-"""Checking a control-scope replay in time segments, one per core.
+"""A control-scope replay in time segments, each process reading and checking its own.
 
-A run's state at any time is the fold of its log up to then (what `spice
-state` and `spice replan --from` rebuild), so the stretch of a run after a
-time S can be checked from the fold of the events before S, without replaying
-them: the first segment is replayed as usual while a forked worker per later
-segment folds the events before its start and replays its stretch. Folding an
-event costs a third to a half of checking it, and each process pays the
-copy-on-write of the pages it touches, so on 2 cores a run is checked 2-15%
-faster than in one sequence (bench/replay_speed.py). `log_segments` does
-better for a clean log file: each process reads its own part of it.
+A run's state at any time is the fold of its log up to then, so the stretch
+of a run after a time S can be checked from the fold of the events before S
+without replaying them. A `Segmenter` chooses the cuts; `check_in_segments`
+forks a worker per segment after the first, before anything is decoded: the
+parent reads the events before the first cut and checks them, while each
+worker folds the history before its segment (the log less the poses a later
+pose overwrites, `spice.runtime.history`), then reads and checks its own.
 
-Failures keep the sequential meaning exactly: if the first segment or any
-worker finds a mismatch, the first segment's loop (a live replay, not a fold)
-goes on through the rest of the run and reports the first divergence as a
-sequential replay would, at the same event. Only the control scope is split:
-re-simulating needs the simulator's noise state, which the log does not hold.
+The parent takes the decision digest over its segment and goes on with the
+bytes each worker sends of its own, in order; the counts add up the same way.
+Anything but a clean pass (a mismatch anywhere, a worker that dies, a log the
+reader refuses) returns None, and the caller replays the log in one
+sequence: a divergence is always reported as a sequential replay reports it.
+Only the control scope is split: re-simulating needs the simulator's noise
+state at the cut, which the log does not hold.
 """
 
 from __future__ import annotations
 
+import hashlib
 import multiprocessing
 import os
 import sys
 import threading
-from bisect import bisect_left
 from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from typing import Any
+from pathlib import Path
+from typing import Any, Protocol
 
 from spice.events import Event, RunEnded
-from spice.runtime.replay import (
-    _T_NS,
-    Recording,
-    _Checker,
-    _End,
-    continue_as,
-    system,
-)
+from spice.kernel.config import RunConfig
+from spice.kernel.fold import Projection
+from spice.kernel.loop import Loop
+from spice.log import LogReader
+from spice.runtime.assemble import System
+from spice.runtime.checking import Checker, End, ReplayResult, fed_events
+from spice.runtime.feeds import InputFeed, PlantFeed
+from spice.runtime.history import history_before
+from spice.runtime.recording import check_readable, decision_bytes, load_recording
+from spice.runtime.resume import replay_system, resume
 
-__all__ = ["FOLD_COST", "Segment", "balanced", "can_fork", "check_in_segments", "segments_of"]
+__all__ = [
+    "HISTORY_COST",
+    "LOAD_COST",
+    "ByChunks",
+    "Segmenter",
+    "balanced",
+    "can_fork",
+    "check_in_segments",
+    "cuts_of",
+]
 
-#: The cost of folding an event relative to checking it: 0.3 for 5 carriers, up to 0.6 for
-#: 50, where Poses (as cheap to fold as to check) are most of the events.
-FOLD_COST = 0.3
+#: The cost of reading and decoding an event relative to checking it (0.6 for 5
+#: carriers, 0.9 for 50, bench/replay_speed.py).
+LOAD_COST = 0.75
+#: The cost, for a worker, of an event before its segment (read without the
+#: spent poses, folded) relative to checking one.
+HISTORY_COST = 0.45
+
+_Part = tuple[int, int, bytes, bool]
+"""A worker's findings on its segment: events, decisions, their digest bytes, run ended."""
+
+
+class Segmenter(Protocol):
+    """Where to cut a log for a replay in segments: run times, on control periods."""
+
+    def cuts(self, log: LogReader, period_ns: int) -> list[int]:
+        """Strictly increasing run times inside the log; none: check it in one sequence."""
+        ...
 
 
 @dataclass(frozen=True)
-class Segment:
-    """A stretch of a run: events [start, stop) of the log, run time [start_ns, stop_ns)."""
+class ByChunks:
+    """`jobs` segments of about equal cost, from the sizes of the log's chunks."""
 
-    start: int
-    stop: int
-    start_ns: int
-    stop_ns: int
+    jobs: int
+
+    def cuts(self, log: LogReader, period_ns: int) -> list[int]:
+        """Cuts from the chunk index (a clean log's), before anything is decoded."""
+        return cuts_of(log.chunk_spans(), self.jobs, period_ns)
 
 
 def can_fork() -> bool:
     """Whether workers can be forked here (Linux, and no other threads to break by forking)."""
     return sys.platform == "linux" and threading.active_count() == 1
-
-
-def segments_of(events: Sequence[Event], jobs: int, period_ns: int, end_ns: int) -> list[Segment]:
-    """Split a run into `jobs` stretches that take about as long to check, each on its own core.
-
-    A later segment also folds every event before it, so segments get
-    shorter towards the end of the run. Cuts fall on control periods; a
-    segment that would be empty is left out.
-    """
-    # In memory: a later segment folds the events before it and checks its own.
-    cuts = [int(k) for k in balanced(len(events), jobs, FOLD_COST, 1.0)]
-    bounds = [0]
-    starts = [0]
-    for k in cuts:
-        if not 0 < k < len(events):
-            continue
-        at_ns = -(-events[k].t_ns // period_ns) * period_ns
-        index = bisect_left(events, at_ns, key=_T_NS)
-        if index > starts[-1] and at_ns < end_ns:
-            starts.append(index)
-            bounds.append(at_ns)
-    bounds.append(end_ns)
-    stops = [*starts[1:], len(events)]
-    return [Segment(starts[i], stops[i], bounds[i], bounds[i + 1]) for i in range(len(starts))]
 
 
 def balanced(total: float, jobs: int, history: float, own: float) -> list[float]:
@@ -113,56 +116,68 @@ def balanced(total: float, jobs: int, history: float, own: float) -> list[float]
     return ends(high)[:-1]
 
 
-def check_in_segments(
-    recording: Recording,
-    inputs: Sequence[Event],
-    plant: Sequence[Event],
-    segments: Sequence[Segment],
-    check: _Checker,
-) -> None:
-    """Check every event of a recording, the segments after the first in forked workers.
+def cuts_of(spans: list[tuple[int, int, int]], jobs: int, period_ns: int) -> list[int]:
+    """Run times that cut a log into `jobs` segments of equal cost, from its chunks' sizes.
 
-    On return `check.index` is the number of events checked; a Divergence
-    propagates from the point a sequential replay would report it.
+    `spans` is `LogReader.chunk_spans()`; bytes stand in for events. Cuts
+    fall on control periods, strictly increasing; fewer when chunks are few.
     """
-    events = recording.events
-    ended = events[-1] if isinstance(events[-1], RunEnded) else None
+    total = sum(size for _, _, size in spans)
+    cuts: list[int] = []
+    # Each segment pays for its history and reads and checks its own events.
+    for k in balanced(total, jobs, HISTORY_COST, 1 + LOAD_COST):
+        seen = 0
+        for start_ns, end_ns, size in spans:
+            if seen + size >= k:
+                at_ns = start_ns + round((k - seen) / max(size, 1) * (end_ns - start_ns))
+                break
+            seen += size
+        else:
+            continue
+        at_ns = -(-at_ns // period_ns) * period_ns
+        if at_ns > (cuts[-1] if cuts else 0) and at_ns <= spans[-1][1]:
+            cuts.append(at_ns)
+    return cuts
+
+
+def check_in_segments(path: Path, config: RunConfig, cuts: Sequence[int]) -> ReplayResult | None:
+    """Check a clean log's control decisions in a process per segment, each reading its part.
+
+    None when it did not pass (then replay it in one sequence to find where).
+    """
+    # Built once, before forking, not in each process at once; each fills the feeds.
+    system = replay_system(config, (), ())
+    bounds: list[int | None] = [0, *cuts, None]
     context = multiprocessing.get_context("fork")
     workers: list[tuple[Any, Connection]] = []
-    for segment in segments[1:]:
-        receive, send = context.Pipe(duplex=False)
-        worker = context.Process(
-            target=_worker,
-            args=(send, recording, inputs, plant, segment, segment is segments[-1], ended),
-            daemon=True,
-        )
-        worker.start()
-        send.close()
-        workers.append((worker, receive))
     try:
-        first = segments[0]
-        # Built after forking, here and in each worker at once.
-        loop = system(recording.config, inputs, check, plant=plant)
-        try:
-            loop.emit([recording.header])
-            loop.run(lambda: first.stop_ns)
-            if len(segments) == 1:
-                if ended is not None:
-                    loop.emit([ended])
-                return
-            passed = check.index == first.stop and all(_passed(r) for _, r in workers)
-        except _End:
-            return
-        if passed:
-            check.index = len(events)
-            return
-        try:
-            # The sequential replay from here finds the first divergence.
-            loop.run(lambda: segments[-1].stop_ns)
-            if ended is not None:
-                loop.emit([ended])
-        except _End:
-            pass
+        for i in range(1, len(bounds) - 1):
+            receive, send = context.Pipe(duplex=False)
+            start_ns = bounds[i]
+            assert start_ns is not None
+            worker = context.Process(
+                target=_worker, args=(send, path, system, start_ns, bounds[i + 1]), daemon=True
+            )
+            worker.start()
+            send.close()
+            workers.append((worker, receive))
+        hasher = hashlib.sha256()
+        head = _check_first(path, system, cuts[0], hasher)
+        if head is None:
+            return None
+        events, decisions = head
+        ended = False
+        for _, receive in workers:
+            part = _answer(receive)
+            if part is None:
+                return None
+            count, made, digest_bytes, ended = part
+            events += count
+            decisions += made
+            hasher.update(digest_bytes)
+        return ReplayResult(
+            events, decisions, hasher.hexdigest(), ended, "control", len(bounds) - 1
+        )
     finally:
         for worker, receive in workers:
             receive.close()
@@ -170,40 +185,92 @@ def check_in_segments(
             worker.join()
 
 
-def _passed(receive: Connection) -> bool:
+def _fill(system: System, inputs: Sequence[Event], plant: Sequence[Event]) -> None:
+    """Put feeds of `inputs` and `plant` in the prebuilt system's feeds' places."""
+    system.replace(system.operator, InputFeed(inputs))
+    system.replace(system.plant, PlantFeed(plant))
+
+
+def _check_first(
+    path: Path, system: System, stop_ns: int, hasher: hashlib._Hash
+) -> tuple[int, int] | None:
+    """Check the events before `stop_ns` from the start, hashing its decisions into
+    `hasher`: (events, decisions), or None if they fail."""
     try:
-        return bool(receive.recv())
-    except EOFError:  # the worker died without answering
-        return False
+        recording = load_recording(path, until_ns=stop_ns, hasher=hasher)
+        if recording.config != system.config:  # the header and the metadata disagree
+            return None
+        inputs, plant = fed_events(recording.events[1:], recording.inputs, True)
+        assert plant is not None
+        _fill(system, inputs, plant)
+        check = Checker(recording.events)
+        loop = Loop(system.components, check.check, period_ns=system.config.period_ms * 10**6)
+        loop.emit([recording.header])
+        loop.run(lambda: stop_ns)
+    except End:  # more events re-derived than recorded before the cut
+        return None
+    except Exception:
+        return None
+    if check.index != len(recording.events):
+        return None
+    return check.index, recording.decisions
+
+
+def _answer(receive: Connection) -> _Part | None:
+    """A worker's findings, or None if it did not pass (or died without answering)."""
+    try:
+        passed, part = receive.recv()
+    except EOFError:
+        return None
+    return part if passed else None
 
 
 def _worker(
-    send: Connection,
-    recording: Recording,
-    inputs: Sequence[Event],
-    plant: Sequence[Event],
-    segment: Segment,
-    last: bool,
-    ended: Event | None,
+    send: Connection, path: Path, system: System, start_ns: int, stop_ns: int | None
 ) -> None:
-    """In a forked worker: fold the events before the segment, then check its events."""
-    passed = False
+    """In a forked worker: fold the history before the segment, read the segment, check it."""
+    passed, part = False, None
     try:
-        events = recording.events
-        check = _Checker(events)
-        check.index = segment.start
-        history = events[: segment.start]
-        loop = continue_as(recording.config, history, inputs, check, plant=plant)
+        with LogReader(path) as log:
+            inputs = log.run_metadata().source_inputs
+            history = history_before(log, start_ns, Projection(system.components))
+            events, digest_bytes, decisions = _read_segment(log, inputs, start_ns, stop_ns)
+        fed, plant = fed_events(events, inputs, True)
+        assert plant is not None
+        _fill(system, fed, plant)
+        check = Checker(events)
+        loop = resume(system, history, check.check)
+        ended = events[-1] if events and isinstance(events[-1], RunEnded) else None
+        last = stop_ns is None
+        end_ns = stop_ns
+        if end_ns is None:
+            end_ns = events[-1].t_ns + 1 if ended is None else ended.t_ns
+        exhausted = False
         try:
-            loop.run(lambda: segment.stop_ns)
+            loop.run(lambda: end_ns)
             if last and ended is not None:
                 loop.emit([ended])
-        except _End:
-            pass
-        passed = check.index == segment.stop
+        except End:  # the log is exhausted: the end of the run, or a failure mid-log
+            exhausted = True
+        passed = bool(events) and check.index == len(events) and (last or not exhausted)
+        part = (len(events), decisions, digest_bytes, ended is not None)
     except BaseException:
         passed = False
     finally:
-        send.send(passed)
+        send.send((passed, part))
         send.close()
         os._exit(0)
+
+
+def _read_segment(
+    log: LogReader, inputs: frozenset[str], start_ns: int, stop_ns: int | None
+) -> tuple[list[Event], bytes, int]:
+    """The events in [start_ns, stop_ns), their decisions' digest bytes and how many."""
+    events: list[Event] = []
+    parts: list[bytes] = []
+    topics: dict[type[Event], bytes] = {}
+    for batch, payloads in log.event_batches(start_ns=start_ns, end_ns=stop_ns):
+        events += batch
+        parts += decision_bytes(batch, payloads, inputs, topics)
+    check_readable(log.path, log.report)  # a failed worker: one sequence reports them
+    return events, b"".join(parts), len(parts) // 2

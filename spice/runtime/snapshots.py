@@ -23,28 +23,28 @@ import io
 import os
 import pickle
 import tempfile
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from collections.abc import Callable
 from functools import cache
+from operator import attrgetter
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import zstandard
 
-from spice.events import Event
+from spice.kernel.component import Component
+from spice.kernel.config import RunConfig
+from spice.kernel.fold import Projection
 from spice.log import LogReader
-from spice.runtime.component import Component
-from spice.runtime.config import RunConfig
-from spice.runtime.loop import Loop
-from spice.runtime.replay import Recording
-from spice.runtime.simulation import build
-from spice.scenario import load_scenario
+from spice.runtime.assemble import System, assemble
+from spice.runtime.recording import Recording
 
 __all__ = ["EVERY_S", "Snapshots", "cache_dir", "fold_from_snapshots", "snapshots_of"]
 
 #: Run time between snapshots.
 EVERY_S = 30
+_T_NS = attrgetter("t_ns")
 _NS = 1_000_000_000
 _FORMAT = 1
 
@@ -126,22 +126,22 @@ class Snapshots:
     def __init__(self, times: list[int], blobs: list[bytes]) -> None:
         self.times, self._blobs = times, blobs
 
-    def before(self, until_ns: int, config: RunConfig) -> tuple[int, list[Component]] | None:
-        """The latest snapshot at or before `until_ns`, unpickled: (its time, components)."""
+    def before(self, until_ns: int, config: RunConfig) -> tuple[int, System] | None:
+        """The latest snapshot at or before `until_ns`, unpickled: (its time, the system)."""
         i = bisect_right(self.times, until_ns) - 1
         if i < 0:
             return None
         raw = zstandard.ZstdDecompressor().decompress(self._blobs[i])
-        fresh, _ = build(config, load_scenario(config.scenario))
+        fresh = assemble(config)
         # Our own cache only (see the module docstring), never a file from elsewhere.
-        components: list[Component] = _Unpickler(io.BytesIO(raw), fresh).load()
-        return self.times[i], components
+        components: list[Component] = _Unpickler(io.BytesIO(raw), fresh.components).load()
+        return self.times[i], fresh.with_components(components)
 
     @classmethod
     def take(cls, recording: Recording) -> Snapshots:
         """Fold the whole recording, keeping the components every `EVERY_S` seconds."""
         config = recording.config
-        components, _ = build(config, load_scenario(config.scenario))
+        components = assemble(config).components
         parts = _large_parts(components)
         while True:
             static = {id(getattr(components[i], name)): (i, name) for i, name in parts}
@@ -152,32 +152,29 @@ class Snapshots:
                 return snapshots
             # A part the fold changed is state, not floor: take them again with it inside.
             parts = {p: d for p, d in parts.items() if p not in changed}
-            components, _ = build(config, load_scenario(config.scenario))
+            components = assemble(config).components
 
     @classmethod
     def _take(
         cls, recording: Recording, components: list[Component], static: dict[int, Part]
     ) -> Snapshots:
-        appliers = _appliers(components, recording.config.period_ms)
+        fold = Projection(components).fold
         compress = zstandard.ZstdCompressor(level=3).compress
         times: list[int] = []
         blobs: list[bytes] = []
         every = EVERY_S * _NS
         next_ns = every
-        for event in recording.events:
-            while event.t_ns >= next_ns:
+        events, start = recording.events, 0
+        while True:
+            stop = bisect_left(events, next_ns, start, key=_T_NS)
+            fold(events[start:stop])
+            if stop == len(events):
+                return cls(times, blobs)
+            while events[stop].t_ns >= next_ns:  # a snapshot before every event past it
                 times.append(next_ns)
                 blobs.append(compress(_dump(components, static)))
                 next_ns += every
-            for apply in appliers.get(type(event), ()):
-                apply(event)
-        return cls(times, blobs)
-
-
-def _appliers(
-    components: list[Component], period_ms: int
-) -> dict[type[Event], list[Callable[[Event], None]]]:
-    return Loop(components, lambda e: None, period_ns=period_ms * 1_000_000).appliers
+            start = stop
 
 
 def _entry(log: Path) -> Path | None:
@@ -216,18 +213,15 @@ def snapshots_of(log: Path, load: Callable[[], Recording]) -> Snapshots | None:
 
 def fold_from_snapshots(
     log: Path, config: RunConfig, snapshots: Snapshots, until_ns: int
-) -> list[Component] | None:
-    """The components with every event before `until_ns` applied, from the nearest snapshot.
+) -> System | None:
+    """The system with every event before `until_ns` applied, from the nearest snapshot.
 
     None when no snapshot lies at or before `until_ns` (fold from the start instead).
     """
     found = snapshots.before(until_ns, config)
     if found is None:
         return None
-    start_ns, components = found
-    appliers = _appliers(components, config.period_ms)
+    start_ns, system = found
     with LogReader(log) as reader:
-        for event in reader.events(start_ns=start_ns, end_ns=until_ns):
-            for apply in appliers.get(type(event), ()):
-                apply(event)
-    return components
+        Projection(system.components).fold(reader.events(start_ns=start_ns, end_ns=until_ns))
+    return system

@@ -3,22 +3,19 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
+from spice.kernel.roles import Plant
 from spice.production.carrier import Carriers
 from spice.production.workstation import Workstations
-from spice.runtime.component import Component
-from spice.runtime.replay import Recording, fold, load_recording
+from spice.runtime.assemble import System
+from spice.runtime.recording import Recording, load_recording
+from spice.runtime.resume import fold
 from spice.runtime.snapshots import fold_from_snapshots, snapshots_of
-from spice.sim.simulator import Simulator
-from spice.traffic.fpsp_component import FpspTraffic
-from spice.traffic.stap_component import StapTraffic
 
-__all__ = ["state_at", "system_state"]
+__all__ = ["describe", "state_at", "system_state"]
 
-
-def _one(components: list[Component], kind: Any) -> Any:
-    return next(c for c in components if isinstance(c, kind))
+_T = TypeVar("_T")
 
 
 def state_at(log: Path, at_ns: int) -> dict[str, Any]:
@@ -29,39 +26,38 @@ def state_at(log: Path, at_ns: int) -> dict[str, Any]:
     """
     header = load_recording(log, until_ns=1)  # the RunStarted alone: config and run id
     snapshots = snapshots_of(log, lambda: load_recording(log))
-    components = None
+    system = None
     if snapshots is not None:
-        components = fold_from_snapshots(log, header.config, snapshots, at_ns + 1)
-    if components is None:
-        components, _ = fold(load_recording(log, until_ns=at_ns + 1), at_ns + 1)
-    return describe(components, header.header.run_id, at_ns)
+        system = fold_from_snapshots(log, header.config, snapshots, at_ns + 1)
+    if system is None:
+        system, _ = fold(load_recording(log, until_ns=at_ns + 1), at_ns + 1)
+    return describe(system, header.header.run_id, at_ns)
 
 
 def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
     """Carriers (pose, state, task, plan), workstations (state, queue points) at `at_ns`."""
-    components, _ = fold(recording, at_ns + 1)
-    return describe(components, recording.header.run_id, at_ns)
+    system, _ = fold(recording, at_ns + 1)
+    return describe(system, recording.header.run_id, at_ns)
 
 
-def describe(components: list[Component], run_id: str, at_ns: int) -> dict[str, Any]:
-    """The state a run's folded components hold, as plain JSON-ready data."""
-    carriers: Carriers = _one(components, Carriers)
-    stations: Workstations = _one(components, Workstations)
-    traffic = _one(components, StapTraffic | FpspTraffic)
-    sim: Simulator = _one(components, Simulator)
+def describe(system: System, run_id: str, at_ns: int) -> dict[str, Any]:
+    """The state a run's folded system holds, as plain JSON-ready data."""
+    carriers = _one(system, Carriers)
+    stations = _one(system, Workstations)
+    traffic, plant = system.traffic, system.plant
     out_carriers = {}
     for cid in sorted(carriers.carriers):
         c = carriers.carriers[cid]
-        body = sim.bodies.get(cid)
+        pose = plant.pose_of(cid) if isinstance(plant, Plant) else None
         out_carriers[cid] = {
             "state": c.state,
-            "pose": None if body is None else {"x": body.x, "y": body.y, "theta": body.theta},
+            "pose": None if pose is None else {"x": pose[0], "y": pose[1], "theta": pose[2]},
             "task": None
             if c.product is None
             else {"id": c.task_id, "variant": c.product.variant, "done": list(c.product.done)},
             "workstation": c.workstation,
             "goal": c.goal,
-            "plan": _plan(traffic, cid),
+            "plan": traffic.plan_of(cid),
         }
     out_stations = {}
     for ws in sorted(stations.stations):
@@ -78,26 +74,11 @@ def describe(components: list[Component], run_id: str, at_ns: int) -> dict[str, 
     return {
         "run_id": run_id,
         "t_s": at_ns / 1e9,
-        "stap_step": getattr(traffic, "step", None),
+        "stap_step": traffic.synchronised_step(),
         "carriers": out_carriers,
         "workstations": out_stations,
     }
 
 
-def _plan(traffic: StapTraffic | FpspTraffic, cid: str) -> dict[str, Any] | None:
-    """The carrier's plan from now on: STAP cells from the current step, or the path left."""
-    if isinstance(traffic, FpspTraffic):
-        if cid not in traffic.paths:
-            return None
-        return {"planner": "fpsp", "waypoints": [list(p) for p in traffic.remaining(cid)]}
-    plan = traffic.plans.get(cid)
-    if plan is None:
-        return None
-    first = min(max(traffic.step, plan.t0), plan.t_end)
-    return {
-        "planner": "stap",
-        "from_step": traffic.step,
-        "waypoints": [
-            list(traffic.layout.centre(plan.cell_at(t))) for t in range(first, plan.t_end + 1)
-        ],
-    }
+def _one(system: System, kind: type[_T]) -> _T:
+    return next(c for c in system.components if isinstance(c, kind))

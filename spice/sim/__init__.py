@@ -13,8 +13,6 @@ from spice.sim.contacts import (
     Resolution,
     can_escape,
     carrier_pairs_in_contact,
-    disc_hits_grid,
-    disc_hits_polygon,
     relative_speed,
     resolve,
 )
@@ -36,8 +34,6 @@ __all__ = [
     "StaticWorld",
     "can_escape",
     "carrier_pairs_in_contact",
-    "disc_hits_grid",
-    "disc_hits_polygon",
     "relative_speed",
     "resolve",
     "step",

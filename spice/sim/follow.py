@@ -33,7 +33,7 @@ class FollowParams:
     stop at their goals alike. `stop_distance` 0.46 m (centre to centre) is
     two 0.22 m radii plus 2 cm, one sigma of the localisation noise: less
     than the 0.47 m FPSP keeps its plans off other carriers
-    (`spice.traffic.fpsp.FpspPlanner.robot_keep_out`), so a planned path
+    (`spice.traffic.fpsp.planner.FpspPlanner.robot_keep_out`), so a planned path
     never stops its follower, and less than the 0.5 m between queue points.
     `horizon` 1 s of driving, checked at `samples` points, covers the
     braking distance from full speed (0.16 m at 0.5 m/s^2) with the other

@@ -86,6 +86,18 @@ class NoiseSource:
             f"sigma={self.sigma}, block={self._block})"
         )
 
+    def forget(self) -> None:
+        """Drop the cached blocks; a draw generates its block again, the same."""
+        self._blocks = {}
+
+    def __getstate__(self) -> tuple[int, tuple[int, ...], tuple[float, ...], int]:
+        # The cache is not state: a copy draws the same values without it.
+        return (self._seed, self._key, self.sigma, self._block)
+
+    def __setstate__(self, state: tuple[int, tuple[int, ...], tuple[float, ...], int]) -> None:
+        self._seed, self._key, self.sigma, self._block = state
+        self._blocks = {}
+
     def draw(self, tick: int) -> tuple[float, ...]:
         """The noise of `tick` (>= 0): one value per entry of sigma."""
         index, offset = divmod(tick, self._block)

@@ -30,7 +30,7 @@ import numpy.typing as npt
 from scipy import ndimage
 
 from spice.floor import CARRIER_RADIUS, point_in_polygon
-from spice.sim.contacts import _disc_hits_points
+from spice.floor.discs import disc_hits_points
 from spice.sim.errors import SimError
 
 __all__ = ["StaticWorld"]
@@ -152,7 +152,7 @@ class StaticWorld:
     def _hits_footprint(self, x: float, y: float) -> bool:
         r2 = self.radius * self.radius
         for x0, x1, y0, y1, points in self._footprints:
-            if x0 < x < x1 and y0 < y < y1 and _disc_hits_points(x, y, r2, points):
+            if x0 < x < x1 and y0 < y < y1 and disc_hits_points(x, y, r2, points):
                 return True
         return False
 

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 
 from spice.events import (
     AgentLost,
-    Event,
     QueueReleased,
     Registered,
     StateChanged,
@@ -37,9 +36,9 @@ from spice.events import (
     WorkstationRequested,
     WorkstationUnavailable,
 )
+from spice.kernel.choices import ALLOCATORS
+from spice.kernel.component import Component, Emitted, applies, reacts
 from spice.production.products import variant
-from spice.runtime.choices import ALLOCATORS
-from spice.runtime.component import Component, Emitted, applies, reacts
 
 __all__ = ["ALLOCATORS", "TASK_PERIOD_NS", "Station", "TaskAllocator", "WorkstationAllocator"]
 
@@ -58,25 +57,21 @@ class TaskAllocator(Component):
         self.carriers: set[str] = set()
         self.next_task = 0
 
-    @applies(Registered)
-    def _registered(self, event: Event) -> None:
-        assert isinstance(event, Registered)
+    @applies
+    def _registered(self, event: Registered) -> None:
         if event.kind == "carrier":
             self.carriers.add(event.agent)
 
-    @applies(AgentLost)
-    def _lost(self, event: Event) -> None:
-        assert isinstance(event, AgentLost)
+    @applies
+    def _lost(self, event: AgentLost) -> None:
         self.carriers.discard(event.agent)
 
-    @applies(StateChanged)
-    def _state(self, event: Event) -> None:
-        assert isinstance(event, StateChanged)
+    @applies
+    def _state(self, event: StateChanged) -> None:
         self.states[event.source] = event.new
 
-    @applies(TaskAssigned)
-    def _assigned(self, event: Event) -> None:
-        assert isinstance(event, TaskAssigned)
+    @applies
+    def _assigned(self, event: TaskAssigned) -> None:
         self.next_task = max(self.next_task, event.task_id + 1)
         # Until the carrier's own state change arrives it is no longer ready.
         self.states[event.carrier] = "TASK_ASSIGNED"
@@ -132,53 +127,45 @@ class WorkstationAllocator(Component):
         self.waiting: list[str] = []
         """Carriers told no workstation had room, in the order they asked."""
 
-    @applies(Registered)
-    def _registered(self, event: Event) -> None:
-        assert isinstance(event, Registered)
+    @applies
+    def _registered(self, event: Registered) -> None:
         if event.agent in self.stations:
             self.live.add(event.agent)
 
-    @applies(AgentLost)
-    def _lost(self, event: Event) -> None:
-        assert isinstance(event, AgentLost)
+    @applies
+    def _lost(self, event: AgentLost) -> None:
         self.live.discard(event.agent)
 
-    @applies(WorkstationRequested)
-    def _asked(self, event: Event) -> None:
-        assert isinstance(event, WorkstationRequested)
+    @applies
+    def _asked(self, event: WorkstationRequested) -> None:
         self.requests[event.carrier] = event
 
-    @applies(WorkstationUnavailable)
-    def _wait(self, event: Event) -> None:
-        assert isinstance(event, WorkstationUnavailable)
+    @applies
+    def _wait(self, event: WorkstationUnavailable) -> None:
         if event.carrier not in self.waiting:
             self.waiting.append(event.carrier)
 
-    @applies(WorkstationAssigned)
-    def _assigned(self, event: Event) -> None:
-        assert isinstance(event, WorkstationAssigned)
+    @applies
+    def _assigned(self, event: WorkstationAssigned) -> None:
         self.load[event.workstation] += 1
         self.requests.pop(event.carrier, None)
         if event.carrier in self.waiting:
             self.waiting.remove(event.carrier)
 
-    @applies(StateChanged)
-    def _gave_up(self, event: Event) -> None:
-        assert isinstance(event, StateChanged)
+    @applies
+    def _gave_up(self, event: StateChanged) -> None:
         # A waiting carrier that errs or restarts no longer wants its answer.
         if event.source in self.requests and event.new != "FIND_WORKSTATION":
             del self.requests[event.source]
             if event.source in self.waiting:
                 self.waiting.remove(event.source)
 
-    @applies(QueueReleased)
-    def _released(self, event: Event) -> None:
-        assert isinstance(event, QueueReleased)
+    @applies
+    def _released(self, event: QueueReleased) -> None:
         self.load[event.workstation] -= 1
 
-    @reacts(WorkstationRequested)
-    def _choose(self, event: Event) -> Emitted:
-        assert isinstance(event, WorkstationRequested)
+    @reacts
+    def _choose(self, event: WorkstationRequested) -> Emitted:
         assigned = self._assign(event)
         if assigned is not None:
             return (assigned,)
@@ -188,8 +175,8 @@ class WorkstationAllocator(Component):
             ),
         )
 
-    @reacts(QueueReleased, Registered, WorkstationAssigned)
-    def _serve_waiting(self, event: Event) -> Emitted:
+    @reacts
+    def _serve_waiting(self, event: QueueReleased | Registered | WorkstationAssigned) -> Emitted:
         """Room may have freed: answer the first waiting request that now fits.
 
         One answer per reaction, so the next is chosen with this one's load

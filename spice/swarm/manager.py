@@ -12,14 +12,13 @@ from dataclasses import dataclass
 
 from spice.events import (
     AgentLost,
-    Event,
     Heartbeat,
     Registered,
     RegistrationRejected,
     RegistrationRequested,
     StateChanged,
 )
-from spice.runtime.component import Component, Emitted, applies, reacts
+from spice.kernel.component import Component, Emitted, applies, reacts
 
 __all__ = ["HEARTBEAT_TIMEOUT_NS", "AgentRecord", "SwarmManager"]
 
@@ -40,6 +39,7 @@ class SwarmManager(Component):
     """The registry of agents; source id `swarm_manager`."""
 
     name = "swarm_manager"
+    memos = ("_oldest_ns",)
 
     def __init__(self) -> None:
         self.agents: dict[str, AgentRecord] = {}
@@ -47,9 +47,12 @@ class SwarmManager(Component):
         self._oldest_ns = 0
         """At most the last heartbeat of every live agent: while it is recent, none is lost."""
 
-    @reacts(RegistrationRequested)
-    def _register(self, event: Event) -> Emitted:
-        assert isinstance(event, RegistrationRequested)
+    def forget(self) -> None:
+        """Drop the oldest heartbeat: the next tick looks at every agent."""
+        self._oldest_ns = 0
+
+    @reacts
+    def _register(self, event: RegistrationRequested) -> Emitted:
         known = self.agents.get(event.agent)
         if known is not None and known.alive:
             return (
@@ -63,28 +66,25 @@ class SwarmManager(Component):
             )
         return (Registered(t_ns=event.t_ns, source=self.name, agent=event.agent, kind=event.kind),)
 
-    @applies(Registered)
-    def _add(self, event: Event) -> None:
-        assert isinstance(event, Registered)
+    @applies
+    def _add(self, event: Registered) -> None:
         self.agents[event.agent] = AgentRecord(event.kind, event.t_ns)
         self._oldest_ns = min(self._oldest_ns, event.t_ns)
 
-    @applies(Heartbeat)
-    def _beat(self, event: Event) -> None:
+    @applies
+    def _beat(self, event: Heartbeat) -> None:
         record = self.agents.get(event.source)
         if record is not None and record.alive:
             record.last_seen_ns = event.t_ns
 
-    @applies(StateChanged)
-    def _state(self, event: Event) -> None:
-        assert isinstance(event, StateChanged)
+    @applies
+    def _state(self, event: StateChanged) -> None:
         record = self.agents.get(event.source)
         if record is not None:
             record.state = event.new
 
-    @applies(AgentLost)
-    def _lost(self, event: Event) -> None:
-        assert isinstance(event, AgentLost)
+    @applies
+    def _lost(self, event: AgentLost) -> None:
         if event.source == self.name:
             self.agents[event.agent].alive = False
 

@@ -14,8 +14,9 @@ import pytest
 
 from spice.analysis.ingest import ingest_runs
 from spice.events import CarrierCalled, Contact, Event, StateChanged
+from spice.kernel.config import RunConfig
 from spice.log import LogWriter
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 from tests.analysis.test_metrics import RICH, ns
 
 #: (carriers, duration_s, seed): the 4-carrier run is longer than the 600 s window.

@@ -14,8 +14,9 @@ from spice.analysis import _write
 from spice.analysis.ingest import ingest_runs
 from spice.analysis.schema import _table, event_tables, table_name
 from spice.events import CATALOG, PlanEmitted, RunStarted
+from spice.kernel.config import RunConfig
 from spice.log import LogReader, read_events
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 from tests.analysis.conftest import Fixtures, spice
 
 

@@ -8,9 +8,10 @@ import duckdb
 import pytest
 
 from spice.analysis.ingest import ingest_runs
-from spice.analysis.schema import RUNS_COLUMNS, run_origin
+from spice.analysis.schema import RUNS_COLUMNS
 from spice.errors import LogError
 from spice.events import StateChanged, TaskAssigned, TaskCompleted
+from spice.log import RunMetadata
 from tests.analysis.conftest import Fixtures, write_log
 
 _S = 1_000_000_000
@@ -55,6 +56,9 @@ def test_origin_groups_real_and_simulated_runs(fixtures: Fixtures, tmp_path: Pat
 
 
 def test_the_metadata_decides_the_origin() -> None:
+    def run_origin(path: str, record: dict[str, str]) -> str:
+        return RunMetadata.decode(record, path).run_origin(path)
+
     assert run_origin("a.mcap", {}) == "sim"
     assert run_origin("a.mcap", {"imported_from": "bag/"}) == "real"
     assert run_origin("a.mcap", {"origin": "real"}) == "real"

@@ -11,7 +11,8 @@ from pathlib import Path
 import duckdb
 import pytest
 
-from spice.runtime.simulation import RunConfig, simulate
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
 from tests.analysis.conftest import Fixtures, spice
 
 ORDERED = "SELECT run_id, carriers, clean FROM runs ORDER BY run_id"

@@ -22,7 +22,8 @@ from spice.events import (
     StateChanged,
 )
 from spice.floor import workstation_geometry
-from spice.runtime.simulation import RunConfig, simulate
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
 
 _S = 1_000_000_000
 G = workstation_geometry(2.5, 2.5, 0.0)

@@ -11,7 +11,7 @@ from spice.analysis.ingest import file_digest
 from spice.campaign import CampaignError, load_plan, run_campaign, run_seed
 from spice.cli import main
 from spice.errors import ConfigError, UsageError
-from spice.runtime.replay import decision_digest, load_recording
+from spice.runtime.recording import load_recording
 
 PAPER = Path(__file__).parents[2] / "pipelines" / "paper.toml"
 
@@ -130,7 +130,7 @@ def test_cli_reports_a_bad_file_in_one_line(
 
 
 def digests(folder: Path) -> dict[str, str]:
-    return {p.name: decision_digest(load_recording(p)) for p in sorted(folder.glob("*.mcap"))}
+    return {p.name: load_recording(p).digest for p in sorted(folder.glob("*.mcap"))}
 
 
 def test_tiny_campaign_runs_resumes_and_reruns_partial_logs(tmp_path: Path) -> None:

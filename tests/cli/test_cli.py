@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from spice.cli import main
-from spice.runtime.simulation import RunConfig, simulate
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
 
 
 @pytest.fixture(scope="module")

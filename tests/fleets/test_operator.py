@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 from spice.events import CarrierJoined, FaultInjected, GoalSet, Pose
+from spice.fleets.operator import LIFT_MIN, STUCK_NS, Operator
 from spice.floor import Pose2D
-from spice.runtime.operator import LIFT_MIN, STUCK_NS, Operator
 from tests.harness import Harness
 
 _S = 1_000_000_000

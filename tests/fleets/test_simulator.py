@@ -14,9 +14,10 @@ from spice.events import (
     Pose,
     Waypoint,
 )
+from spice.fleets.simulator import Simulator, World
 from spice.floor import workstation_geometry
-from spice.sim.contacts import disc_hits_polygon
-from spice.sim.simulator import Simulator, World
+from spice.floor.discs import disc_hits_polygon
+from spice.kernel.strategies import plan_kinds
 from tests.harness import Harness
 
 _S = 1_000_000_000
@@ -31,7 +32,7 @@ def open_floor() -> tuple[World, np.ndarray]:
 
 def drive_into_the_gantry(called: bool) -> tuple[Harness, np.ndarray]:
     world, gantry = open_floor()
-    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000)])
+    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000, plan_kinds=plan_kinds())])
     h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=1.0, y=2.5, theta=0.0))
     if called:
         h.emit(CarrierCalled(t_ns=0, source="ws", carrier="c1", workstation="ws"))
@@ -68,7 +69,7 @@ def test_the_called_carrier_drives_in() -> None:
 
 def test_a_wall_contact_is_one_event_until_the_carrier_is_clear() -> None:
     world, _ = open_floor()
-    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000)])
+    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000, plan_kinds=plan_kinds())])
     h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=1.0, y=1.0, theta=np.pi))
     h.emit(GoalSet(t_ns=0, source="c1", carrier="c1", x=0.0, y=1.0, theta=0.0, purpose="park"))
     h.emit(
@@ -89,7 +90,9 @@ def test_a_wall_contact_is_one_event_until_the_carrier_is_clear() -> None:
 
 def test_a_spatial_plan_is_followed_and_a_carrier_ahead_stops_it() -> None:
     world, _ = open_floor()
-    h = Harness([Simulator(world, ["c1", "c2"], seed=1, period_ns=100_000_000)])
+    h = Harness(
+        [Simulator(world, ["c1", "c2"], seed=1, period_ns=100_000_000, plan_kinds=plan_kinds())]
+    )
     h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=0.5, y=1.0, theta=0.0))
     h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c2", x=3.0, y=1.0, theta=0.0))
     path = tuple(Waypoint(x=0.5 + 0.05 * i, y=1.0) for i in range(71))  # to (4.0, 1.0)
@@ -109,7 +112,7 @@ def test_a_spatial_plan_is_followed_and_a_carrier_ahead_stops_it() -> None:
 
 def test_a_carrier_told_to_wait_stops_instead_of_following_its_old_path() -> None:
     world, _ = open_floor()
-    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000)])
+    h = Harness([Simulator(world, ["c1"], seed=1, period_ns=100_000_000, plan_kinds=plan_kinds())])
     h.emit(CarrierJoined(t_ns=0, source="operator", carrier="c1", x=0.5, y=1.0, theta=0.0))
     path = tuple(Waypoint(x=0.5 + 0.05 * i, y=1.0) for i in range(71))  # to (4.0, 1.0)
     h.emit(GoalSet(t_ns=0, source="c1", carrier="c1", x=4.0, y=1.0, theta=0.0, purpose="queue"))

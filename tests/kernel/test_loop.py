@@ -7,8 +7,8 @@ from typing import ClassVar
 import pytest
 
 from spice.events import Event, Heartbeat, StateChanged
-from spice.runtime.component import Component, Emitted, applies, reacts
-from spice.runtime.loop import CascadeError, Loop, Pace
+from spice.kernel.component import Component, Emitted, applies, reacts
+from spice.kernel.loop import CascadeError, Loop, Pace
 
 
 class Echo(Component):
@@ -20,12 +20,12 @@ class Echo(Component):
         self.seen = 0
         self.seen_when_reacting: list[int] = []
 
-    @applies(Heartbeat)
-    def _count(self, event: Event) -> None:
+    @applies
+    def _count(self, event: Heartbeat) -> None:
         self.seen += 1
 
-    @reacts(Heartbeat)
-    def _answer(self, event: Event) -> Emitted:
+    @reacts
+    def _answer(self, event: Heartbeat) -> Emitted:
         self.seen_when_reacting.append(self.seen)
         return (StateChanged(t_ns=event.t_ns, source="echo", old="a", new="b"),)
 
@@ -62,8 +62,8 @@ def test_realtime_pacing_sleeps_until_the_wall_clock_catches_up() -> None:
 class Loud(Component):
     name: ClassVar[str] = "loud"
 
-    @reacts(Heartbeat)
-    def _again(self, event: Event) -> Emitted:
+    @reacts
+    def _again(self, event: Heartbeat) -> Emitted:
         return (Heartbeat(t_ns=event.t_ns, source="loud"),)
 
 

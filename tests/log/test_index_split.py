@@ -19,9 +19,9 @@ from mcap.reader import make_reader
 from mcap.records import ChunkIndex
 from mcap.writer import CompressionType, IndexType, Writer
 
+import spice.log._file as file_module
 import spice.log._indexed as indexed_module
 import spice.log._stream as stream_module
-import spice.log.reader as reader_module
 from spice.errors import LogError
 from spice.events import Event, Pose, schema_bytes
 from spice.log import LogReader, LogWriter
@@ -253,7 +253,7 @@ def fallbacks(monkeypatch: pytest.MonkeyPatch) -> list[int]:
         return split_chunk(raw, *args)
 
     # The reader's walk is called from its indexed and streaming parts too.
-    for module in (reader_module, indexed_module, stream_module):
+    for module in (file_module, indexed_module, stream_module):
         monkeypatch.setattr(module, "split_chunk", counted)
     return calls
 

@@ -11,8 +11,11 @@ from spice.events import (
     StateChanged,
     TaskAborted,
 )
+from spice.fleets.operator import Operator
+from spice.kernel.config import RunConfig
 from spice.log import read_events
-from spice.runtime.simulation import RunConfig, build, simulate
+from spice.runtime.assemble import assemble
+from spice.runtime.simulation import simulate
 from spice.scenario import load_scenario
 from tests.harness import Harness
 
@@ -48,8 +51,10 @@ def test_state_machines_follow_their_transitions(tmp_path: Path) -> None:
 
 
 def test_a_carrier_whose_heartbeat_stops_is_dropped_and_its_queue_point_freed() -> None:
-    components, operator = build(RunConfig(carriers=2, duration_s=120), load_scenario("lab"))
-    h = Harness(components)
+    system = assemble(RunConfig(carriers=2, duration_s=120), load_scenario("lab"))
+    operator = system.operator
+    assert isinstance(operator, Operator)
+    h = Harness(system.components)
     h.loop.run(lambda: 15 * _S)
     queued = [e for e in h.log if type(e).__name__ == "QueueAssigned"]
     assert queued, "a carrier should be queued after 15 s"

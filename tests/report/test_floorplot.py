@@ -19,9 +19,10 @@ from spice.events import (
     StepAdvanced,
     Waypoint,
 )
+from spice.kernel.config import RunConfig
 from spice.log import LogReader, LogWriter
 from spice.report import FIGSIZE, draw_traces, plot_run, read_snapshot, read_traces
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 
 S = 1_000_000_000
 CARRIERS = ("polybot01", "polybot02", "polybot03")

@@ -21,9 +21,10 @@ import pytest
 
 from spice.analysis.ingest import ingest_runs
 from spice.cli import main
+from spice.kernel.config import RunConfig
 from spice.ros2.fixtures import write_bag
 from spice.ros2.importer import import_bag
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 from tests.report.test_report_pvalues import FIVE, Oracle, Path_, close, p_paths, runs_from_db
 
 CARRIERS = 6  # the fixtures' default: the lab's six PolyBots

@@ -33,12 +33,13 @@ from spice.events import (
     TaskCompleted,
     Waypoint,
 )
+from spice.kernel.config import RunConfig
 from spice.log import read_events
 from spice.ros2.export import ExportReport, export_rosbag2
 from spice.ros2.export_events import Translator
 from spice.ros2.export_messages import CARRIER_STATE_NAMES
 from spice.ros2.importer import import_bag
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 from spice.scenario import load_scenario
 
 _NS = 1_000_000_000

@@ -21,14 +21,16 @@ from spice.events import (
     TaskAssigned,
     TaskCompleted,
 )
+from spice.fleets.operator import CLEAR_DISTANCE
+from spice.kernel.config import RunConfig
 from spice.log import LogReader, LogWriter, read_events
 from spice.ros2.export import export_rosbag2
 from spice.ros2.fixtures import Fixture
 from spice.ros2.importer import import_bag
-from spice.runtime.operator import CLEAR_DISTANCE
+from spice.runtime.recording import load_recording
 from spice.runtime.replan import replan_log
-from spice.runtime.replay import load_recording, replay
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.replay import replay
+from spice.runtime.simulation import simulate
 
 _MS = 1_000_000
 _PERIOD = 100 * _MS

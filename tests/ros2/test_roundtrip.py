@@ -19,11 +19,12 @@ import pytest
 from spice.analysis.ingest import ingest_runs
 from spice.cli import main
 from spice.events import Contact, Event, FaultInjected, PlanFailed, Pose
+from spice.kernel.config import RunConfig
 from spice.log import LogReader
 from spice.ros2.export import export_rosbag2
 from spice.ros2.fixtures import Fixture
 from spice.ros2.importer import import_bag
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 
 #: (strategy, carriers, duration, seed): STAP longer than the 600 s window.
 CASES = (("stap", 5, 620.0, 3), ("fpsp-sq", 4, 300.0, 2), ("fpsp-dq", 4, 300.0, 3))

@@ -8,9 +8,11 @@ import pytest
 
 from spice.analysis import metrics_of_log
 from spice.events import FaultInjected, PlanEmitted, QueueMoved
+from spice.kernel.config import RunConfig
 from spice.log import read_events
-from spice.runtime.replay import load_recording, replay
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.recording import load_recording
+from spice.runtime.replay import replay
+from spice.runtime.simulation import simulate
 
 
 @pytest.fixture(scope="module")

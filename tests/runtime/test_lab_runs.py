@@ -12,13 +12,14 @@ import pytest
 
 from spice.analysis import metrics_of_log
 from spice.events import Event, ProcessingStarted, TaskCompleted
+from spice.kernel.config import RunConfig
 from spice.log import LogReader, read_events
 from spice.production.products import VARIANTS
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.simulation import simulate
 from spice.scenario import load_scenario
 from spice.traffic import conflicts
-from spice.traffic.stap_component import plans_of
-from spice.traffic.stap_layout import stap_layout
+from spice.traffic.stap.component import plans_of
+from spice.traffic.stap.layout import stap_layout
 
 
 @pytest.fixture(scope="module")

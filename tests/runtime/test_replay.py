@@ -12,10 +12,12 @@ import pytest
 
 from spice.cli import main
 from spice.events import CarrierJoined, Pose, TaskAssigned, WorkstationAssigned
+from spice.kernel.config import RunConfig
 from spice.log import read_events
+from spice.runtime.recording import load_recording
 from spice.runtime.replan import replan
-from spice.runtime.replay import Divergence, decision_digest, load_recording, replay
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.replay import Divergence, replay
+from spice.runtime.simulation import simulate
 from tests.logs import copy_with
 
 _S = 1_000_000_000
@@ -37,7 +39,7 @@ def test_a_recorded_run_replays_with_the_same_digest_twice(run: Path) -> None:
     assert first.returncode == 0, first.stderr
     digest = [line for line in first.stdout.splitlines() if line.startswith("decision digest")]
     assert digest and digest[0] in second.stdout
-    assert digest[0].split()[-1] == decision_digest(load_recording(run))
+    assert digest[0].split()[-1] == load_recording(run).digest
 
 
 @pytest.mark.parametrize("kind", [WorkstationAssigned, Pose])
@@ -68,7 +70,7 @@ def test_control_scope_gives_the_same_digest_and_checks_the_control_decisions(
 ) -> None:
     recording = load_recording(run)
     control = replay(recording, "control")
-    assert control.digest == replay(recording).digest == decision_digest(recording)
+    assert control.digest == replay(recording).digest == recording.digest
     assert control.events == len(recording.events) and control.scope == "control"
     events = read_events(run)
     index = [i for i, e in enumerate(events) if isinstance(e, WorkstationAssigned)][7]
@@ -111,7 +113,7 @@ def test_replan_with_the_original_settings_reproduces_every_decision(
 ) -> None:
     same = tmp_path / "same.mcap"
     replan(load_recording(run), same, swap={})
-    assert decision_digest(load_recording(same)) == decision_digest(load_recording(run))
+    assert load_recording(same).digest == load_recording(run).digest
 
 
 def test_replan_with_another_allocator_keeps_the_inputs_and_changes_decisions(
@@ -126,10 +128,10 @@ def test_replan_with_another_allocator_keeps_the_inputs_and_changes_decisions(
     orders_b = [(e.task_id, e.variant) for e in b if isinstance(e, TaskAssigned)]
     n = min(len(orders_a), len(orders_b))
     assert n > 10 and orders_a[:n] == orders_b[:n]  # the same order stream
-    assert decision_digest(load_recording(other)) != decision_digest(load_recording(run))
+    assert load_recording(other).digest != load_recording(run).digest
     meta = load_recording(other).metadata["spice.run"]
     assert meta["parent_run"] == "lab-stap-5-s1"
-    assert meta["parent_digest"] == decision_digest(load_recording(run))
+    assert meta["parent_digest"] == load_recording(run).digest
     assert json.loads(meta["swapped"]) == {"allocator": "shortest-wait"}
     assert spice("replay", str(other)).returncode == 0
 
@@ -180,5 +182,5 @@ def test_replan_of_a_stap_run_with_fpsp_keeps_orders_and_joins(run: Path, tmp_pa
     assert n > 10 and orders_a[:n] == orders_b[:n]
     planners = {e.planner for e in b if type(e).__name__ == "PlanEmitted"}  # type: ignore[attr-defined]
     assert planners == {"fpsp", "straight"}
-    assert decision_digest(load_recording(other)) != decision_digest(load_recording(run))
+    assert load_recording(other).digest != load_recording(run).digest
     assert replay(load_recording(other)).complete

@@ -10,9 +10,11 @@ import pytest
 
 from spice.errors import ConfigError
 from spice.events import AgentLost, CarrierJoined, FaultInjected
+from spice.kernel.config import RunConfig
+from spice.runtime.recording import load_recording
 from spice.runtime.replan import replan
-from spice.runtime.replay import load_recording, replay
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.replay import replay
+from spice.runtime.simulation import simulate
 from spice.scenario import Fault, load_scenario
 
 _S = 1_000_000_000

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -13,11 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spice.events import GoalSet, Pose, TaskAssigned, WorkstationAssigned
-from spice.runtime.log_segments import cuts_of
-from spice.runtime.replay import Divergence, load_recording, replay
-from spice.runtime.segments import segments_of
-from spice.runtime.simulation import RunConfig, simulate
+from spice.events import GoalSet, TaskAssigned, WorkstationAssigned
+from spice.kernel.config import RunConfig
+from spice.log import LogReader
+from spice.runtime.recording import load_recording
+from spice.runtime.replay import Divergence, replay
+from spice.runtime.segments import ByChunks, cuts_of
+from spice.runtime.simulation import simulate
 from tests.logs import copy_with
 
 _PERIOD = 100_000_000
@@ -29,28 +30,26 @@ pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="segments fork w
 _REPLAY = """
 import json, sys
 from pathlib import Path
-from spice.runtime.log_segments import replay_log_in_segments, replay_path
-from spice.runtime.replay import Divergence, load_recording, replay
-from spice.runtime.segments import can_fork, segments_of
+from spice.runtime.recording import load_recording
+from spice.runtime.replay import Divergence, _in_segments, replay
+from spice.runtime.segments import ByChunks, can_fork
 
 assert can_fork()
-recording = load_recording(sys.argv[1])
-end = recording.events[-1].t_ns
-out = {"segments": len(segments_of(recording.events, 2, recording.config.period_ms * 10**6, end))}
+out = {}
 for jobs in (1, 2):
     try:
-        r = replay(recording, "control", jobs=jobs)
+        r = replay(sys.argv[1], "control", segmenter=ByChunks(jobs) if jobs > 1 else None)
         out[str(jobs)] = [r.segments, r.events, r.decisions, r.digest, r.complete]
     except Divergence as err:
         out[str(jobs)] = [err.index, str(err)]
-# Each process reading its own part: a clean pass, or None (then one sequence).
-r = replay_log_in_segments(Path(sys.argv[1]), 2)
+# The segmented check alone: a clean pass, or None (then one sequence).
+r = _in_segments(Path(sys.argv[1]), ByChunks(2))
 out["split"] = None if r is None else [r.segments, r.events, r.decisions, r.digest, r.complete]
 try:
-    r = replay_path(sys.argv[1], "control", jobs=2)
-    out["path"] = [r.events, r.decisions, r.digest, r.complete]
+    r = replay(load_recording(sys.argv[1]), "control", segmenter=ByChunks(2))
+    out["recording"] = [r.events, r.decisions, r.digest, r.complete]
 except Divergence as err:
-    out["path"] = [err.index, str(err)]
+    out["recording"] = [err.index, str(err)]
 print(json.dumps(out))
 """
 
@@ -62,8 +61,14 @@ def replayed(path: Path) -> dict[str, Any]:
     )
     assert done.returncode == 0, done.stderr
     result: dict[str, Any] = json.loads(done.stdout.splitlines()[-1])
-    assert result["segments"] == 2
     return result
+
+
+def _cut(path: Path) -> int:
+    """Where a replay in two segments cuts the log."""
+    with LogReader(path) as log:
+        (cut,) = ByChunks(2).cuts(log, _PERIOD)
+    return cut
 
 
 @pytest.fixture(scope="module", params=["stap", "fpsp-sq", "fpsp-dq"])
@@ -78,7 +83,7 @@ def test_segments_give_what_one_sequence_gives(run: Path) -> None:
     result = replayed(run)
     segments, *alone = result["1"]
     assert result["2"] == [2, *alone] and segments == 1
-    assert result["split"] == [2, *alone] and result["path"] == alone
+    assert result["split"] == [2, *alone] and result["recording"] == alone
     assert alone[0] == len(load_recording(run).events) and alone[3] is True
 
 
@@ -87,11 +92,12 @@ def test_a_flipped_decision_is_found_at_the_same_event_in_either_segment(
     run: Path, tmp_path: Path, where: str
 ) -> None:
     recording = load_recording(run)
-    cut = segments_of(recording.events, 2, _PERIOD, recording.events[-1].t_ns)[1].start
+    cut = _cut(run)
     chosen = [
         i
         for i, e in enumerate(recording.events)
-        if isinstance(e, WorkstationAssigned | TaskAssigned) and (i < cut) == (where == "first")
+        if isinstance(e, WorkstationAssigned | TaskAssigned)
+        and (e.t_ns < cut) == (where == "first")
     ]
     index = chosen[len(chosen) // 2]
     event = recording.events[index]
@@ -103,19 +109,20 @@ def test_a_flipped_decision_is_found_at_the_same_event_in_either_segment(
     bad = tmp_path / "flipped.mcap"
     copy_with(run, bad, index, change)
     result = replayed(bad)
-    assert result["1"] == result["2"] == result["path"] and result["split"] is None
+    assert result["1"] == result["2"] == result["recording"] and result["split"] is None
     assert result["1"][0] == index and f"event {index} at t=" in result["1"][1]
 
 
-def test_a_crashed_log_is_checked_in_segments_up_to_its_last_complete_event(
+def test_a_crashed_log_is_checked_in_one_sequence_up_to_its_last_complete_event(
     run: Path, tmp_path: Path
 ) -> None:
     cut = tmp_path / "crashed.mcap"
     cut.write_bytes(run.read_bytes()[: run.stat().st_size * 2 // 3])
     result = replayed(cut)
-    assert result["1"][0] == 1 and result["2"] == [2, *result["1"][1:]]
-    assert result["split"] is None  # no chunk index in a cut file: read whole instead
-    assert result["path"] == result["1"][1:]
+    # No chunk index in a cut file to cut it by: read whole and checked in one sequence.
+    assert result["1"][0] == 1 and result["2"] == result["1"]
+    assert result["split"] is None
+    assert result["recording"] == result["1"][1:]
     alone = result["1"][1:]
     assert alone[0] == len(load_recording(cut).events) and alone[3] is False
 
@@ -131,30 +138,6 @@ def test_a_decision_differing_only_in_the_sign_of_zero_diverges(tmp_path: Path) 
     with pytest.raises(Divergence) as caught:
         replay(load_recording(bad), "control")
     assert caught.value.index == index
-
-
-@settings(max_examples=200, deadline=None)
-@given(
-    periods=st.lists(st.integers(0, 40), min_size=1, max_size=300),
-    jobs=st.integers(1, 6),
-    extra=st.integers(0, 30),
-)
-def test_segments_cover_the_run_once_and_cut_on_periods(
-    periods: list[int], jobs: int, extra: int
-) -> None:
-    # Events at sorted period times, several per period, as a loop records them.
-    times = sorted(periods)
-    events = [Pose(t_ns=t * _PERIOD, source="sim", carrier="c", x=0, y=0, theta=0) for t in times]
-    end_ns = (times[-1] + 1 + extra) * _PERIOD
-    parts = segments_of(events, jobs, _PERIOD, end_ns)
-    assert 1 <= len(parts) <= jobs
-    assert parts[0].start == 0 and parts[0].start_ns == 0
-    assert parts[-1].stop == len(events) and parts[-1].stop_ns == end_ns
-    for before, after in pairwise(parts):
-        assert before.stop == after.start and before.stop_ns == after.start_ns
-    for part in parts:
-        assert part.start < part.stop and part.start_ns % _PERIOD == 0
-        assert all(part.start_ns <= e.t_ns < part.stop_ns for e in events[part.start : part.stop])
 
 
 @settings(max_examples=200, deadline=None)

@@ -8,9 +8,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from spice.kernel.config import RunConfig
 from spice.runtime import snapshots as snap
-from spice.runtime.replay import load_recording
-from spice.runtime.simulation import RunConfig, simulate
+from spice.runtime.recording import load_recording
+from spice.runtime.simulation import simulate
 from spice.runtime.state import state_at, system_state
 
 _S = 1_000_000_000

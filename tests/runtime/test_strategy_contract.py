@@ -27,11 +27,14 @@ from spice.events import (
     QueueMoved,
 )
 from spice.floor import point_in_polygon
+from spice.floor.discs import disc_hits_polygon
+from spice.kernel.config import RunConfig
+from spice.kernel.strategies import strategy_names
 from spice.log import read_events
-from spice.runtime.replay import load_recording, replay
-from spice.runtime.simulation import STRATEGIES, RunConfig, simulate
+from spice.runtime.recording import load_recording
+from spice.runtime.replay import replay
+from spice.runtime.simulation import simulate
 from spice.scenario import load_scenario
-from spice.sim.contacts import disc_hits_polygon
 
 
 class StrategyContract:
@@ -136,4 +139,4 @@ class TestFpspDynamicQueues(StrategyContract):
 
 def test_every_strategy_has_its_contract_test() -> None:
     tested = {c.strategy for c in StrategyContract.__subclasses__()}
-    assert tested == set(STRATEGIES)
+    assert tested == set(strategy_names())

@@ -11,14 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spice.floor import load_map, point_in_polygon
+from spice.floor.discs import disc_hits_grid, disc_hits_polygon
 from spice.sim import (
     BodyState,
     Resolution,
     StaticWorld,
     can_escape,
     carrier_pairs_in_contact,
-    disc_hits_grid,
-    disc_hits_polygon,
     relative_speed,
     resolve,
     step,

@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spice.floor import load_map
-from spice.sim import SimError, StaticWorld, disc_hits_grid, disc_hits_polygon
+from spice.floor.discs import disc_hits_grid, disc_hits_polygon
+from spice.sim import SimError, StaticWorld
 
 R = 0.22
 MAPS = Path(__file__).resolve().parents[2] / "fixtures" / "maps"

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from spice.traffic import Cell, Grid, Plan, Token, plan
+from spice.traffic import Cell, Plan
+from spice.traffic.stap import Grid, Token, plan
 
 
 def grid(text: str) -> npt.NDArray[np.bool_]:

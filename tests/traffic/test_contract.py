@@ -17,7 +17,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from spice.traffic import Cell, GoalTakenError, Grid, Plan, Token, conflicts, plan
+from spice.traffic import Cell, GoalTakenError, Plan, conflicts
+from spice.traffic.stap import Grid, Token, plan
 
 from .maps import grid
 

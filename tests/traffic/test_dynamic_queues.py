@@ -24,10 +24,10 @@ from spice.floor import (
     workstation_geometry,
 )
 from spice.scenario import load_scenario
-from spice.traffic.dynamic_queues import QueueField, QueueFloor, queue_fields, scenario_queue_floor
-from spice.traffic.queue_params import QueueFieldParams
-from spice.traffic.queue_potentials import CONTACT, attractive, footprint_distances, repulsive
-from spice.traffic.queue_traffic import Traffic
+from spice.traffic.queues.dynamic import QueueField, QueueFloor, queue_fields, scenario_queue_floor
+from spice.traffic.queues.params import QueueFieldParams
+from spice.traffic.queues.potentials import CONTACT, attractive, footprint_distances, repulsive
+from spice.traffic.queues.traffic import Traffic
 
 LAB_YAML = Path(__file__).resolve().parents[2] / "spice" / "data" / "maps" / "a4_lab.yaml"
 RATE = 3.0  # Hz, report 4.5.2

@@ -14,12 +14,12 @@ from hypothesis import strategies as st
 
 from spice.floor import LETHAL, Costmap, OccupancyMap, build_costmap
 from spice.scenario import load_scenario
-from spice.traffic import (
+from spice.traffic import TrafficError
+from spice.traffic.fpsp import (
     SCHEMES,
     FpspPlanner,
     FpspResult,
     Path,
-    TrafficError,
     path_is_clear,
     plan_path,
     prioritised_mask,

@@ -18,11 +18,11 @@ from spice.events import (
 )
 from spice.floor import CARRIER_RADIUS
 from spice.floor.costmap import build_costmap
+from spice.floor.discs import disc_hits_polygon
 from spice.scenario import load_scenario
-from spice.sim.contacts import disc_hits_polygon
-from spice.traffic.fpsp import FpspPlanner
-from spice.traffic.fpsp_component import EXIT_CLEARANCE, GOAL_TOLERANCE, FpspTraffic
-from spice.traffic.stap_layout import stap_layout
+from spice.traffic.fpsp.component import EXIT_CLEARANCE, GOAL_TOLERANCE, FpspTraffic
+from spice.traffic.fpsp.planner import FpspPlanner
+from spice.traffic.stap.layout import stap_layout
 from tests.harness import Harness
 
 _S = 1_000_000_000

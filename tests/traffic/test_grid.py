@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spice.traffic import UNREACHABLE, Grid, TrafficError
+from spice.traffic import TrafficError
+from spice.traffic.stap import UNREACHABLE, Grid
 
 from .maps import grid
 

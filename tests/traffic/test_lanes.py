@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spice.traffic import Grid, Token, TrafficError, conflicts, plan
+from spice.traffic import TrafficError, conflicts
+from spice.traffic.stap import Grid, Token, plan
 
 
 def test_closed_edges_are_not_taken() -> None:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from spice.traffic import GoalTakenError, Grid, Plan, Token, TrafficError, conflicts, plan
+from spice.traffic import GoalTakenError, Plan, TrafficError, conflicts
+from spice.traffic.stap import Grid, Token, plan
 
 from .maps import grid, plan_and_commit, token
 

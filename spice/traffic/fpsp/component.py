@@ -14,7 +14,7 @@ waiting and failed requests are tried again, and a moving carrier whose
 remaining path now passes within the lethal radii of another carrier or a
 higher plan is planned again. A carrier has reached its goal within
 `GOAL_TOLERANCE` of it. Priority: carrier ids ascending (`fixed`, the report's
-choice), or one of the dynamic schemes of `spice.traffic.fpsp`.
+choice), or one of the dynamic schemes of `spice.traffic.fpsp.planner`.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import itertools
 import math
 from bisect import bisect_left, bisect_right
 from collections.abc import Mapping
+from typing import Any
 
 from spice.events import (
     Event,
@@ -34,10 +35,10 @@ from spice.events import (
     Waypoint,
 )
 from spice.floor import CARRIER_RADIUS, WorkstationGeometry
-from spice.runtime.component import Emitted, applies, reacts
-from spice.runtime.positions import TracksPositions
-from spice.traffic.fpsp import FpspPlanner, Scheme, priority_order, promote
-from spice.traffic.fpsp_mask import Path, straight_line
+from spice.kernel.component import Emitted, applies, reacts
+from spice.kernel.roles import Traffic
+from spice.traffic.fpsp.mask import Path, straight_line
+from spice.traffic.fpsp.planner import FpspPlanner, Scheme, priority_order, promote
 
 __all__ = ["GOAL_TOLERANCE", "REPLAN_PERIOD_NS", "FpspTraffic"]
 
@@ -50,10 +51,11 @@ EXIT_CLEARANCE = CARRIER_RADIUS + GOAL_TOLERANCE + 0.05
 REPLAN_PERIOD_NS = 1_000_000_000
 
 
-class FpspTraffic(TracksPositions):
+class FpspTraffic(Traffic):
     """The fixed-priority spatial planner; source id `fpsp`."""
 
     name = "fpsp"
+    memos = ("_ahead",)
 
     def __init__(
         self,
@@ -75,48 +77,47 @@ class FpspTraffic(TracksPositions):
         self._ahead: dict[str, tuple[Path, tuple[float, float], Path]] = {}
         """carrier -> (path, position, remaining path): `_remaining` of that path from there."""
 
+    def forget(self) -> None:
+        """Drop the remaining paths worked out so far, and the planner's goal fields."""
+        self._ahead = {}
+        self.planner.forget()
+
     # -- folding -------------------------------------------------------------
 
-    @applies(GoalSet)
-    def _goal(self, event: Event) -> None:
-        assert isinstance(event, GoalSet)
+    @applies
+    def _goal(self, event: GoalSet) -> None:
         self.goals[event.carrier] = event
         self.paths.pop(event.carrier, None)
         self.waiting[event.carrier] = "new goal"
         self.reached.discard(event.carrier)
 
-    @applies(PlanEmitted)
-    def _plan(self, event: Event) -> None:
-        assert isinstance(event, PlanEmitted)
+    @applies
+    def _plan(self, event: PlanEmitted) -> None:
         self.paths[event.carrier] = tuple((w.x, w.y) for w in event.waypoints)
         self.waiting.pop(event.carrier, None)
 
-    @applies(PlanFailed)
-    def _failed(self, event: Event) -> None:
-        assert isinstance(event, PlanFailed)
+    @applies
+    def _failed(self, event: PlanFailed) -> None:
         self.waiting[event.carrier] = event.reason
         self.paths.pop(event.carrier, None)
         if self.scheme == "promote-on-fail":
             self.promoted = promote(self.promoted, event.carrier)
 
-    @applies(FaultInjected)
-    def _lifted(self, event: Event) -> None:
-        assert isinstance(event, FaultInjected)
+    @applies
+    def _lifted(self, event: FaultInjected) -> None:
         if event.kind == "moved_clear" and event.target in self.goals:
             self.paths.pop(event.target, None)
             self.waiting[event.target] = "moved clear"
 
-    @applies(GoalReached)
-    def _reached(self, event: Event) -> None:
-        assert isinstance(event, GoalReached)
+    @applies
+    def _reached(self, event: GoalReached) -> None:
         self.reached.add(event.carrier)
         self.paths.pop(event.carrier, None)
 
     # -- reacting ------------------------------------------------------------
 
-    @reacts(GoalSet)
-    def _plan_now(self, event: Event) -> Emitted:
-        assert isinstance(event, GoalSet)
+    @reacts
+    def _plan_now(self, event: GoalSet) -> Emitted:
         return self._try(event.carrier, event.t_ns)
 
     def tick(self, t_ns: int) -> Emitted:
@@ -142,6 +143,14 @@ class FpspTraffic(TracksPositions):
                 if tried and isinstance(tried[0], PlanEmitted):
                     break  # one new plan per period: the next is made seeing this one
         return out
+
+    # -- views ---------------------------------------------------------------
+
+    def plan_of(self, carrier: str) -> dict[str, Any] | None:
+        """The rest of the carrier's path, from the waypoint it is heading for."""
+        if carrier not in self.paths:
+            return None
+        return {"planner": "fpsp", "waypoints": [list(p) for p in self.remaining(carrier)]}
 
     # -- helpers -------------------------------------------------------------
 

@@ -110,6 +110,19 @@ class CostGraph:
         self.weights: list[float] = self._matrix.data.tolist()
         self._fields: OrderedDict[int, Field] = OrderedDict()
 
+    def forget(self) -> None:
+        """Drop the cached goal fields."""
+        self._fields = OrderedDict()
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The field cache is not state: a copy computes the same fields again.
+        return {name: getattr(self, name) for name in self.__slots__ if name != "_fields"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for name, value in state.items():
+            setattr(self, name, value)
+        self._fields = OrderedDict()
+
     @property
     def size(self) -> int:
         """The number of nodes."""

@@ -24,7 +24,7 @@ radius that its planners do not enter, as `spice.floor.costmap` does for
 walls and gantries; planning the bare 0.25 m disk instead let paths pass
 0.26 m from a carrier's centre, through its body, so the follower stopped
 on them and the carriers deadlocked (bench/RESULTS.md, "FPSP error
-profile"). The replanning check of `spice.traffic.fpsp_component` already
+profile"). The replanning check of `spice.traffic.fpsp.component` already
 used 0.47 m. A carrier that already stands inside another's keep-out (the
 follower stops them 0.46 m apart) has its own cell left open, so it can
 plan a way out: closing it made both carriers wait for each other until the
@@ -50,24 +50,24 @@ import math
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal, cast
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from spice.floor.costmap import Costmap
 from spice.floor.grid import CARRIER_RADIUS
-from spice.runtime import choices
+from spice.kernel.choices import SCHEMES, SchemeName
 from spice.traffic.errors import TrafficError
-from spice.traffic.fpsp_graph import CostGraph
-from spice.traffic.fpsp_mask import (
+from spice.traffic.fpsp.graph import CostGraph
+from spice.traffic.fpsp.mask import (
     PLAN_RADIUS,
     ROBOT_DISK_RADIUS,
     Path,
     Point,
     prioritised_mask,
 )
-from spice.traffic.fpsp_search import cheapest_path
+from spice.traffic.fpsp.search import cheapest_path
 
 __all__ = [
     "SCHEMES",
@@ -82,8 +82,7 @@ __all__ = [
 ]
 
 Outcome = Literal["path", "wait", "fail"]
-Scheme = Literal["fixed", "shortest-remaining", "promote-on-fail"]
-SCHEMES = cast(tuple[Scheme, ...], choices.SCHEMES)
+Scheme = SchemeName
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,6 +120,10 @@ class FpspPlanner:
             if not (math.isfinite(value) and value >= 0):
                 raise TrafficError(f"{name} must be a non-negative number of metres, not {value}")
         object.__setattr__(self, "graph", graph_of(self.costmap))
+
+    def forget(self) -> None:
+        """Drop the goal fields the graph has cached."""
+        self.graph.forget()
 
     def plan(
         self,

@@ -31,7 +31,7 @@ import numpy.typing as npt
 from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
-from spice.traffic.fpsp_graph import CostGraph, Field
+from spice.traffic.fpsp.graph import CostGraph, Field
 
 __all__ = ["cheapest_path", "connected", "dijkstra_path", "static_path"]
 

@@ -1,7 +1,7 @@
 """Dynamic queue points in the live system (report 3.5 and 4.5.2, strategy `fpsp-dq`).
 
 Every workstation's queue points move in their potential fields
-(`spice.traffic.dynamic_queues`): pulled towards its entry, pushed away from
+(`spice.traffic.queues.dynamic`): pulled towards its entry, pushed away from
 walls, gantries, the other queue points, carriers not headed to this
 workstation and their planned paths. The component steps all of them at
 3 Hz (the report's rate for moving repulsors; the static part of the field
@@ -23,9 +23,9 @@ from spice.events import (
     WorkstationAssigned,
 )
 from spice.floor import Pose2D
-from spice.runtime.component import Emitted, applies
-from spice.runtime.positions import TracksPositions
-from spice.traffic.dynamic_queues import QueueFloor
+from spice.kernel.component import Emitted, applies
+from spice.kernel.positions import TracksPositions
+from spice.traffic.queues.dynamic import QueueFloor
 
 __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
 
@@ -50,30 +50,25 @@ class DynamicQueues(TracksPositions):
         self.headed: dict[str, str] = {}
         self._announced = False
 
-    @applies(PlanEmitted)
-    def _plan(self, event: Event) -> None:
-        assert isinstance(event, PlanEmitted)
+    @applies
+    def _plan(self, event: PlanEmitted) -> None:
         self.paths[event.carrier] = tuple((w.x, w.y) for w in event.waypoints)
 
-    @applies(GoalReached)
-    def _reached(self, event: Event) -> None:
-        assert isinstance(event, GoalReached)
+    @applies
+    def _reached(self, event: GoalReached) -> None:
         self.paths.pop(event.carrier, None)
 
-    @applies(WorkstationAssigned)
-    def _headed(self, event: Event) -> None:
-        assert isinstance(event, WorkstationAssigned)
+    @applies
+    def _headed(self, event: WorkstationAssigned) -> None:
         self.headed[event.carrier] = event.workstation
 
-    @applies(CarrierArrived)
-    def _left(self, event: Event) -> None:
-        assert isinstance(event, CarrierArrived)
+    @applies
+    def _left(self, event: CarrierArrived) -> None:
         if event.at == "exit":
             self.headed.pop(event.carrier, None)
 
-    @applies(QueueMoved)
-    def _moved(self, event: Event) -> None:
-        assert isinstance(event, QueueMoved)
+    @applies
+    def _moved(self, event: QueueMoved) -> None:
         self.points[event.workstation][event.slot] = Pose2D(event.x, event.y, event.theta)
         self._announced = True
 

@@ -44,11 +44,11 @@ import numpy.typing as npt
 from spice.floor import OccupancyMap, Pose2D, RasterFrame, WorkstationGeometry
 from spice.floor import free_space_polygon as _polygon_of
 from spice.scenario import Scenario
-from spice.traffic.queue_params import QueueFieldParams
-from spice.traffic.queue_potentials import attractive
-from spice.traffic.queue_static import static_repulsion
-from spice.traffic.queue_step import advance
-from spice.traffic.queue_traffic import Points, Traffic, as_points, peer_repulsion
+from spice.traffic.queues.params import QueueFieldParams
+from spice.traffic.queues.potentials import attractive
+from spice.traffic.queues.static import static_repulsion
+from spice.traffic.queues.step import advance
+from spice.traffic.queues.traffic import Points, Traffic, as_points, peer_repulsion
 
 __all__ = ["QueueField", "QueueFloor", "queue_fields", "scenario_queue_floor"]
 

@@ -23,8 +23,8 @@ from scipy import ndimage
 
 from spice.errors import ConfigError
 from spice.floor import FREE, OccupancyMap, RasterFrame, WorkstationGeometry, point_in_polygon
-from spice.traffic.queue_params import PARAMS_TABLE, QueueFieldParams
-from spice.traffic.queue_potentials import footprint_distances, repulsive
+from spice.traffic.queues.params import PARAMS_TABLE, QueueFieldParams
+from spice.traffic.queues.potentials import footprint_distances, repulsive
 
 __all__ = ["StaticRepulsion", "static_repulsion"]
 

@@ -20,9 +20,9 @@ import numpy as np
 import numpy.typing as npt
 
 from spice.floor import RasterFrame
-from spice.traffic.queue_params import QueueFieldParams
-from spice.traffic.queue_potentials import point_distances, repulsive
-from spice.traffic.queue_traffic import Traffic
+from spice.traffic.queues.params import QueueFieldParams
+from spice.traffic.queues.potentials import point_distances, repulsive
+from spice.traffic.queues.traffic import Traffic
 
 __all__ = ["advance"]
 

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from spice.traffic.queue_params import QueueFieldParams
-from spice.traffic.queue_potentials import (
+from spice.traffic.queues.params import QueueFieldParams
+from spice.traffic.queues.potentials import (
     inverse_length2,
     point_distances,
     repulsive,

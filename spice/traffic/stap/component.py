@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 from spice.events import (
     CarrierJoined,
@@ -30,14 +31,14 @@ from spice.events import (
     StepAdvanced,
     Waypoint,
 )
-from spice.runtime.component import Emitted, applies, reacts
-from spice.runtime.positions import TracksPositions
+from spice.kernel.component import Emitted, applies, reacts
+from spice.kernel.roles import Traffic
 from spice.traffic.errors import GoalTakenError
-from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
-from spice.traffic.reservations import Token
-from spice.traffic.stap import plan
-from spice.traffic.stap_layout import StapLayout
+from spice.traffic.stap.grid import UNREACHABLE, Grid
+from spice.traffic.stap.layout import StapLayout
+from spice.traffic.stap.planner import plan
+from spice.traffic.stap.reservations import Token
 
 __all__ = ["GOAL_TOLERANCE", "STEP_TOLERANCE", "StapTraffic", "plans_of"]
 
@@ -58,10 +59,11 @@ class _Request:
     failed: bool = False
 
 
-class StapTraffic(TracksPositions):
+class StapTraffic(Traffic):
     """The space-time planner with token passing; source id `stap`."""
 
     name = "stap"
+    memos = ("_watch",)
 
     def __init__(self, layout: StapLayout, spacing: bool = True) -> None:
         super().__init__()
@@ -76,26 +78,28 @@ class StapTraffic(TracksPositions):
         self._watch: _Watch | None = None
         """What `tick` checks, from plans, step and arrivals; None when one of them changed."""
 
+    def forget(self) -> None:
+        """Drop the watch list (and the layout's distance tables)."""
+        self._watch = None
+        self.layout.forget()
+
     # -- folding -------------------------------------------------------------
 
-    @applies(CarrierJoined)
-    def _joined(self, event: Event) -> None:
-        assert isinstance(event, CarrierJoined)
+    @applies
+    def _joined(self, event: CarrierJoined) -> None:
         self.token.join(event.carrier, self.layout.cell_of(event.x, event.y))
         self.reached.add(event.carrier)
         self._watch = None
 
-    @applies(GoalSet)
-    def _goal(self, event: Event) -> None:
-        assert isinstance(event, GoalSet)
+    @applies
+    def _goal(self, event: GoalSet) -> None:
         self.pending[event.carrier] = _Request(event)
         self.purpose[event.carrier] = event.purpose
         self.reached.discard(event.carrier)
         self._watch = None
 
-    @applies(PlanEmitted)
-    def _plan(self, event: Event) -> None:
-        assert isinstance(event, PlanEmitted)
+    @applies
+    def _plan(self, event: PlanEmitted) -> None:
         cells = tuple(self.layout.cell_of(w.x, w.y) for w in event.waypoints)
         committed = Plan(agent=event.carrier, t0=event.start_step, cells=cells)
         self.token.commit(committed)
@@ -103,34 +107,30 @@ class StapTraffic(TracksPositions):
         self.pending.pop(event.carrier, None)
         self._watch = None
 
-    @applies(PlanFailed)
-    def _failed(self, event: Event) -> None:
-        assert isinstance(event, PlanFailed)
+    @applies
+    def _failed(self, event: PlanFailed) -> None:
         self.pending[event.carrier].failed = True
 
-    @applies(StepAdvanced)
-    def _advanced(self, event: Event) -> None:
-        assert isinstance(event, StepAdvanced)
+    @applies
+    def _advanced(self, event: StepAdvanced) -> None:
         self.step = event.step
         self.token.advance(event.step)
         self._watch = None
 
-    @applies(GoalReached)
-    def _reached(self, event: Event) -> None:
-        assert isinstance(event, GoalReached)
+    @applies
+    def _reached(self, event: GoalReached) -> None:
         self.reached.add(event.carrier)
         self.plans.pop(event.carrier, None)
         self._watch = None
 
     # -- reacting ------------------------------------------------------------
 
-    @reacts(GoalSet)
-    def _plan_now(self, event: Event) -> Emitted:
-        assert isinstance(event, GoalSet)
+    @reacts
+    def _plan_now(self, event: GoalSet) -> Emitted:
         return self._try(event.carrier, event.t_ns)
 
-    @reacts(StepAdvanced, PlanEmitted, CarrierJoined)
-    def _retry(self, event: Event) -> Emitted:
+    @reacts
+    def _retry(self, event: StepAdvanced | PlanEmitted | CarrierJoined) -> Emitted:
         """The token changed: try the waiting requests again, one plan at a time.
 
         Each plan must see the ones before it committed, so a success ends
@@ -171,6 +171,26 @@ class StapTraffic(TracksPositions):
             return out  # (not `>`: a NaN position holds the step, as it always has)
         out.append(StepAdvanced(t_ns=t_ns, source=self.name, step=self.step + 1))
         return out
+
+    # -- views ---------------------------------------------------------------
+
+    def plan_of(self, carrier: str) -> dict[str, Any] | None:
+        """The carrier's STAP cells from the current step to its plan's end."""
+        plan = self.plans.get(carrier)
+        if plan is None:
+            return None
+        first = min(max(self.step, plan.t0), plan.t_end)
+        return {
+            "planner": "stap",
+            "from_step": self.step,
+            "waypoints": [
+                list(self.layout.centre(plan.cell_at(t))) for t in range(first, plan.t_end + 1)
+            ],
+        }
+
+    def synchronised_step(self) -> int | None:
+        """The step all carriers' plans are executed at."""
+        return self.step
 
     # -- helpers -------------------------------------------------------------
 

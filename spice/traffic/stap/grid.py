@@ -75,6 +75,23 @@ class Grid:
         self._graph: csr_matrix | None = None
         self._cache: OrderedDict[int, array[int]] = OrderedDict()
 
+    def forget(self) -> None:
+        """Drop what is built on first use: neighbour lists, adjacency, distance tables."""
+        self._neighbours = None
+        self._graph = None
+        self._cache = OrderedDict()
+
+    def __getstate__(self) -> tuple[npt.NDArray[np.bool_], set[tuple[int, int]]]:
+        # What is built on first use is not state: a copy builds it again, the same.
+        return (self.blocked, self._walls)
+
+    def __setstate__(self, state: tuple[npt.NDArray[np.bool_], set[tuple[int, int]]]) -> None:
+        self.blocked, self._walls = state
+        self.blocked.setflags(write=False)
+        self.height, self.width = (int(n) for n in self.blocked.shape)
+        self.free_count = int(np.count_nonzero(~self.blocked))
+        self.forget()
+
     @property
     def neighbours(self) -> list[tuple[int, ...]]:
         """Per cell index: itself (wait) then its free N, E, S, W neighbours not walled off."""

@@ -36,8 +36,8 @@ import numpy as np
 from spice.errors import ConfigError
 from spice.floor import planner_grid, point_in_polygon
 from spice.scenario import Scenario
-from spice.traffic.grid import Grid
 from spice.traffic.model import Cell
+from spice.traffic.stap.grid import Grid
 
 __all__ = ["StapLayout", "StationCells", "stap_layout"]
 
@@ -71,6 +71,12 @@ class StapLayout:
     stations: dict[str, StationCells]
     start: Cell
     parking: tuple[Cell, ...]
+
+    def forget(self) -> None:
+        """Drop what every grid built on first use (`Grid.forget`)."""
+        for grid in (self.token_grid, self.base, self.from_start, *self.enter.values(),
+                     *self.leave.values()):  # fmt: skip
+            grid.forget()
 
     def cell_of(self, x: float, y: float) -> Cell:
         """The cell containing a world point (boundary points go to the lower cell)."""

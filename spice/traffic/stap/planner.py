@@ -43,9 +43,9 @@ from dataclasses import dataclass
 from heapq import heappop, heappush
 
 from spice.traffic.errors import TrafficError
-from spice.traffic.grid import UNREACHABLE, Grid
 from spice.traffic.model import Cell, Plan
-from spice.traffic.reservations import Token
+from spice.traffic.stap.grid import UNREACHABLE, Grid
+from spice.traffic.stap.reservations import Token
 
 __all__ = ["HORIZON_FACTOR", "plan"]
 

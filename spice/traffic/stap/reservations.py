@@ -19,7 +19,7 @@ STAP planner:
 
 The token is the mutable state of the STAP component (DESIGN: components may
 update tables in place as long as the result depends only on the events
-folded so far). `spice.traffic.stap.plan` only reads it; `commit`, `advance`,
+folded so far). `spice.traffic.stap.planner.plan` only reads it; `commit`, `advance`,
 `join` and `leave` change it. Agents are integer-coded internally, in join
 order, so the table stores small ints.
 """
@@ -29,8 +29,8 @@ from __future__ import annotations
 import copy
 
 from spice.traffic.errors import GoalTakenError, TrafficError
-from spice.traffic.grid import Grid
 from spice.traffic.model import Cell, Plan
+from spice.traffic.stap.grid import Grid
 
 __all__ = ["Token"]
 
@@ -134,7 +134,7 @@ class Token:
     def commit(self, plan: Plan) -> None:
         """Reserve `plan` for its agent, replacing its plan from `plan.t0` on.
 
-        The plan must come from `spice.traffic.stap.plan` on this token's
+        The plan must come from `spice.traffic.stap.planner.plan` on this token's
         current state (commit checks its shape, not its conflicts; the oracle
         `spice.traffic.validate.conflicts` does that).
         """

@@ -1,0 +1,70 @@
+"""Recording a run: one log written the same way whether simulated, re-planned or imported.
+
+`record` opens the log with the run's metadata, lets the run write its
+events (a loop whose sink is the log, or an import's stream), writes any
+further metadata records the run produced, then the wall time it took
+(`spice.run.end`, the one thing in a log that depends on the machine).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from spice.log import RUN_END, LogWriter, RunMetadata
+
+__all__ = ["RunResult", "record"]
+
+_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished run wrote."""
+
+    path: Path
+    events: int
+    end_ns: int
+    wall_s: float
+
+
+def record(
+    out: str | os.PathLike[str],
+    metadata: RunMetadata,
+    run: Callable[[LogWriter], int],
+    *,
+    overwrite: bool = False,
+    live: bool = False,
+    chunk_s: int = 10,
+    records: Callable[[], dict[str, dict[str, str]]] | None = None,
+    timed: bool = True,
+) -> RunResult:
+    """Write a run's log to `out`: `run(log)` writes its events and returns the run's end.
+
+    `live` (a run paced to the wall clock) finishes a chunk every second of
+    run time and every 0.1 s of wall time, so a crash loses at most that;
+    otherwise chunks hold `chunk_s` of run time, which a run in virtual time
+    passes in milliseconds (fewer, larger chunks write, read and compress
+    better, and their boundaries do not depend on the machine's speed).
+    `records()`, called after the run, gives further metadata records by
+    name; `timed` adds the wall time.
+    """
+    started = time.perf_counter()
+    with LogWriter(
+        out,
+        overwrite=overwrite,
+        metadata=metadata,
+        flush_wall_s=0.1 if live else None,
+        flush_run_ns=_S if live else chunk_s * _S,
+    ) as log:
+        end_ns = run(log)
+        for name, extra in (records() if records is not None else {}).items():
+            log.add_metadata(name, extra)
+        wall = time.perf_counter() - started
+        if timed:
+            log.add_metadata(RUN_END, {"wall_s": f"{wall:012.3f}"})  # fixed width
+        count = log.message_count
+    return RunResult(Path(out), count, end_ns, wall)

@@ -1,0 +1,52 @@
+"""The `fpsp-sq` and `fpsp-dq` strategies: prioritised spatial A*, static or dynamic queues.
+
+The report's testers rescued stuck carriers by hand in the FPSP runs (report
+5.2.2), so both have the operator's rescues; `fpsp-dq` moves its queue points
+in potential fields (report 3.5).
+"""
+
+from __future__ import annotations
+
+from spice.floor.costmap import build_costmap
+from spice.kernel.component import Component
+from spice.kernel.roles import Traffic
+from spice.kernel.strategies import PlanKind, Site, Strategy
+from spice.traffic.fpsp.component import FpspTraffic
+from spice.traffic.fpsp.planner import FpspPlanner
+from spice.traffic.queues.component import DynamicQueues
+from spice.traffic.queues.dynamic import scenario_queue_floor
+
+__all__ = ["FPSP_DQ", "FPSP_SQ"]
+
+
+def _traffic(site: Site) -> Traffic:
+    planner = FpspPlanner(
+        site.part("fpsp.costmap", lambda: build_costmap(site.floor_map, site.geometry.values()))
+    )
+    return FpspTraffic(planner, site.geometry, site.parking, scheme=site.priority)
+
+
+def _queue_points(site: Site) -> Component:
+    return DynamicQueues(scenario_queue_floor(site.scenario))
+
+
+#: FPSP's own plans are paths; into and out of a workstation it drives straight lines.
+_PLANNERS: dict[str, PlanKind] = {"fpsp": "path", "straight": "path"}
+
+FPSP_SQ = Strategy(
+    name="fpsp-sq",
+    summary="prioritised A* on the costmap with static queue points (report 4.4.4)",
+    traffic=_traffic,
+    planners=_PLANNERS,
+    rescues=True,
+)
+
+FPSP_DQ = Strategy(
+    name="fpsp-dq",
+    summary="prioritised A* with dynamic queue points in potential fields (report 3.5)",
+    traffic=_traffic,
+    planners=_PLANNERS,
+    queues="dynamic",
+    queue_points=_queue_points,
+    rescues=True,
+)
