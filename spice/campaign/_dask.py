@@ -25,7 +25,7 @@ __all__ = ["INSTALL_HINT", "connect", "require_dask", "run_dask"]
 
 INSTALL_HINT = "pip install 'spice[dask]' (or pip install 'dask[distributed]')"
 
-Done = Callable[[str, float], None]
+Done = Callable[[str, float, list[str]], None]
 
 
 def require_dask() -> Any:
@@ -74,13 +74,13 @@ def run_dask(client: Any, todo: list[PlannedRun], out: Path, done: Done) -> None
             if future.status != "finished":
                 err = future.exception()
                 raise failure(run, err, f"the dask cluster at {client.scheduler.address}") from err
-            wall = future.result()
+            wall, broken = future.result()
             if not (out / run.file_name).is_file():
                 raise CampaignError(
                     f"run {run.file_name} finished on a dask worker but {out / run.file_name} "
                     "is not there: -o must be a folder the workers share with this machine"
                 )
-            done(run.file_name, wall)
+            done(run.file_name, wall, broken)
     except BaseException:
         client.cancel(list(futures))  # Ctrl-C or a failure: do not run the rest
         raise

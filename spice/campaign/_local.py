@@ -12,8 +12,9 @@ from spice.campaign.plan import PlannedRun
 
 __all__ = ["run_local"]
 
-#: Called with a run's file name and wall seconds as each run finishes.
-Done = Callable[[str, float], None]
+#: Called with a run's file name, its wall seconds and the invariants it broke, as each
+#: run finishes.
+Done = Callable[[str, float, list[str]], None]
 
 
 def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done) -> None:
@@ -22,14 +23,14 @@ def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done) -> None:
     if jobs == 1:
         for run in todo:
             try:
-                wall = simulate_into(run.config, str(out / run.file_name))
+                wall, broken = simulate_into(run.config, str(out / run.file_name))
             except Exception as err:
                 raise failure(run, err) from err
-            done(run.file_name, wall)
+            done(run.file_name, wall, broken)
         return
     pool = ProcessPoolExecutor(jobs, initializer=die_with_parent, initargs=(os.getpid(),))
     with pool:
-        futures: dict[Future[float], PlannedRun] = {
+        futures: dict[Future[tuple[float, list[str]]], PlannedRun] = {
             pool.submit(simulate_into, run.config, str(out / run.file_name)): run for run in todo
         }
         pending = set(futures)
@@ -41,7 +42,7 @@ def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done) -> None:
                     error = future.exception()
                     if error is not None:
                         raise failure(run, error) from error
-                    done(run.file_name, future.result())
+                    done(run.file_name, *future.result())
         except BaseException:
             # Ctrl-C or a failed run: do not start the queued runs; finished logs stay.
             pool.shutdown(wait=True, cancel_futures=True)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from spice.campaign.errors import CampaignError
 from spice.campaign.plan import PlannedRun
+from spice.checks import check_log
 from spice.kernel.config import RunConfig
 from spice.runtime.simulation import simulate
 
@@ -31,17 +32,19 @@ def partials_of(path: Path) -> list[Path]:
     return sorted(path.parent.glob(f".{path.name}.*{PART_SUFFIX}"))
 
 
-def simulate_into(config: RunConfig, path: str) -> float:
-    """Run `config` into the log `path` via a temporary file; the wall seconds it took."""
+def simulate_into(config: RunConfig, path: str) -> tuple[float, list[str]]:
+    """Run `config` into the log `path` via a temporary file; the wall seconds it took and
+    the invariants it broke (`spice.checks`: a run that breaks one is kept and reported)."""
     final = Path(path)
     part = final.with_name(f".{final.name}.{uuid.uuid4().hex[:12]}{PART_SUFFIX}")
     try:
         result = simulate(config, part, overwrite=True)
+        broken = [str(v) for v in check_log(part)]
         os.replace(part, final)
     except BaseException:
         part.unlink(missing_ok=True)
         raise
-    return result.wall_s
+    return result.wall_s, broken
 
 
 def failure(run: PlannedRun, err: BaseException, where: str = "") -> CampaignError:

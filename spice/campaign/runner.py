@@ -55,6 +55,8 @@ class CampaignResult:
     """Temporary files of runs a killed campaign had not finished, deleted."""
     run_wall_s: dict[str, float] = field(default_factory=dict)
     """Wall seconds of each run simulated by this call, by file name."""
+    broken: dict[str, list[str]] = field(default_factory=dict)
+    """The invariants each run simulated by this call broke (`spice.checks`), if any."""
     wall_s: float = 0.0
     """Wall seconds of the whole call, ingest included."""
     ingest: IngestReport | None = None
@@ -128,8 +130,10 @@ def run_campaign(
         dynamic_ncols=True,
     )
 
-    def done(file_name: str, wall_s: float) -> None:
+    def done(file_name: str, wall_s: float, broken: list[str]) -> None:
         result.run_wall_s[file_name] = wall_s
+        if broken:
+            result.broken[file_name] = broken
         bar.update()
 
     try:

@@ -21,6 +21,7 @@ Command = Callable[[argparse.Namespace], int]
 def _parser() -> argparse.ArgumentParser:
     from spice.cli import (
         _campaign,
+        _check,
         _diff,
         _events,
         _export,
@@ -48,6 +49,7 @@ def _parser() -> argparse.ArgumentParser:
         _state,
         _replay,
         _replan,
+        _check,
         _diff,
         _plot,
         _info,
