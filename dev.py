@@ -3,7 +3,8 @@
 
     python3 dev.py demo   # the lab test, then a reduced campaign and its report
     python3 dev.py test   # the whole test suite
-    python3 dev.py check  # ruff and mypy, then the tests
+    python3 dev.py lint   # ruff (lint and format), mypy and the import contracts
+    python3 dev.py check  # lint, then the tests
 
 Needs nothing but Python 3.11+. The environment lives in `.venv/` and is
 reinstalled only when `pyproject.toml` changes (a hash of it is kept in the
@@ -75,12 +76,23 @@ def test() -> int:
     return run("python", "-m", "pytest", *sys.argv[2:])
 
 
+def lint() -> int:
+    """Ruff's lint and format checks, mypy, and the layering (import-linter)."""
+    code = ("spice", "tests", "bench", "dev.py")
+    return (
+        run("ruff", "check", *code)
+        or run("ruff", "format", "--check", *code)
+        or run("mypy")
+        or run("lint-imports")
+    )
+
+
 def check() -> int:
     """Lint and type-check, then test."""
-    return run("ruff", "check", "spice", "tests", "bench") or run("mypy") or test()
+    return lint() or test()
 
 
-JOBS = {"demo": demo, "test": test, "check": check}
+JOBS = {"demo": demo, "test": test, "lint": lint, "check": check}
 
 
 def main() -> int:
