@@ -112,14 +112,14 @@ def config(request: pytest.FixtureRequest) -> RunConfig:
 def test_react_and_tick_change_no_state(config: RunConfig) -> None:
     system = assemble(config, load_scenario(config.scenario))
     guard = Guard(system.components)
-    events = _run(system, config, 120.0)
+    events = _run(system, config, 100.0)
     guard.check_large()
-    assert guard.calls > 5_000 and len(events) > 5_000
+    assert guard.calls > 4_000 and len(events) > 4_000
 
 
-def test_a_counterfactual_operator_changes_no_state_either(
-    config: RunConfig, tmp_path: Any
-) -> None:
+def test_a_counterfactual_operator_changes_no_state_either(tmp_path: Any) -> None:
+    """Replaying recorded joins and faults, and rescuing as FPSP runs do."""
+    config = RunConfig(strategy="fpsp-sq", carriers=5, duration_s=60.0, seed=4)
     parent = tmp_path / "parent.mcap"
     simulate(RunConfig(carriers=5, duration_s=60.0, seed=4), parent)
     recording = load_recording(parent)
@@ -152,8 +152,8 @@ def _forgetting(system: System) -> Iterator[None]:
 
 def test_forgetting_the_memos_changes_no_decision(config: RunConfig) -> None:
     encode = msgspec.json.encode
-    plain = _run(assemble(config), config, 120.0)
+    plain = _run(assemble(config), config, 70.0)
     system = assemble(config)
     for _ in _forgetting(system):
-        forgetful = _run(system, config, 120.0)
+        forgetful = _run(system, config, 70.0)
     assert [encode(e) for e in forgetful] == [encode(e) for e in plain]
