@@ -8,6 +8,11 @@ manifest of SHA-256 digests, one per output:
     .venv/bin/python bench/golden.py OUT                # this checkout
     .venv/bin/python bench/golden.py OUT --root WORKTREE  # another checkout's code
     .venv/bin/python bench/golden.py --compare A/golden.json B/golden.json
+    .venv/bin/python bench/golden.py --compare bench/golden.json OUT/golden.json
+
+`bench/golden.json` is the set as last recorded on purpose (its `_environment`
+names the versions; the digests hold for those): a change that means to alter
+runs records it anew and says in its commit what changed and why.
 
 Logs are hashed as whole files with their wall-clock values (`created_at`,
 `wall_s`, fixed width) blanked: everything else in them, chunking, indexes,
@@ -272,9 +277,23 @@ def _report(g: Golden) -> str:
     return hashlib.sha256((g.out / "rep" / "report.json").read_bytes()).hexdigest()
 
 
+def environment(python: str, env: dict[str, str]) -> dict[str, str]:
+    """The versions the digests depend on (numpy's normal sampler, zstd's output, ...)."""
+    code = (
+        "import json, platform, importlib.metadata as m\n"
+        "names = ['numpy', 'msgspec', 'mcap', 'zstandard', 'scipy', 'rosbags', 'duckdb']\n"
+        "print(json.dumps({'python': platform.python_version(), "
+        "**{n: m.version(n) for n in names}}))"
+    )
+    done = subprocess.run([python, "-c", code], env=env, capture_output=True, text=True)
+    return dict(json.loads(done.stdout)) if done.returncode == 0 else {}
+
+
 def compare(a: Path, b: Path) -> int:
     """Print the cases whose digests differ; 1 if any does."""
     left, right = json.loads(a.read_text()), json.loads(b.read_text())
+    if left.pop("_environment", None) != right.pop("_environment", None):
+        print("note: the two were made with other versions of the libraries (_environment)")
     differ = [k for k in sorted(set(left) | set(right)) if left.get(k) != right.get(k)]
     for key in differ:
         print(
@@ -303,7 +322,11 @@ def main() -> int:
     reference = args.reference and args.reference.resolve()
     g = Golden(args.out.resolve(), args.root and args.root.resolve(), args.python, reference)
     cases(g)
-    (args.out / "golden.json").write_text(json.dumps(g.digests, indent=1, sort_keys=True) + "\n")
+    # Logs name the floor map's and an imported bag's absolute paths: the digests hold for
+    # the same checkout folder and output folder too.
+    where = {"checkout": str(Path(__file__).resolve().parents[1]), "out": str(g.out)}
+    digests = {"_environment": environment(g.python, g.env) | where, **g.digests}
+    (args.out / "golden.json").write_text(json.dumps(digests, indent=1, sort_keys=True) + "\n")
     print(f"{len(g.digests)} digests in {args.out / 'golden.json'}")
     return 0
 
