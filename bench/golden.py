@@ -248,8 +248,9 @@ def _real_bag(g: Golden) -> str:
     """A scripted Humble recording of six carriers (the tests' fixture bag)."""
     code = (
         "import sys, shutil\n"
-        "try:\n from spice.ros2.fixtures import write_bag\n"
-        "except ImportError:\n from tests.ros2.bags import write_bag\n"
+        "try:\n from tests.ros2.bags import write_bag\n"
+        # a checkout from before the bag writer moved out of the package into tests/
+        "except ImportError:\n from spice.ros2.fixtures import write_bag\n"
         "shutil.rmtree('real', ignore_errors=True)\n"
         "write_bag('real', carriers=6, duration_s=240.0)\n"
     )

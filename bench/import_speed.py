@@ -1,6 +1,6 @@
 """Import speed: `spice import` of a 10-minute six-robot bag next to rosbags alone.
 
-The bag is the scripted lab run of `spice.ros2.fixtures` (not SPICE's simulator): six
+The bag is the scripted lab run of `tests/ros2/bags.py` (not SPICE's simulator): six
 carriers with tf at 10 Hz each, every agent's state transitions, task data, plans and the
 prioritized costmap at 1 Hz, four queue costmaps at 0.5 Hz, system performance at 1 Hz.
 In the same run, the baseline reads every message of the same bag with rosbags and
@@ -15,15 +15,20 @@ from __future__ import annotations
 
 import argparse
 import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
 
+# The bag writer is test code (`tests/ros2/bags.py`), not in the package, and Python puts
+# bench/ on the path of `python bench/import_speed.py`, not the repository root.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
 from rosbags.rosbag2 import Reader
 
-from spice.ros2.fixtures import write_bag
 from spice.ros2.importer import import_bag
 from spice.ros2.types import typestore
+from tests.ros2.bags import write_bag
 
 DURATION_S = 600.0
 TARGET = 0.8

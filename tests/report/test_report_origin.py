@@ -1,6 +1,6 @@
 """Real and simulated runs side by side in one report: the factor `origin` (issue 8, item 2).
 
-Three lab recordings (`spice.ros2.fixtures`, six carriers, different seeds,
+Three lab recordings (`tests.ros2.bags`, six carriers, different seeds,
 Humble sqlite3 bags) imported as STAP runs, and three STAP simulations of six
 carriers over the same 240 s, in one database. The report must group them by
 `origin` alone (the recordings' lengths differ, which is no factor: a
@@ -22,10 +22,10 @@ import pytest
 from spice.analysis.ingest import ingest_runs
 from spice.cli import main
 from spice.kernel.config import RunConfig
-from spice.ros2.fixtures import write_bag
 from spice.ros2.importer import import_bag
 from spice.runtime.simulation import simulate
 from tests.report.test_report_pvalues import FIVE, Oracle, Path_, close, p_paths, runs_from_db
+from tests.ros2.bags import write_bag
 
 CARRIERS = 6  # the fixtures' default: the lab's six PolyBots
 DURATION_S = 240.0

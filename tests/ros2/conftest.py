@@ -1,4 +1,4 @@
-"""Bags for the import tests, written once per session with `spice.ros2.fixtures`."""
+"""Bags for the import tests, written once per session with `tests.ros2.bags`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from spice.ros2.fixtures import Fixture, write_bag
+from tests.ros2.bags import Fixture, write_bag
 
 
 @pytest.fixture(scope="session")

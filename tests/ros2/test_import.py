@@ -14,9 +14,9 @@ from spice.analysis.ingest import ingest_runs
 from spice.cli import main
 from spice.events import Pose, RawMessage, RecordedTransition, RunStarted, StateChanged
 from spice.log import LogReader, read_events
-from spice.ros2.fixtures import UNKNOWN_TYPE, Fixture
 from spice.ros2.importer import import_bag
 from spice.ros2.types import typestore
+from tests.ros2.bags import UNKNOWN_TYPE, Fixture
 
 _NS = 1_000_000_000
 
@@ -91,8 +91,8 @@ def test_poses_compose_chains_and_namespaced_frames(humble_bag: Fixture, tmp_pat
     """Every carrier's poses follow the scripted motion, whatever its frames look like."""
     import numpy as np
 
-    from spice.ros2._scenario import script
-    from spice.ros2.fixtures import BAG_START_NS, _pose
+    from tests.ros2._script import script
+    from tests.ros2.bags import BAG_START_NS, _pose
 
     run = script(6, 660.0, np.random.default_rng(7))
     import_bag(humble_bag.path, tmp_path / "real.mcap")

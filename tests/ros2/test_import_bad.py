@@ -11,8 +11,8 @@ import pytest
 from spice.cli import main
 from spice.events import Pose
 from spice.log import read_events
-from spice.ros2.fixtures import Fixture, cut_storage, remove_metadata, write_bag
 from spice.ros2.importer import import_bag
+from tests.ros2.bags import Fixture, cut_storage, remove_metadata, write_bag
 
 
 def _run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:

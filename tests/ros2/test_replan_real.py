@@ -25,12 +25,12 @@ from spice.fleets.operator import CLEAR_DISTANCE
 from spice.kernel.config import RunConfig
 from spice.log import LogReader, LogWriter, read_events
 from spice.ros2.export import export_rosbag2
-from spice.ros2.fixtures import Fixture
 from spice.ros2.importer import import_bag
 from spice.runtime.recording import load_recording
 from spice.runtime.replan import replan_log
 from spice.runtime.replay import replay
 from spice.runtime.simulation import simulate
+from tests.ros2.bags import Fixture
 
 _MS = 1_000_000
 _PERIOD = 100 * _MS

@@ -22,9 +22,9 @@ from spice.events import Contact, Event, FaultInjected, PlanFailed, Pose
 from spice.kernel.config import RunConfig
 from spice.log import LogReader
 from spice.ros2.export import export_rosbag2
-from spice.ros2.fixtures import Fixture
 from spice.ros2.importer import import_bag
 from spice.runtime.simulation import simulate
+from tests.ros2.bags import Fixture
 
 #: (strategy, carriers, duration, seed): STAP longer than the 600 s window.
 CASES = (("stap", 5, 620.0, 3), ("fpsp-sq", 4, 300.0, 2), ("fpsp-dq", 4, 300.0, 3))

@@ -1,6 +1,9 @@
 """Small ROS 2 bags of a scripted lab run, written with rosbags, for tests and benchmarks.
 
-`write_bag(path)` records what the scripted run of `spice.ros2._scenario`
+Test code, kept out of the `spice` package: `bench/import_speed.py` and
+`bench/golden.py` import it as `tests.ros2.bags` from the repository root.
+
+`write_bag(path)` records what the scripted run of `tests.ros2._script`
 (not SPICE's simulator) would have put on the lab's topics
 (`../shared/ros2/RECORDINGS.md`): every agent's state transitions, task data,
 `/tf` at 10 Hz per carrier, workstations as static frames, plans at 1 Hz,
@@ -29,8 +32,8 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg
 
-from spice.ros2._scenario import STATIONS, Script, Segment, script
 from spice.ros2.types import typestore
+from tests.ros2._script import STATIONS, Script, Segment, script
 
 __all__ = ["BAG_START_NS", "UNKNOWN_TYPE", "Fixture", "cut_storage", "remove_metadata", "write_bag"]
 
