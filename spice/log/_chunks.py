@@ -23,6 +23,7 @@ __all__ = [
     "ChunkHeader",
     "MessageBatch",
     "decompress",
+    "decompress_prefix",
     "merged",
     "parse_chunk_header",
     "split_chunk",
@@ -32,6 +33,7 @@ _CHUNK_FIXED = struct.Struct("<QQQII")  # start, end, uncompressed size, crc, co
 _U64 = struct.Struct("<Q")
 _MESSAGE_FIELDS = struct.Struct("<HIQQ")  # channel, sequence, log time, publish time
 assert MESSAGE_HEADER.size == RECORD_HEADER.size + _MESSAGE_FIELDS.size
+_ZSTD_HEADER_MAX = 18  # bytes of the longest zstd frame header
 # One zstd context per thread (a context is not safe to share between threads):
 # making a new one for each chunk was a quarter of the decompression time.
 _LOCAL = threading.local()
@@ -68,8 +70,13 @@ class MessageBatch:
     """Schema and channel records found in the chunk: (opcode, body)."""
 
 
-def parse_chunk_header(body: bytes, where: str) -> ChunkHeader:
-    """Parse the fixed part of a chunk record body."""
+def parse_chunk_header(body: bytes, where: str, *, whole: bool = True) -> ChunkHeader:
+    """Parse the fixed part of a chunk record body.
+
+    With `whole=False` the body may stop inside the data (a file cut short
+    there): the header must be complete, the data may run past the body, and
+    `decompress_prefix` reads what is left of it.
+    """
     if len(body) < _CHUNK_FIXED.size:
         raise LogError(f"{where}: chunk record is too short ({len(body)} bytes)")
     start, end, size, crc, name_length = _CHUNK_FIXED.unpack_from(body, 0)
@@ -80,7 +87,7 @@ def parse_chunk_header(body: bytes, where: str) -> ChunkHeader:
     at += name_length
     (data_length,) = _U64.unpack_from(body, at)
     at += 8
-    if at + data_length > len(body):
+    if whole and at + data_length > len(body):
         raise LogError(
             f"{where}: chunk declares {data_length} bytes of data, "
             f"the record holds {len(body) - at}"
@@ -88,14 +95,19 @@ def parse_chunk_header(body: bytes, where: str) -> ChunkHeader:
     return ChunkHeader(start, end, size, crc, compression, at, data_length)
 
 
-def decompress(body: bytes, header: ChunkHeader, limit: int, where: str) -> bytes:
-    """The uncompressed, CRC-checked data of a chunk."""
+def _bounded_size(header: ChunkHeader, limit: int, where: str) -> int:
     size = header.uncompressed_size
     if size > limit:
         raise LogError(
             f"{where}: chunk declares {size} bytes uncompressed, more than the limit of "
             f"{limit}; raise max_chunk_bytes only for a file you trust"
         )
+    return size
+
+
+def decompress(body: bytes, header: ChunkHeader, limit: int, where: str) -> bytes:
+    """The uncompressed, CRC-checked data of a chunk."""
+    size = _bounded_size(header, limit, where)
     data = body[header.data_offset : header.data_offset + header.data_length]
     try:
         if header.compression == "zstd":
@@ -115,6 +127,43 @@ def decompress(body: bytes, header: ChunkHeader, limit: int, where: str) -> byte
         raise LogError(f"{where}: chunk decompressed to {len(raw)} bytes, it declares {size}")
     if header.crc and zlib.crc32(raw) != header.crc:
         raise LogError(f"{where}: chunk CRC mismatch, the data is corrupt")
+    return bytes(raw)
+
+
+def decompress_prefix(body: bytes, header: ChunkHeader, limit: int, where: str) -> bytes:
+    """What the data of a chunk cut short decompresses to: a prefix of its uncompressed data.
+
+    For a chunk whose record stops inside its data (`parse_chunk_header` with
+    `whole=False`). zstd and lz4 are stream formats, so the compressed bytes
+    that are there give the first part of the records, the last one usually
+    incomplete. No CRC check (the CRC covers the whole data). The bounds of
+    `decompress`: a chunk declaring more than `limit` bytes is refused, a zstd
+    frame declaring more than the chunk is refused, and zstd and lz4 stop at
+    the size the chunk declares. Data cut inside the zstd frame header gives
+    nothing; data that does not decompress raises `LogError`.
+    """
+    size = _bounded_size(header, limit, where)
+    data = body[header.data_offset : header.data_offset + header.data_length]
+    try:
+        if header.compression == "zstd":
+            try:
+                declared = zstandard.frame_content_size(data)
+            except zstandard.ZstdError:
+                if len(data) < _ZSTD_HEADER_MAX:  # cut inside the frame header
+                    return b""
+                raise
+            if declared > size:
+                raise LogError(f"{where}: zstd frame declares {declared} bytes, chunk says {size}")
+            with _zstd().stream_reader(data, read_across_frames=False) as reader:
+                raw = reader.read(size)
+        elif header.compression == "lz4":
+            raw = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size)
+        elif header.compression == "":
+            raw = data
+        else:
+            raise LogError(f"{where}: chunk compression {header.compression!r} is not supported")
+    except (zstandard.ZstdError, RuntimeError, ValueError) as err:
+        raise LogError(f"{where}: chunk data does not decompress: {err}") from err
     return bytes(raw)
 
 
