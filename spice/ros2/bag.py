@@ -264,6 +264,11 @@ def _salvaged(
         rows.extend((t, index_of[k], data) for t, k, data in part.messages if k in index_of)
         cut = sum(part.cut.values())
         lost = f"; {cut} messages cut mid-way" if cut else ""
+        if part.unreadable:
+            lost += (
+                f"; {len(part.unreadable)} chunks unreadable, their messages lost "
+                f"(first: {part.unreadable[0]})"
+            )
         bag.notes.append(f"{file.name} is cut short: {part.why}{lost}")
     if not bag.topics:
         raise BagError(

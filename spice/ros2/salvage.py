@@ -9,8 +9,10 @@ of self-describing pieces, so the complete ones can still be read:
   timestamp, blob), a `topics` row starts with a NULL id and a `/topic` name,
   a `message_definitions` row names its encoding (`ros2msg`, `ros2idl`).
   A message whose overflow pages lie beyond the cut is counted as cut, not kept.
-- **MCAP**: records are read from the start until the first incomplete one;
-  a chunk cut short gives the messages of the part that decompresses.
+- **MCAP**: records are read from the start until the first incomplete one,
+  on the log package's record layer (`spice.log.salvage_records`, the only
+  place that parses MCAP bytes); a chunk cut short gives the messages of the
+  part that decompresses, a chunk whose data does not decompress is listed.
 
 Both return every complete message in timestamp order (ties by file order).
 """
@@ -21,12 +23,10 @@ import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import lz4.frame
-import zstandard
+from spice.log import SalvagedMessage, mcap_is_cut, salvage_records
 
 __all__ = ["Salvage", "mcap_is_cut", "salvage_mcap", "salvage_sqlite", "sqlite_is_cut"]
 
-_MCAP_MAGIC = b"\x89MCAP0\r\n"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _TABLE_LEAF = 0x0D
 
@@ -45,16 +45,8 @@ class Salvage:
     """Storage topic id -> messages seen whose data was cut off."""
     why: str = ""
     """Where and why reading stopped."""
-
-
-def mcap_is_cut(path: Path) -> bool:
-    """Whether an MCAP file lacks its closing magic (a recording cut short)."""
-    with open(path, "rb") as f:
-        f.seek(0, 2)
-        if f.tell() < 2 * len(_MCAP_MAGIC):
-            return True
-        f.seek(-len(_MCAP_MAGIC), 2)
-        return f.read() != _MCAP_MAGIC
+    unreadable: list[str] = field(default_factory=list)
+    """One line per MCAP chunk whose data could not be read: its messages are lost."""
 
 
 def sqlite_is_cut(path: Path) -> bool:
@@ -76,106 +68,25 @@ def sqlite_is_cut(path: Path) -> bool:
 def salvage_mcap(path: Path) -> Salvage:
     """The complete messages of an MCAP file, up to the first incomplete record.
 
-    A chunk cut short is decompressed as far as its bytes go (zstd and lz4
-    decompress a prefix), so the messages it holds before the cut are kept.
+    The records come from `spice.log.salvage_records`: a chunk cut short is
+    decompressed as far as its bytes go (zstd and lz4 decompress a prefix),
+    so the messages it holds before the cut are kept.
     """
-    data = path.read_bytes()
     out = Salvage()
     found: list[tuple[int, int, int, bytes]] = []
-    schemas: dict[int, tuple[str, str, bytes]] = {}
-    at = len(_MCAP_MAGIC) if data.startswith(_MCAP_MAGIC) else len(data)
-    while at < len(data):
-        if at + 9 > len(data):
-            out.why = f"a record header is cut at byte {at}"
-            break
-        op, size = data[at], int.from_bytes(data[at + 1 : at + 9], "little")
-        body = data[at + 9 : at + 9 + size]
-        complete = len(body) == size
-        if op == 0x06:  # chunk: decompressed as far as it goes
-            _chunk(out, found, schemas, body)
-        elif not complete:
-            out.why = f"a record is cut at byte {at} ({len(body)} of {size} bytes)"
-            break
-        else:
-            _inner(out, found, schemas, op, body)
-        if not complete:
-            out.why = f"a chunk is cut at byte {at} ({len(body)} of {size} bytes)"
-            break
-        if op == 0x02:  # footer
-            break
-        at += 9 + size
+    records = salvage_records(path)
+    for record in records:
+        if isinstance(record, SalvagedMessage):
+            found.append((record.log_time, len(found), record.channel, record.data))
+            continue
+        out.topics[record.id] = (record.topic, record.schema_name)
+        if record.schema_encoding in ("ros2msg", "ros2idl"):
+            text = record.schema_data.decode("utf-8", "replace")
+            out.definitions[record.schema_name] = (record.schema_encoding[4:], text)
+    out.why, out.unreadable = records.why, records.unreadable
     found.sort()
     out.messages = [(t, channel, blob) for t, _, channel, blob in found]
     return out
-
-
-def _chunk(
-    out: Salvage,
-    found: list[tuple[int, int, int, bytes]],
-    schemas: dict[int, tuple[str, str, bytes]],
-    body: bytes,
-) -> None:
-    try:
-        (name_len,) = struct.unpack_from("<I", body, 28)
-        compression = body[32 : 32 + name_len].decode()
-        at = 32 + name_len
-        (size,) = struct.unpack_from("<Q", body, at)
-        packed = body[at + 8 : at + 8 + size]
-    except (struct.error, UnicodeDecodeError):
-        return
-    try:
-        if compression == "zstd":
-            records = zstandard.ZstdDecompressor().decompressobj().decompress(packed)
-        elif compression == "lz4":
-            records = lz4.frame.LZ4FrameDecompressor().decompress(packed)
-        else:
-            records = packed
-    except Exception:  # a corrupt frame: its messages are lost
-        return
-    at = 0
-    while at + 9 <= len(records):
-        op, size = records[at], int.from_bytes(records[at + 1 : at + 9], "little")
-        inner = records[at + 9 : at + 9 + size]
-        if len(inner) < size:
-            return
-        _inner(out, found, schemas, op, inner)
-        at += 9 + size
-
-
-def _inner(
-    out: Salvage,
-    found: list[tuple[int, int, int, bytes]],
-    schemas: dict[int, tuple[str, str, bytes]],
-    op: int,
-    body: bytes,
-) -> None:
-    """File one complete record: a schema, a channel or a message."""
-    try:
-        if op == 0x03:  # schema
-            (key,) = struct.unpack_from("<H", body, 0)
-            name, at = _mcap_string(body, 2)
-            encoding, at = _mcap_string(body, at)
-            (size,) = struct.unpack_from("<I", body, at)
-            schemas[key] = (name, encoding, body[at + 4 : at + 4 + size])
-        elif op == 0x04:  # channel
-            key, schema_id = struct.unpack_from("<HH", body, 0)
-            topic, _ = _mcap_string(body, 4)
-            name, encoding, text = schemas.get(schema_id, ("", "", b""))
-            out.topics[key] = (topic, name)
-            if encoding in ("ros2msg", "ros2idl"):
-                out.definitions[name] = (encoding[4:], text.decode("utf-8", "replace"))
-        elif op == 0x05:  # message
-            channel, _, log_time = struct.unpack_from("<HIQ", body, 0)
-            found.append((log_time, len(found), channel, body[22:]))
-    except (struct.error, UnicodeDecodeError):
-        return
-
-
-def _mcap_string(body: bytes, at: int) -> tuple[str, int]:
-    (size,) = struct.unpack_from("<I", body, at)
-    if at + 4 + size > len(body):
-        raise struct.error("string beyond the record")
-    return body[at + 4 : at + 4 + size].decode(), at + 4 + size
 
 
 def salvage_sqlite(path: Path) -> Salvage:
