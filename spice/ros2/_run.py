@@ -4,21 +4,17 @@ The control topics (state transitions and task data, a few messages per
 second) are read first and whole, because which workstation a carrier was at
 needs the whole sequence (`spice.ros2.control`). The rest (tf, plans,
 costmaps, everything kept raw) is then streamed once in bag order and merged
-with the control events by time, control events first at equal times.
+with the control events by time, control events first at equal times. What
+the log says about the run (its header and metadata) is `spice.ros2._run_metadata`.
 """
 
 from __future__ import annotations
 
-import json
-import platform
 from collections.abc import Collection
-from datetime import UTC, datetime
-from functools import cache
 from pathlib import Path
 
 import msgspec
 
-from spice import __version__
 from spice.errors import UsageError
 from spice.events import (
     CarrierArrived,
@@ -27,16 +23,20 @@ from spice.events import (
     RecordedTaskData,
     RecordedTransition,
     RunEnded,
-    RunStarted,
     StateChanged,
     TaskAborted,
     TaskAssigned,
     TaskCompleted,
-    Version,
 )
-from spice.kernel.config import RunConfig
 from spice.kernel.strategies import strategy, strategy_names
-from spice.log import LogWriter, RunMetadata
+from spice.log import LogWriter
+from spice.ros2._run_metadata import (
+    import_record,
+    recorded_strategy,
+    run_header,
+    run_metadata,
+    types_record,
+)
 from spice.ros2._stream import Stream
 from spice.ros2.bag import Bag
 from spice.ros2.control import Control, ControlMessage, build_control
@@ -63,12 +63,6 @@ _CARRIER_EVENTS = (
 )
 
 
-def _recorded_strategy(bag: Bag) -> str:
-    """The strategy a bag names (`spice export` writes `spice.strategy`), else `unknown`."""
-    named = bag.custom_data.get("spice.strategy", "")
-    return named if named in strategy_names() else "unknown"
-
-
 class ImportRun:
     """The state of one import: the bag, its type store, the counts and the agents."""
 
@@ -82,7 +76,7 @@ class ImportRun:
     ) -> None:
         self.bag = bag
         self.types = bag_types((t.msgtype, t.definition_format, t.definition) for t in bag.topics)
-        self.strategy = strategy or _recorded_strategy(bag)
+        self.strategy = strategy or recorded_strategy(bag)
         self.last_s = last_s
         self.counts = [TopicCounts(t.msgtype, declared=t.declared) for t in bag.topics]
         self.roles = [self._role(i) for i in range(len(bag.topics))]
@@ -217,8 +211,22 @@ class ImportRun:
         report.carriers = tuple(carriers)
         report.workstations = tuple(a for a, k in self.kinds.items() if k != CARRIER)
         report.window_s = ((start - t0) / _NS, (last - t0) / _NS)
-        header = self._header(t0, carriers, last - start)
-        metadata = self._metadata(header, t0, start)
+        header = run_header(
+            self.bag,
+            strategy=self.strategy,
+            last_s=self.last_s,
+            carriers=len(carriers),
+            duration_ns=last - start,
+        )
+        metadata = run_metadata(
+            self.bag,
+            header,
+            kinds=self.kinds,
+            wanted=self.wanted,
+            last_s=self.last_s,
+            t0=t0,
+            start=start,
+        )
 
         def run(log: LogWriter) -> int:
             log.write(header)
@@ -263,8 +271,8 @@ class ImportRun:
             run,
             overwrite=overwrite,
             records=lambda: {
-                "spice.import": self._import_metadata(),
-                "spice.ros2.types": self._definitions(raw_types),
+                "spice.import": import_record(report),
+                "spice.ros2.types": types_record(self.types, raw_types),
             },
             timed=False,
         )
@@ -297,110 +305,6 @@ class ImportRun:
                     found.setdefault(robot)
         return list(found)
 
-    def _header(self, t0: int, carriers: list[str], duration_ns: int) -> RunStarted:
-        config = RunConfig(
-            scenario="lab",
-            strategy=self.strategy,
-            carriers=len(carriers),
-            duration_s=duration_ns / _NS,
-            seed=0,
-        )
-        self.config = config
-        return RunStarted(
-            t_ns=0,
-            source="import",
-            run_id=self._run_id(),
-            scenario="lab",
-            floor=str(_lab_floor()),
-            strategy=self.strategy,
-            queues=config.queues if self.strategy != "unknown" else "",
-            allocator="nearest",
-            carriers=len(carriers),
-            seed=0,
-            duration_ns=duration_ns,
-            config=config.canonical(),
-            versions=(
-                Version(name="spice", version=__version__),
-                Version(name="python", version=platform.python_version()),
-                Version(name="rosbags", version=_rosbags_version()),
-            ),
-        )
-
-    def _run_id(self) -> str:
-        name = self.bag.path.resolve().name.removesuffix(".db3").removesuffix(".mcap")
-        suffix = "" if self.last_s is None else f"-last{self.last_s:g}"
-        return f"real-{name}{suffix}"
-
-    def _metadata(self, header: RunStarted, t0: int, start: int) -> RunMetadata:
-        agents = sorted(
-            a
-            for a in self.kinds
-            if self.wanted is None or self.kinds[a] != CARRIER or a in self.wanted
-        )
-        return RunMetadata(
-            run_id=header.run_id,
-            origin="real",
-            imported_from=str(self.bag.path.resolve()),
-            t0_unix_ns=t0,
-            window="whole bag" if self.last_s is None else f"last {self.last_s:g} s",
-            window_start_ns=start - t0,
-            robots="" if self.wanted is None else ",".join(sorted(self.wanted)),
-            storage=self.bag.storage,
-            scenario=header.scenario,
-            strategy=header.strategy,
-            queues=header.queues,
-            allocator=header.allocator,
-            carriers=header.carriers,
-            seed=0,
-            duration_s=header.duration_ns / _NS,
-            inputs=("tf", *agents),
-            config=header.config,
-            spice_version=__version__,
-            created_at=created_at(t0),
-        )
-
-    def _import_metadata(self) -> dict[str, str]:
-        report = self.report
-        return {
-            "topics": report.as_json(),
-            "unknown_types": json.dumps(report.unknown_types, sort_keys=True),
-            "unknown_states": json.dumps(dict(sorted(report.unknown_states.items()))),
-            "notes": json.dumps(report.notes),
-        }
-
-    def _definitions(self, msgtypes: set[str]) -> dict[str, str]:
-        out: dict[str, str] = {}
-        for msgtype in sorted(msgtypes):
-            try:
-                out[msgtype] = self.types.store.generate_msgdef(msgtype, ros_version=2)[0]
-            except Exception:  # a type the store cannot describe: its bytes stay as they are
-                continue
-        return out
-
-
-@cache
-def _lab_floor() -> Path:
-    """The floor map of the shipped lab scenario, read from its TOML without loading the map
-    (`load_scenario` validates the whole floor, most of a short import's time)."""
-    import tomllib
-
-    import spice
-
-    path = Path(spice.__file__).parent / "data" / "scenarios" / "lab.toml"
-    floor: str = tomllib.loads(path.read_text())["floor"]
-    return (path.parent / floor).resolve()
-
-
-def created_at(t0_unix_ns: int) -> str:
-    """The recording's start as an ISO 8601 UTC time, for the `created_at` metadata."""
-    return datetime.fromtimestamp(t0_unix_ns // _NS, UTC).isoformat(timespec="seconds")
-
 
 def _at(event: Event, t_ns: int) -> Event:
     return msgspec.structs.replace(event, t_ns=t_ns)
-
-
-def _rosbags_version() -> str:
-    from importlib.metadata import version
-
-    return version("rosbags")
