@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 __all__ = ["register"]
@@ -64,4 +65,13 @@ def _run(args: argparse.Namespace) -> int:
         f"{result.db}: {len(result.ingest.added)} added, {len(result.ingest.replaced)} "
         f"replaced, {result.ingest.unchanged} unchanged"
     )
+    for file_name, broken in sorted(result.broken.items()):
+        print(f"spice: {file_name} breaks {len(broken)} invariant(s): {broken[0]}", file=sys.stderr)
+    if result.broken:
+        print(
+            f"spice: {len(result.broken)} run(s) break the invariants of spice.checks; "
+            "their logs are kept (spice check LOG shows every violation)",
+            file=sys.stderr,
+        )
+        return 1
     return 0
