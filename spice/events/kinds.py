@@ -64,33 +64,47 @@ ARRIVAL_POSES: tuple[ArrivalPose, ...] = get_args(ArrivalPose)
 _T = TypeVar("_T", bound=str)
 
 
-def _checked(name: str, known: tuple[_T, ...], what: str) -> _T:
-    for value in known:  # the known value itself: typed as one of them
-        if value == name:
-            return value
-    raise LogError(f"{name!r} is not a {what}; expected one of {', '.join(known)}")
+class _Names(dict[str, _T]):
+    """The values of one closed set by name: a lookup that gives the typed value."""
+
+    def __init__(self, known: tuple[_T, ...], what: str) -> None:
+        super().__init__((value, value) for value in known)
+        self.what = what
+
+    def typed(self, name: str) -> _T:
+        found = self.get(name)
+        if found is None:
+            raise LogError(f"{name!r} is not a {self.what}; expected one of {', '.join(self)}")
+        return found
+
+
+_CARRIER = _Names(CARRIER_STATES, "carrier state")
+_STATION = _Names(STATION_STATES, "workstation state")
+_PURPOSE = _Names(GOAL_PURPOSES, "goal purpose")
+_FAULT = _Names(FAULT_KINDS, "fault kind")
+_ARRIVAL = _Names(ARRIVAL_POSES, "workstation pose")
 
 
 def carrier_state(name: str) -> CarrierStateName:
     """`name` as a carrier state; LogError for a name that is not one."""
-    return _checked(name, CARRIER_STATES, "carrier state")
+    return _CARRIER.typed(name)
 
 
 def station_state(name: str) -> StationStateName:
     """`name` as a workstation state; LogError for a name that is not one."""
-    return _checked(name, STATION_STATES, "workstation state")
+    return _STATION.typed(name)
 
 
 def goal_purpose(name: str) -> GoalPurpose:
     """`name` as a goal's purpose; LogError for a name that is not one."""
-    return _checked(name, GOAL_PURPOSES, "goal purpose")
+    return _PURPOSE.typed(name)
 
 
 def fault_kind(name: str) -> FaultKind:
     """`name` as a fault's kind; LogError for a name that is not one."""
-    return _checked(name, FAULT_KINDS, "fault kind")
+    return _FAULT.typed(name)
 
 
 def arrival_pose(name: str) -> ArrivalPose:
     """`name` as a workstation pose a carrier arrives at; LogError for another."""
-    return _checked(name, ARRIVAL_POSES, "workstation pose")
+    return _ARRIVAL.typed(name)
