@@ -72,8 +72,8 @@ def demo() -> int:
 
 
 def test() -> int:
-    """Run the whole test suite."""
-    return run("python", "-m", "pytest", *sys.argv[2:])
+    """Run the whole test suite, on every core (pytest-xdist): half the wall time on two."""
+    return run("python", "-m", "pytest", "-n", "auto", *sys.argv[2:])
 
 
 def lint() -> int:
