@@ -46,7 +46,13 @@ is a rule over the events of the metrics window (see `spice.analysis.metrics`):
   called in (it cut into the gantry instead of driving in straight); only
   for spatial planners, where the entry is a pose (STAP's lanes are cells).
 
-Every category is reported for every strategy: a zero is a zero.
+Every category is counted for every strategy, but not every one applies to
+every strategy, as the report's tables 5.1-5.3 mark with '-' (`applies`): the
+rescue categories (stuck in workstation, deadlock, unable to move) and the
+straight-line planner belong to path planners (FPSP), whose carriers the
+testers freed by hand; a small collision, one the carriers end themselves,
+was noted for the stepped planner (STAP) only. A count in a category that
+does not apply is still a count: a report shows it, it never drops it.
 """
 
 from __future__ import annotations
@@ -85,9 +91,11 @@ __all__ = [
     "TOPICS",
     "Gantries",
     "NoFloor",
+    "applies",
     "classify_errors",
     "errors_of",
     "gantries_of",
+    "stepped",
 ]
 
 CATEGORIES = (
@@ -113,6 +121,13 @@ TOPICS = tuple(
         CarrierArrived,
     )
 )
+#: The categories of report 5.2.2 that describe a path planner's (FPSP's) failures only:
+#: its table 5.1-5.3 columns for STAP have '-' there.
+_PATH_ONLY = frozenset(
+    {"straight-line planner", "stuck in workstation", "deadlock (no collision)", "unable to move"}
+)
+#: ... and those noted for a stepped planner (STAP) only ('-' for FPSP).
+_STEPPED_ONLY = frozenset({"small collision"})
 #: Apart this long, a pair's next contact is a new collision (module docstring).
 MERGE_S = 2.0
 #: Together this long without parting, a collision is fatal (the operator's 20 s).
@@ -241,10 +256,27 @@ def errors_of(
     return classify_errors(log.events(list(TOPICS)), window, floor)
 
 
+def applies(category: str, stepped: bool) -> bool:
+    """Whether `category` applies to a strategy whose plans are stepped (True) or paths.
+
+    The rule of the report's tables 5.1-5.3 ('-' where it does not); ValueError
+    for a name that is not one of `CATEGORIES`.
+    """
+    if category not in CATEGORIES:
+        raise ValueError(f"{category!r} is not an error category; expected one of {CATEGORIES}")
+    return category not in (_PATH_ONLY if stepped else _STEPPED_ONLY)
+
+
+def stepped(name: str) -> bool | None:
+    """Whether the strategy called `name` executes its plans in synchronised steps, from the
+    registry; None for a strategy SPICE does not know (an imported run's `unknown`)."""
+    return strategy(name).stepped if name in strategy_names() else None
+
+
 def _spatial(name: str) -> bool:
     """Whether a strategy's plans are paths (its entries are poses), not stepped cells; a
-    strategy SPICE does not know (an imported run's `unknown`) counts as spatial."""
-    return name not in strategy_names() or not strategy(name).stepped
+    strategy SPICE does not know counts as spatial."""
+    return stepped(name) is not True
 
 
 def classify_errors(

@@ -4,11 +4,19 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
-from spice.analysis.taxonomy import CATEGORIES, HELD_S, MERGE_S, classify_errors
+from spice.analysis.taxonomy import (
+    CATEGORIES,
+    HELD_S,
+    MERGE_S,
+    applies,
+    classify_errors,
+    stepped,
+)
 from spice.cli import main
 from spice.events import (
     CarrierArrived,
@@ -191,3 +199,41 @@ def test_spice_metrics_reports_the_categories(
         "contacts",
         "errors",
     ]
+
+
+def test_which_categories_apply_to_a_stepped_and_to_a_path_planner() -> None:
+    # The '-' cells of the report's tables 5.1-5.3.
+    not_stepped = {c for c in CATEGORIES if not applies(c, stepped=True)}
+    not_path = {c for c in CATEGORIES if not applies(c, stepped=False)}
+    assert not_stepped == {
+        "straight-line planner",
+        "stuck in workstation",
+        "deadlock (no collision)",
+        "unable to move",
+    }
+    assert not_path == {"small collision"}
+    with pytest.raises(ValueError, match="not an error category"):
+        applies("collision", stepped=True)
+
+
+def _never_built(site: object) -> Any:
+    raise AssertionError("the taxonomy asks a strategy's plan kind, it builds nothing")
+
+
+def test_stepped_comes_from_the_registry_not_the_name() -> None:
+    from spice.kernel import strategies
+    from spice.kernel.strategies import Strategy, register, registered
+
+    kinds = {s.name: s.stepped for s in registered()}
+    assert all(stepped(name) is kind for name, kind in kinds.items())
+    assert any(kinds.values()) and not all(kinds.values())
+    assert stepped("unknown") is None  # an imported run's strategy SPICE does not know
+    # A strategy of any name is judged by its plan kind.
+    path_planner = Strategy(
+        name="stap-but-paths", summary="", traffic=_never_built, planners={"straight": "path"}
+    )
+    register(path_planner)
+    try:
+        assert stepped("stap-but-paths") is False
+    finally:
+        del strategies._REGISTERED[path_planner.name]
