@@ -100,6 +100,11 @@ class Run:
     metrics: dict[str, float | None]
     window_ns: tuple[int, int]
     scenario: str | None
+    strategy: str | None = None
+    """The run's strategy (a factor or not): which error categories apply to it."""
+    seed: int | None = None
+    config: str | None = None
+    """The run's `RunConfig` as the runs table holds it (canonical JSON), if any."""
 
 
 @dataclass
@@ -201,6 +206,9 @@ def load_dataset(
             metrics={m: _finite(row[f"m_{m}"]) for m in wanted},
             window_ns=(int(row["start_ns"]), int(row["end_ns"])),
             scenario=row["scenario_name"],
+            strategy=row.get("f_strategy"),
+            seed=row["seed"],
+            config=row["config"],
         )
         for row in rows
     ]
@@ -234,7 +242,8 @@ def _rows(
     select = [f'{sql} AS "f_{name}"' for name, sql in candidates]
     select += [f'm."{m}" AS "m_{m}"' for m in metrics]
     sql = (
-        "SELECT r.run_id, r.file, r.digest, r.duration_s, w.start_ns, w.end_ns, "
+        "SELECT r.run_id, r.file, r.digest, r.duration_s, r.seed, r.config::VARCHAR AS config, "
+        "w.start_ns, w.end_ns, "
         "coalesce(json_extract_string(r.config, '$.scenario'), r.scenario) AS scenario_name, "
         f"{', '.join(select)} FROM runs AS r "
         f"JOIN run_metrics_over({last}) AS m USING (run_id) "

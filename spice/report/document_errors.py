@@ -7,6 +7,11 @@ the database (`run_window`), the window `spice metrics` uses too. A log that
 is gone, has changed since it was ingested (another SHA-256), or whose
 scenario cannot be loaded (an imported recording has no simulated gantries)
 has no counts; such runs are counted and named, never guessed at.
+
+As in the report's tables, a category that does not apply to a column's
+strategy (`taxonomy.applies`, by whether the registry says its plans are
+stepped) is listed in the column's `not_applicable`; its count stays in
+`counts`, so a count there is shown, not dropped.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from typing import Any
 from tqdm import tqdm
 
 from spice.analysis.ingest import file_digest
-from spice.analysis.taxonomy import CATEGORIES, Gantries, NoFloor, errors_of
+from spice.analysis.taxonomy import CATEGORIES, Gantries, NoFloor, applies, errors_of, stepped
 from spice.errors import SpiceError
 from spice.report.document_data import Dataset, Level, Run, level_key
 
@@ -110,11 +115,25 @@ def error_tables(data: Dataset, counts: dict[str, dict[str, int] | None]) -> lis
                     "runs": len(runs),
                     "counted": len(counted),
                     "counts": sums,
+                    "not_applicable": not_applicable(runs),
                 }
             )
         where = dict(zip(others, rest, strict=True))
         out.append({"where": where, "factor": column, "columns": columns})
     return out
+
+
+def not_applicable(runs: list[Run]) -> list[str]:
+    """The categories that do not apply to the strategy of `runs`, in the report's order.
+
+    None do when the runs' strategies are unknown to the registry or mix stepped
+    and path planners: a '-' is only put where the report would put one.
+    """
+    kinds = {None if r.strategy is None else stepped(r.strategy) for r in runs}
+    if len(kinds) != 1:
+        return []
+    (kind,) = kinds
+    return [] if kind is None else [c for c in CATEGORIES if not applies(c, kind)]
 
 
 def categories() -> list[str]:

@@ -247,17 +247,42 @@ def _errors(report: dict[str, Any]) -> list[Block]:
         Paragraph(
             "Counts summed over the runs of each group, in each run's metrics window, "
             "by the rules of spice.analysis.taxonomy (as spice metrics prints them). "
-            "Every category is counted for every strategy: a zero is a zero."
+            "'-' marks a category that does not apply to the strategy, as in the report's "
+            "tables 5.1-5.3: straight-line planner, stuck in workstation, deadlock (no "
+            "collision) and unable to move for a stepped planner (STAP), small collision for a "
+            "path planner (FPSP). Elsewhere a zero is a zero."
         )
     )
     out.extend(Paragraph(n, note=True) for n in e["notes"])
     for j, t in enumerate(e["tables"], 1):
         levels = [str(c["level"]) if t["factor"] else "all runs" for c in t["columns"]]
-        rows = [[cat, *(str(c["counts"][cat]) for c in t["columns"])] for cat in e["categories"]]
+        rows = [[cat, *(error_cell(c, cat) for c in t["columns"])] for cat in e["categories"]]
         rows.append(["runs counted", *(f"{c['counted']} of {c['runs']}" for c in t["columns"])])
         title = f"Table E.{j}: errors" + (f" for {where_text(t['where'])}" if t["where"] else "")
-        out.append(Table(title, [["error category", *levels]], rows))
+        counted = [
+            f"{c['counts'][cat]} {cat} for {c['level']}"
+            for c in t["columns"]
+            for cat in c.get("not_applicable", [])
+            if c["counts"][cat]
+        ]
+        note = (
+            "'- (n)': SPICE counted n in a category that does not apply to the strategy ("
+            + "; ".join(counted)
+            + ")."
+            if counted
+            else ""
+        )
+        out.append(Table(title, [["error category", *levels]], rows, note))
     return out
+
+
+def error_cell(column: dict[str, Any], category: str) -> str:
+    """A cell of an error table: the count, '-' where the category does not apply, and
+    '- (n)' where it does not but SPICE counted some (shown, never dropped)."""
+    n = column["counts"][category]
+    if category not in column.get("not_applicable", []):
+        return str(n)
+    return f"- ({n})" if n else "-"
 
 
 def _appendix(report: dict[str, Any]) -> list[Block]:
