@@ -70,14 +70,43 @@ def cohens_d(a: np.ndarray, b: np.ndarray) -> Effect:
 def rank_biserial(u_a: float, n1: int, n2: int) -> Effect:
     """Rank-biserial r = 2 U_a / (n1 n2) - 1 (positive when `a` tends to be larger).
 
-    The 95% CI is the Fisher-z interval with SE sqrt((n1+n2+1) / (3 n1 n2)), as in
-    R's effectsize::rank_biserial; it is deterministic, unlike a bootstrap.
+    The 95% CI is `auc_ci` of theta = U_a / (n1 n2) (r = 2 theta - 1), mapped to r.
     """
-    r = 2.0 * u_a / (n1 * n2) - 1.0
-    se = math.sqrt((n1 + n2 + 1) / (3.0 * n1 * n2))
-    # Clip before atanh so |r| = 1 gives a finite, if wide, interval.
-    z = math.atanh(max(-1.0 + 1e-12, min(1.0 - 1e-12, r)))
-    return Effect("rank_biserial", r, math.tanh(z - Z975 * se), math.tanh(z + Z975 * se))
+    theta = u_a / (n1 * n2)
+    low, high = auc_ci(theta, n1, n2)
+    return Effect("rank_biserial", 2.0 * theta - 1.0, 2.0 * low - 1.0, 2.0 * high - 1.0)
+
+
+def auc_ci(theta: float, n1: int, n2: int) -> tuple[float, float]:
+    """95% CI of theta = P(A > B) + P(A = B) / 2 by Newcombe's (2006) method 5.
+
+    Why this interval: the runs of a campaign are often fully separated (every
+    STAP run slower than every FPSP run), theta = 1. A Fisher-z interval of r
+    clipped at 1 then collapses to [1, 1], and a bootstrap does too (every
+    resample of separated samples is separated). Newcombe's score-type interval
+    keeps the boundary honest: the bounds are the thetas whose own
+    Hanley-McNeil variance puts the estimate at z standard errors,
+
+        (theta_hat - theta)^2 = z^2 V(theta),
+        V(theta) = theta (1 - theta) [1 + (N* - 1) ((1 - theta) / (2 - theta)
+                   + theta / (1 + theta))] / (n1 n2),  N* = (n1 + n2) / 2 - 1,
+
+    so at theta_hat = 1 the upper bound is 1 and the lower one is below it, the
+    less so the more runs. Closed-form up to a root search, deterministic, and
+    with coverage near 95% for small samples (Newcombe 2006, Part 2, Table II).
+    """
+    n_star = (n1 + n2) / 2.0 - 1.0
+
+    def excess(t: float) -> float:
+        var = t * (1 - t) * (1 + (n_star - 1) * ((1 - t) / (2 - t) + t / (1 + t))) / (n1 * n2)
+        return (theta - t) ** 2 - Z975 * Z975 * var
+
+    # excess is negative at theta (for 0 < theta < 1) and positive at the far end
+    # of each side unless theta is that end: one root on each side.
+    inner = 1e-12  # off the boundary, where excess is 0 when theta is there
+    low = 0.0 if theta <= 0 else float(brentq(excess, 0.0, min(theta, 1 - inner), xtol=1e-12))
+    high = 1.0 if theta >= 1 else float(brentq(excess, max(theta, inner), 1.0, xtol=1e-12))
+    return (low, high)
 
 
 def eta_squared(groups: Sequence[np.ndarray]) -> float:

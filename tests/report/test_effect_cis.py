@@ -10,12 +10,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats as sps
 
-from spice.report.stats import compare_many, finding
+from spice.report.stats import compare_many, compare_two, finding
 from spice.report.stats_effects import (
+    Z975,
+    auc_ci,
     epsilon_squared,
     epsilon_squared_ci,
     eta_squared_ci,
     kruskal_h,
+    rank_biserial,
 )
 
 INSECT = {
@@ -99,3 +102,52 @@ def test_findings_and_results_carry_the_intervals() -> None:
     assert low < high
     text = finding("count", result, list(INSECT))
     assert f"[{low:.2f}, {high:.2f}]" in text
+
+
+@pytest.mark.parametrize("n", [3, 5, 10])
+def test_a_fully_separated_sample_has_an_interval_that_reaches_the_boundary_only_at_one_end(
+    n: int,
+) -> None:
+    fast = [float(v) for v in range(n)]
+    slow = [float(v) for v in range(100, 100 + n)]
+    up = compare_two(slow, fast).rank_biserial
+    down = compare_two(fast, slow).rank_biserial
+    assert up.value == 1.0 and up.high == 1.0
+    assert -1.0 < up.low < 1.0  # not [1.00, 1.00]
+    assert f"{up.low:.2f}" != "1.00"
+    assert (down.value, down.low, down.high) == pytest.approx((-1.0, -1.0, -up.low))
+    # The lower bound is the theta whose own variance puts theta-hat = 1 at z SEs.
+    theta = (up.low + 1) / 2
+    n_star = n - 1.0
+    var = theta * (1 - theta) * (1 + (n_star - 1) * ((1 - theta) / (2 - theta)
+                                                      + theta / (1 + theta))) / (n * n)  # fmt: skip
+    assert (1 - theta) ** 2 == pytest.approx(Z975**2 * var, rel=1e-9)
+
+
+def test_more_runs_narrow_the_separated_interval() -> None:
+    lows = [rank_biserial(n * n, n, n).low for n in (3, 5, 10, 30)]
+    assert lows == sorted(lows) and lows[-1] < 1.0
+
+
+def test_the_interval_holds_the_estimate_and_is_symmetric_under_swapping() -> None:
+    for u, n1, n2 in [(0, 4, 6), (3, 4, 6), (12, 4, 6), (24, 4, 6), (12.5, 5, 5)]:
+        r = rank_biserial(u, n1, n2)
+        assert -1.0 <= r.low <= r.value <= r.high <= 1.0
+        assert r.low < r.high
+        swapped = rank_biserial(n1 * n2 - u, n2, n1)
+        assert (swapped.value, swapped.low, swapped.high) == pytest.approx(
+            (-r.value, -r.high, -r.low), abs=1e-9
+        )
+
+
+def test_the_auc_interval_covers_the_population_value_about_95_percent_of_the_time() -> None:
+    """Two normal samples of 8 a shift of 1.5 SD apart (theta = 0.856), 600 seeded draws."""
+    rng = np.random.default_rng(2006)
+    theta = float(sps.norm.cdf(1.5 / math.sqrt(2)))
+    draws, covered = 600, 0
+    for _ in range(draws):
+        x, y = rng.normal(1.5, 1.0, 8), rng.normal(0.0, 1.0, 8)
+        u = float(sps.mannwhitneyu(x, y).statistic)
+        low, high = auc_ci(u / 64, 8, 8)
+        covered += low <= theta <= high
+    assert 0.91 <= covered / draws <= 0.99
