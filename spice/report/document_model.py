@@ -118,11 +118,16 @@ def _header(report: dict[str, Any]) -> list[Block]:
     rows.append(["significance level", f"{report['alpha']:g}"])
     intro = (
         "Per metric: box plots (Tukey hinges, outliers beyond 1.5 x IQR, runs per box), "
-        "Shapiro-Wilk per group and Bartlett across groups, pairwise comparisons "
-        "(Student t and Mann-Whitney U with continuity correction; * marks the test whose "
-        "assumptions fail), comparisons across levels (one-way ANOVA and Kruskal-Wallis, "
-        "marked the same way), effect sizes with 95% confidence intervals, Holm-adjusted "
-        "p-values over the comparisons of the metric, and Tukey HSD or Dunn's test after a "
+        "Shapiro-Wilk per group and Bartlett across groups, pairwise comparisons (Student t "
+        "and Mann-Whitney U; * marks the test whose assumptions fail; the U test is exact "
+        "when neither sample has 50 values or more and there are no ties, else the normal "
+        "approximation with tie and continuity correction, as R's wilcox.test, and each "
+        "comparison names the one it used), comparisons across levels (one-way ANOVA and "
+        "Kruskal-Wallis, marked the same way, with the direction of a significant one: "
+        "rises, falls, peaks or dips), effect sizes with 95% confidence intervals (Cohen's d "
+        "by its normal approximation, rank-biserial r by Newcombe's score interval, which "
+        "stays informative when the samples are fully separated), Holm-adjusted p-values "
+        "over the comparisons of the metric, and Tukey HSD or Dunn's test after a "
         "significant omnibus test. Then the errors per category (report 5.2.2)."
     )
     return [Table("Campaign", [["", ""]], rows, numeric_from=99), Paragraph(intro)]
@@ -177,14 +182,14 @@ def _pairs(i: int, m: dict[str, Any]) -> Table:
                 fmt_p(t["p"], r["marks"]["t"]),
                 fmt_p(u["p"], r["marks"]["mann_whitney"]),
                 fmt_p(r["assumptions"]["bartlett_p"]),
-                "t" if r["applies"] == "t" else "U",
+                r["test"],
                 fmt_p(r["holm_p"]),
                 _effect(r["effects"]["cohen_d"]),
                 _effect(r["effects"]["rank_biserial"]),
             ]
         )
     header = [
-        ["at", "pair", "n", "t-test p", "Mann-Whitney p", "Bartlett p", "applies", "Holm p",
+        ["at", "pair", "n", "t-test p", "Mann-Whitney p", "Bartlett p", "test used", "Holm p",
          "Cohen's d [95% CI]", "rank-biserial r [95% CI]"]
     ]  # fmt: skip
     note = (

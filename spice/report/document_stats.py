@@ -211,6 +211,7 @@ def _pair(
         t={"statistic": r.t if t_ok else None, "df": r.df, "p": r.t_p if t_ok else None},
         mann_whitney={"u": r.u, "p": r.u_p, "method": r.u_method},
         applies=r.applies,
+        test=r.test,
         marks={"t": r.marks["t"], "mann_whitney": r.marks["mann-whitney"]},
         assumptions=_assumption_record(r),
         # Cohen's d divides by the pooled SD: undefined (infinite) when it is 0.
@@ -219,6 +220,9 @@ def _pair(
             "rank_biserial": _effect(r.rank_biserial),
         },
         medians=[r.median_a, r.median_b],
+        means=[float(x.mean()), float(y.mean())],
+        # a against b: `higher` or `lower` when the applying test is significant.
+        direction=r.shift if r.pvalue < alpha else "none",
         p=r.pvalue,
         holm_p=None,
     )
@@ -246,6 +250,12 @@ def _omnibus(
         },
         kruskal={"h": r.h, "df": r.h_df, "p": r.h_p},
         applies=r.applies,
+        test=r.test,
+        medians=list(r.medians),
+        means=list(r.means),
+        # The shape of the medians; a direction only when the applying test is significant.
+        trend=r.trend,
+        direction=r.trend if r.pvalue < alpha else "none",
         marks=r.marks,
         assumptions=_assumption_record(r),
         effects={

@@ -2,9 +2,12 @@
 
 The protocol: Shapiro-Wilk per group for normality, Bartlett across groups for
 homogeneity of variance (both at alpha = 0.05). Two samples: Student's t-test
-when both hold, else Mann-Whitney-Wilcoxon with continuity correction. More
+when both hold, else Mann-Whitney-Wilcoxon (the report says "with continuity
+correction"; that applies to its normal approximation only, see below). More
 samples: one-way ANOVA when both hold, else Kruskal-Wallis. Like tables A.1-A.4
-both tests are always reported and the one whose assumptions fail is marked `*`.
+both tests are always reported and the one whose assumptions fail is marked `*`;
+each result names the test it used (`PairResult.test`: `exact` or `asymptotic,
+continuity corrected` for Mann-Whitney).
 
 Choices, made to match R where the report's numbers came from:
 
@@ -14,7 +17,8 @@ Choices, made to match R where the report's numbers came from:
   groups count as not homogeneous.
 - Mann-Whitney follows R's `wilcox.test(correct = TRUE)` default: the exact
   distribution when both samples have fewer than 50 values and there are no
-  ties, else the normal approximation with tie and continuity correction.
+  ties (no continuity correction: there is nothing to correct), else the
+  normal approximation with tie and continuity correction.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ from spice.report.stats_effects import (
     tukey,
 )
 from spice.report.stats_finding import finding, format_p
-from spice.report.stats_types import ALPHA, Assumptions, OmnibusResult, PairResult
+from spice.report.stats_types import ALPHA, Assumptions, OmnibusResult, PairResult, trend
 
 EXACT_LIMIT = 50
 """R's wilcox.test uses the exact distribution below this size when there are no ties."""
@@ -61,6 +65,7 @@ __all__ = [
     "fivenum",
     "format_p",
     "holm",
+    "trend",
 ]
 
 
@@ -169,4 +174,7 @@ def compare_many(groups: Mapping[str, ArrayLike], alpha: float = ALPHA) -> Omnib
         posthoc=posthoc,
         eta_squared_ci=eta_squared_ci(float(f.statistic), len(values) - 1, n - len(values)),
         epsilon_squared_ci=epsilon_squared_ci(values),
+        levels=tuple(arrs),
+        medians=tuple(float(np.median(v)) for v in values),
+        means=tuple(float(v.mean()) for v in values),
     )

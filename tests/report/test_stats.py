@@ -21,6 +21,7 @@ from spice.report.stats import (
     finding,
     fivenum,
     holm,
+    trend,
 )
 
 SLEEP_1 = [0.7, -1.6, -0.2, -1.2, -0.1, 3.4, 3.7, 0.8, 0.0, 2.0]
@@ -207,3 +208,53 @@ def test_permutation_invariance(a: list[float], b: list[float], rnd: object) -> 
     o1 = compare_many({"a": a, "b": b})
     o2 = compare_many({"a": a2, "b": b2})
     assert o1.h == pytest.approx(o2.h, rel=1e-9, abs=1e-12) or np.isnan(o1.h)
+
+
+@pytest.mark.parametrize(
+    ("medians", "means", "shape"),
+    [
+        ([1, 2, 3], [0, 0, 0], "rises"),
+        ([3, 2, 1], [0, 0, 0], "falls"),
+        ([1, 3, 2], [0, 0, 0], "peaks at 4"),
+        ([3, 1, 2], [0, 0, 0], "dips at 4"),
+        ([2, 2, 3], [1, 2, 3], "rises"),  # equal medians, told apart by the means
+        ([2, 2, 3], [2, 2, 3], "changes"),  # a flat step is no shape
+        ([1, 3, 2, 4], [0, 0, 0, 0], "changes"),  # two turns
+        ([1, 2, 3, 1], [0, 0, 0, 0], "peaks at 5"),
+        ([5, 1], [0, 0], "falls"),
+    ],
+)
+def test_trend_reads_the_shape_off_the_medians(
+    medians: list[float], means: list[float], shape: str
+) -> None:
+    levels = [str(v) for v in (3, 4, 5, 6)][: len(medians)]
+    assert trend(medians, means, levels) == shape
+
+
+def test_an_omnibus_finding_says_which_way() -> None:
+    peak = {"3": [10, 11, 12, 11, 10.5], "4": [20, 21, 22, 21, 20.5], "5": [15, 16, 17, 16, 15.5]}
+    rise = {"3": [1, 2, 1.5, 1.2, 1.7], "4": [5, 6, 5.5, 5.2, 5.7], "5": [9, 10, 9.5, 9.2, 9.7]}
+    for groups, shape, verb in (
+        (peak, "peaks at 4", "peaked at carriers 4"),
+        (rise, "rises", "rose"),
+    ):
+        result = compare_many(groups)
+        assert result.pvalue < 0.05 and result.trend == shape
+        text = finding("completed tasks", result, [f"carriers {k}" for k in groups])
+        assert text.startswith(f"Completed tasks {verb} over carriers 3, carriers 4, carriers 5")
+        assert "medians " in text
+    flat = compare_many({"3": [1, 2, 3], "4": [2, 1, 3], "5": [3, 2, 1]})
+    assert "did not differ significantly" in finding("x", flat, ["carriers 3", "4", "5"])
+
+
+def test_each_comparison_names_the_test_it_used() -> None:
+    ties = compare_two([1.0, 1.0, 2.0, 3.0, 30.0], [2.0, 5.0, 6.0, 6.0, 7.0])
+    assert ties.u_method == "asymptotic" and ties.applies == "mann-whitney"
+    assert ties.test == "Mann-Whitney U, asymptotic, continuity corrected"
+    assert "Mann-Whitney U (asymptotic, continuity corrected) p" in finding("x", ties, ("a", "b"))
+    skewed = compare_two([1.0, 2.0, 3.0, 4.0, 100.0], [5.0, 6.0, 7.0, 8.0, 9.0])
+    assert skewed.u_method == "exact" and skewed.applies == "mann-whitney"
+    assert skewed.test == "Mann-Whitney U, exact"
+    assert "Mann-Whitney U (exact) p" in finding("x", skewed, ("a", "b"))
+    assert compare_two(SLEEP_1, SLEEP_2).test == "Student t"
+    assert compare_many(INSECT).test == "Kruskal-Wallis"
