@@ -27,6 +27,7 @@ from spice.report.document_errors import categories, error_tables, fold_errors
 from spice.report.document_html import render_html
 from spice.report.document_model import blocks
 from spice.report.document_pdf import render_pdf
+from spice.report.document_protocol import protocol, read_setups, with_setups
 from spice.report.document_stats import analyse_metric
 from spice.report.stats import ALPHA
 
@@ -67,6 +68,7 @@ def build_report(data: Dataset, *, progress: bool = False) -> dict[str, Any]:
         "source": {"path": data.source, "kind": data.kind},
         "alpha": ALPHA,
         "campaign": campaign,
+        "protocol": protocol(data),
         "metrics": [analyse_metric(data, m) for m in data.metrics],
         "errors": {
             "categories": categories(),
@@ -79,12 +81,24 @@ def build_report(data: Dataset, *, progress: bool = False) -> dict[str, Any]:
                 "file": r.file,
                 "levels": r.levels,
                 "window_s": [r.window_ns[0] / 1e9, r.window_ns[1] / 1e9],
+                "seed": r.seed,
+                "config": _config(r.config),
+                "setup": r.setup,
                 "metrics": r.metrics,
                 "errors_by_category": counts.get(r.run_id),
             }
             for r in data.runs
         ],
     }
+
+
+def _config(text: str | None) -> dict[str, Any] | None:
+    """A run's RunConfig JSON as an object (None if it has none or it is not JSON)."""
+    try:
+        config = json.loads(text) if text else None
+    except ValueError:
+        return None
+    return config if isinstance(config, dict) else None
 
 
 def to_json(report: dict[str, Any]) -> str:
@@ -159,6 +173,7 @@ def make_report(
     con, kind = open_source(source, progress=progress)
     try:
         data = load_dataset(con, str(Path(source).resolve()), kind, metrics, last_s)
+        data = with_setups(data, read_setups(con))
         report = build_report(data, progress=progress)
     finally:
         con.close()

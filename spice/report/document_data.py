@@ -105,6 +105,8 @@ class Run:
     seed: int | None = None
     config: str | None = None
     """The run's `RunConfig` as the runs table holds it (canonical JSON), if any."""
+    setup: dict[str, Any] = field(default_factory=dict)
+    """How it was started and run, as its events record it (`document_protocol`)."""
 
 
 @dataclass

@@ -7,66 +7,26 @@ one of report.json's, formatted here once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
+from spice.report.document_blocks import (
+    Block,
+    Figure,
+    Heading,
+    Paragraph,
+    Table,
+    fmt_num,
+    fmt_p,
+)
 from spice.report.document_figures import boxplot_png
+from spice.report.document_model_protocol import protocol_blocks
 from spice.report.document_stats import where_text
 
-__all__ = ["Figure", "Heading", "Paragraph", "Table", "blocks", "fmt_p"]
-
-
-@dataclass(frozen=True)
-class Heading:
-    """A section title; level 1 is the document's title."""
-
-    text: str
-    level: int
-
-
-@dataclass(frozen=True)
-class Paragraph:
-    """Plain text."""
-
-    text: str
-    note: bool = False
-    """Set for notes on what was not computable (shown in a muted style)."""
-
-
-@dataclass(frozen=True)
-class Figure:
-    """A PNG image with its caption."""
-
-    png: bytes
-    caption: str
-
-
-@dataclass(frozen=True)
-class Table:
-    """A titled table: header rows, body rows of text, a note under it."""
-
-    title: str
-    header: list[list[str]]
-    rows: list[list[str]]
-    note: str = ""
-    numeric_from: int = 1
-    """Columns from this index on hold numbers (right-aligned)."""
-    spans: list[tuple[int, int, int]] = field(default_factory=list)
-    """Header cells spanning columns: (header row, first column, last column)."""
-
-
-Block = Heading | Paragraph | Figure | Table
-
-
-def fmt_p(p: float | None, mark: str = "") -> str:
-    """A p-value as in appendix A (three decimals, `< 0.001`), with its mark; `n/a` if None."""
-    if p is None:
-        return "n/a"
-    return ("< 0.001" if p < 0.001 else f"{p:.3f}") + mark
+__all__ = ["Block", "Figure", "Heading", "Paragraph", "Table", "blocks", "error_cell", "fmt_p"]
 
 
 def _num(x: float | None, digits: int = 3) -> str:
-    return "n/a" if x is None else f"{x:.{digits}g}"
+    return fmt_num(x, digits)
 
 
 def _with_ci(value: float | None, ci: list[float] | None) -> str:
@@ -85,6 +45,7 @@ def _effect(e: dict[str, float | None] | None) -> str:
 def blocks(report: dict[str, Any]) -> list[Block]:
     """Every block of the report, in reading order."""
     out: list[Block] = [Heading("SPICE campaign report", 1), *_header(report)]
+    out.extend(protocol_blocks(report))
     factors = report["campaign"]["factors"]
     for i, metric in enumerate(report["metrics"], 1):
         out.extend(_metric(i, metric, factors))
