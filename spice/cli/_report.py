@@ -17,7 +17,8 @@ def register(commands: Any) -> None:
         description="The report's chapter 5 for a runs database: per metric box plots, "
         "Shapiro-Wilk and Bartlett, t and Mann-Whitney tests pair by pair, ANOVA and "
         "Kruskal-Wallis across carrier counts, effect sizes, Holm-adjusted p-values, post-hoc "
-        "tests and a finding; the errors by category. Writes OUTDIR/report.json, "
+        "tests and a finding; the errors by category; with --compare-with, where the campaign "
+        "matches the reference's findings and where not. Writes OUTDIR/report.json, "
         "report.html and report.pdf.",
     )
     parser.add_argument(
@@ -42,6 +43,13 @@ def register(commands: Any) -> None:
         help="the metrics window: the last S seconds of each run (default 600, the report's "
         "10 minutes); 0 for the whole run",
     )
+    parser.add_argument(
+        "--compare-with",
+        metavar="REFERENCE",
+        help="set the campaign beside a reference's findings and error tables, with a verdict "
+        "per finding: a shipped reference by name (paper: the lab report's chapter 5) or the "
+        "path of a reference TOML",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(func=_run)
 
@@ -59,6 +67,7 @@ def _run(args: argparse.Namespace) -> int:
         metrics=args.metric,
         last_s=last or None,
         progress=not args.no_progress,
+        compare_with=args.compare_with,
     )
     tests = [r for m in report["metrics"] for r in (*m["pairs"], *m["omnibus"])]
     done = [r for r in tests if r["holm_p"] is not None]
@@ -68,4 +77,12 @@ def _run(args: argparse.Namespace) -> int:
         f"{len(done)} comparisons ({significant} significant after Holm, "
         f"{len(tests) - len(done)} not computable): {', '.join(str(f) for f in files)}"
     )
+    replication = report.get("replication")
+    if replication is not None:
+        tally = replication["summary"]["all"]
+        print(
+            f"compared with {replication['reference']['name']}: {tally['matched']} of "
+            f"{tally['findings']} findings matched, {tally['not_matched']} not matched, "
+            f"{tally['not_comparable']} not comparable"
+        )
     return 0

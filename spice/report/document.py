@@ -1,10 +1,13 @@
 """`spice report`: a campaign's statistics as report.json, report.html and report.pdf.
 
 `build_report` computes every number once into one JSON-ready dict (the
-content of report.json: the campaign, per metric the groups, assumptions,
-comparisons, Holm-adjusted p-values and a finding, the error tables, and the
-per-run metrics all of it was computed from). The HTML and PDF are drawn from
-that dict (`document_model`), so the three files cannot disagree.
+content of report.json: the campaign, its protocol as the runs record it
+(`document_protocol`), per metric the groups, assumptions, comparisons (each
+naming its test and direction), Holm-adjusted p-values and a finding, the
+error tables, with a reference the `replication` of its findings
+(`replication`), and the per-run metrics all of it was computed from). The
+HTML and PDF are drawn from that dict (`document_model`), so the three files
+cannot disagree.
 
 `write_report` writes the three files under temporary names in the output
 folder and renames them into place only when all three are complete, so a
@@ -29,6 +32,8 @@ from spice.report.document_model import blocks
 from spice.report.document_pdf import render_pdf
 from spice.report.document_protocol import protocol, read_setups, with_setups
 from spice.report.document_stats import analyse_metric
+from spice.report.reference import Reference, load_reference
+from spice.report.replication import replicate
 from spice.report.stats import ALPHA
 
 __all__ = [
@@ -41,15 +46,20 @@ __all__ = [
     "write_report",
 ]
 
-SCHEMA_VERSION = 1
-"""Raised when a key of report.json changes meaning or goes away."""
+SCHEMA_VERSION = 2
+"""Raised when a key of report.json changes meaning or goes away (2: `protocol`, the
+`replication` of `--compare-with`, the error columns' `not_applicable` and `counted_s`,
+each comparison's `test` and `direction`)."""
 
 FILES = ("report.json", "report.html", "report.pdf")
 TITLE = "SPICE campaign report"
 
 
-def build_report(data: Dataset, *, progress: bool = False) -> dict[str, Any]:
-    """Every number of the report, with the per-run metrics they come from."""
+def build_report(
+    data: Dataset, *, progress: bool = False, reference: Reference | None = None
+) -> dict[str, Any]:
+    """Every number of the report, with the per-run metrics they come from; with a
+    `reference`, its findings and error tables set beside them (`replication`)."""
     counts, error_notes = fold_errors(data, progress=progress)
     lengths = [(r.window_ns[1] - r.window_ns[0]) / 1e9 for r in data.runs]
     campaign = {
@@ -62,7 +72,7 @@ def build_report(data: Dataset, *, progress: bool = False) -> dict[str, Any]:
         "durations_s": list(data.durations_s),
         "window": {"last_s": data.last_s, "length_s": {"min": min(lengths), "max": max(lengths)}},
     }
-    return {
+    report: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
         "generator": f"spice {__version__}",
         "source": {"path": data.source, "kind": data.kind},
@@ -75,21 +85,24 @@ def build_report(data: Dataset, *, progress: bool = False) -> dict[str, Any]:
             "tables": error_tables(data, counts),
             "notes": error_notes,
         },
-        "runs": [
-            {
-                "run_id": r.run_id,
-                "file": r.file,
-                "levels": r.levels,
-                "window_s": [r.window_ns[0] / 1e9, r.window_ns[1] / 1e9],
-                "seed": r.seed,
-                "config": _config(r.config),
-                "setup": r.setup,
-                "metrics": r.metrics,
-                "errors_by_category": counts.get(r.run_id),
-            }
-            for r in data.runs
-        ],
     }
+    if reference is not None:
+        report["replication"] = replicate(reference, report)
+    report["runs"] = [
+        {
+            "run_id": r.run_id,
+            "file": r.file,
+            "levels": r.levels,
+            "window_s": [r.window_ns[0] / 1e9, r.window_ns[1] / 1e9],
+            "seed": r.seed,
+            "config": _config(r.config),
+            "setup": r.setup,
+            "metrics": r.metrics,
+            "errors_by_category": counts.get(r.run_id),
+        }
+        for r in data.runs
+    ]
+    return report
 
 
 def _config(text: str | None) -> dict[str, Any] | None:
@@ -167,14 +180,19 @@ def make_report(
     metrics: Sequence[str] = (),
     last_s: float | None = 600.0,
     progress: bool = False,
+    compare_with: str | None = None,
 ) -> tuple[dict[str, Any], list[Path]]:
-    """Read `source`, compute the report and write it; the report dict and the files."""
+    """Read `source`, compute the report and write it; the report dict and the files.
+
+    `compare_with` names a shipped reference (`paper`) or is the path of one.
+    """
     check_output(out_dir)  # before minutes of work, not after
+    reference = None if compare_with is None else load_reference(compare_with)
     con, kind = open_source(source, progress=progress)
     try:
         data = load_dataset(con, str(Path(source).resolve()), kind, metrics, last_s)
         data = with_setups(data, read_setups(con))
-        report = build_report(data, progress=progress)
+        report = build_report(data, progress=progress, reference=reference)
     finally:
         con.close()
     return report, write_report(report, out_dir)

@@ -90,7 +90,8 @@ def error_tables(data: Dataset, counts: dict[str, dict[str, int] | None]) -> lis
     """Tables 5.1-5.3: one per level combination of all factors but the first text one.
 
     Columns are the first text factor's levels (the strategies), rows the
-    categories, cells the sums over the runs that have counts.
+    categories, cells the sums over the runs that have counts; `counted_s` is
+    the length of those runs' metrics windows together, what the counts are of.
     """
     names = [f.name for f in data.factors]
     text = [f.name for f in data.factors if not f.numeric]
@@ -109,11 +110,17 @@ def error_tables(data: Dataset, counts: dict[str, dict[str, int] | None]) -> lis
             runs = tables[rest][level]
             counted = [counts[r.run_id] for r in runs if counts.get(r.run_id) is not None]
             sums = {c: sum(int(k[c]) for k in counted if k is not None) for c in CATEGORIES}
+            seconds = sum(
+                (r.window_ns[1] - r.window_ns[0]) / 1e9
+                for r in runs
+                if counts.get(r.run_id) is not None
+            )
             columns.append(
                 {
                     "level": level,
                     "runs": len(runs),
                     "counted": len(counted),
+                    "counted_s": seconds,
                     "counts": sums,
                     "not_applicable": not_applicable(runs),
                 }

@@ -20,6 +20,7 @@ from spice.report.document_blocks import (
 )
 from spice.report.document_figures import boxplot_png
 from spice.report.document_model_protocol import protocol_blocks
+from spice.report.document_model_replication import replication_blocks
 from spice.report.document_stats import where_text
 
 __all__ = ["Block", "Figure", "Heading", "Paragraph", "Table", "blocks", "error_cell", "fmt_p"]
@@ -50,6 +51,7 @@ def blocks(report: dict[str, Any]) -> list[Block]:
     for i, metric in enumerate(report["metrics"], 1):
         out.extend(_metric(i, metric, factors))
     out.extend(_errors(report))
+    out.extend(replication_blocks(report))
     out.extend(_appendix(report))
     return out
 

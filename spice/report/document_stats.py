@@ -221,7 +221,8 @@ def _pair(
         },
         medians=[r.median_a, r.median_b],
         means=[float(x.mean()), float(y.mean())],
-        # a against b: `higher` or `lower` when the applying test is significant.
+        # a against b (medians, then means), and that as a direction when significant.
+        shift=r.shift,
         direction=r.shift if r.pvalue < alpha else "none",
         p=r.pvalue,
         holm_p=None,

@@ -43,9 +43,9 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="session")
 def report_dir(campaign: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """`spice report` of the campaign, with the extra metrics."""
+    """`spice report` of the campaign, with the extra metrics, compared with the paper."""
     out = tmp_path_factory.mktemp("report") / "out"
-    args = ["report", str(campaign), "-o", str(out), "--no-progress"]
+    args = ["report", str(campaign), "-o", str(out), "--no-progress", "--compare-with", "paper"]
     for metric in EXTRA:
         args += ["--metric", metric]
     assert main(args) == 0

@@ -46,7 +46,8 @@ def test_the_html_has_a_dash_in_each_cell_that_does_not_apply(report_dir: Path) 
             for cell, column in zip(row[1:], table["columns"], strict=True):
                 dash = row[0] in column["not_applicable"]
                 assert cell.startswith("-") == dash, (row[0], column["level"], cell)
-    dashes = re.findall(r'<td class="num">-( \(\d+\))?</td>', html)
+    errors = html.split("<h2>Errors by category", 1)[1].split("<h2>", 1)[0]
+    dashes = re.findall(r'<td class="num">-( \(\d+\))?</td>', errors)
     want = sum(len(c["not_applicable"]) for t in report["errors"]["tables"] for c in t["columns"])
     assert len(dashes) == want > 0
 

@@ -4,7 +4,9 @@ The per-run metrics are read from the campaign's DuckDB file here, with SQL
 of this test's own (not from report.json), and each test is run again
 directly: Shapiro-Wilk, Bartlett, Student t, Mann-Whitney U with continuity
 correction, one-way ANOVA, Kruskal-Wallis, Tukey HSD, Dunn's z with Holm,
-and Holm over each metric's family. A walk over the JSON finds every key
+and Holm over each metric's family. The replication's p-values are checked
+too: SPICE's from the database again, the report's against the shipped
+reference file read here with tomllib. A walk over the JSON finds every key
 that holds a p-value; each must have been checked, to 1e-9.
 """
 
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -22,7 +25,10 @@ import pytest
 from scipy import stats as sps
 from statsmodels.stats.multitest import multipletests
 
+import spice
 from tests.report.conftest import EXTRA
+
+PAPER = Path(spice.__file__).parent / "data" / "reference" / "paper.toml"
 
 FIVE = (
     "tasks_completed",
@@ -204,6 +210,55 @@ class Oracle:
         return applying
 
 
+def applying_p(groups: list[np.ndarray]) -> float:
+    """The p of the test whose assumptions hold (t or ANOVA), else Mann-Whitney or Kruskal."""
+    holds = all(p is not None and p >= ALPHA for p in [*map(shapiro, groups), bartlett(groups)])
+    if len(groups) == 2:
+        return float(sps.ttest_ind(*groups).pvalue) if holds else mann_whitney(*groups)
+    return float((sps.f_oneway if holds else sps.kruskal)(*groups).pvalue)
+
+
+def replication_wants(
+    report: dict[str, Any], rows: list[dict[str, Any]], checked: dict[Path_, float | None]
+) -> dict[Path_, float | None]:
+    """The p-values the replication must hold: SPICE's recomputed, the report's as filed."""
+    with PAPER.open("rb") as f:
+        reference = tomllib.load(f)["finding"]
+    findings = report["replication"]["findings"]
+    assert [f["id"] for f in findings] == [f["id"] for f in reference]
+    names = [m["name"] for m in report["metrics"]]
+    out: dict[Path_, float | None] = {}
+    for i, (f, filed) in enumerate(zip(findings, reference, strict=True)):
+        base: Path_ = ("replication", "findings", i)
+        out[(*base, "report", "p")] = float(filed["p"].lstrip("< "))
+        if f["spice"] is None:
+            continue
+        k = names.index(f["metric"])
+        metric = report["metrics"][k]
+
+        def values(strategy: Any, carriers: Any, name: str = f["metric"]) -> np.ndarray:
+            got = [r[name] for r in rows if (r["strategy"], r["carriers"]) == (strategy, carriers)]
+            return np.asarray([v for v in got if v is not None], dtype=float)
+
+        if f["kind"] == "pair":
+            groups = [values(s, f["carriers"]) for s in (f["a"], f["b"])]
+            at = {"carriers": f["carriers"]}
+            (j,) = [
+                j
+                for j, r in enumerate(metric["pairs"])
+                if {r["a"], r["b"]} == {f["a"], f["b"]} and r["where"] == at
+            ]
+            family: Path_ = ("metrics", k, "pairs", j, "holm_p")
+        else:
+            groups = [values(f["strategy"], c) for c in (3, 4, 5)]
+            at = {"strategy": f["strategy"]}
+            (j,) = [j for j, r in enumerate(metric["omnibus"]) if r["where"] == at]
+            family = ("metrics", k, "omnibus", j, "holm_p")
+        out[(*base, "spice", "p")] = applying_p(groups)
+        out[(*base, "spice", "holm_p")] = checked[family]
+    return out
+
+
 @pytest.fixture(scope="module")
 def report(report_dir: Path) -> dict[str, Any]:
     loaded: dict[str, Any] = json.loads((report_dir / "report.json").read_text())
@@ -221,6 +276,7 @@ def test_every_p_value_matches_scipy_and_statsmodels(
         oracle = Oracle(rows, metric["name"], ("metrics", i))
         oracle.check(metric)
         checked.update(oracle.checked)
+    checked.update(replication_wants(report, rows, checked))
     found = dict(p_paths(report))
     assert set(found) == set(checked), "p-values in report.json that no check covered"
     wrong = {path: (found[path], want) for path, want in checked.items()}
@@ -233,6 +289,7 @@ def test_every_p_value_matches_scipy_and_statsmodels(
     methods = {h["method"] for m in report["metrics"] for o in m["omnibus"]
                for h in o.get("posthoc", [])}  # fmt: skip
     assert methods == {"tukey-hsd", "dunn-holm"}
+    assert any(p[:2] == ("replication", "findings") and p[-2:] == ("spice", "p") for p in found)
 
 
 def test_per_run_metrics_are_the_databases(report: dict[str, Any], campaign: Path) -> None:

@@ -141,8 +141,8 @@ def test_pdf_is_a_pdf_with_the_tables_and_figures(report_dir: Path) -> None:
 
 
 def test_the_same_database_gives_the_same_bytes(campaign: Path, tmp_path: Path) -> None:
-    _, one = make_report(campaign, tmp_path / "one", metrics=EXTRA)
-    _, two = make_report(campaign, tmp_path / "two", metrics=EXTRA)
+    _, one = make_report(campaign, tmp_path / "one", metrics=EXTRA, compare_with="paper")
+    _, two = make_report(campaign, tmp_path / "two", metrics=EXTRA, compare_with="paper")
     assert [p.name for p in one] == ["report.json", "report.html", "report.pdf"]
     for a, b in zip(one, two, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
