@@ -130,7 +130,7 @@ def protocol(data: Dataset) -> dict[str, Any]:
         "start": _start(data.runs),
         "operator": _operator(data.runs),
         "inputs": sorted(
-            {",".join(r.setup["inputs"]) for r in data.runs if r.setup.get("inputs") is not None}
+            {", ".join(r.setup["inputs"]) for r in data.runs if r.setup.get("inputs") is not None}
         ),
         "versions": sorted(
             {f"{k} {v}" for r in data.runs for k, v in r.setup.get("versions", {}).items()}
