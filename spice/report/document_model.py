@@ -172,7 +172,7 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
             "/".join(map(str, r["n"])),
         ]
         if r["reason"] is not None:
-            rows.append([*head, *(["n/a"] * 7)])
+            rows.append([*head, *(["n/a"] * 8)])
             skipped.append(f"{head[0]}, {head[1]}: not computable, {r['reason']}.")
             continue
         post = (
@@ -189,6 +189,7 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
                 fmt_p(r["kruskal"]["p"], r["marks"]["kruskal"]),
                 fmt_p(r["assumptions"]["bartlett_p"]),
                 fmt_p(r["holm_p"]),
+                r["direction"],
                 _with_ci(r["effects"]["eta_squared"], r["effects"].get("eta_squared_ci")),
                 _with_ci(r["effects"]["epsilon_squared"], r["effects"].get("epsilon_squared_ci")),
                 post,
@@ -196,12 +197,14 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
         )
     header = [
         ["within", "across", "n", "ANOVA p", "Kruskal-Wallis p", "Bartlett p", "Holm p",
-         "eta^2 [95% CI]", "epsilon^2 [95% CI]", "post hoc (adjusted p)"]
+         "direction", "eta^2 [95% CI]", "epsilon^2 [95% CI]", "post hoc (adjusted p)"]
     ]  # fmt: skip
     note = " ".join(
         [
-            "* marks ANOVA where its assumptions fail, as in table A.4. The CI of eta^2 is "
-            "from the noncentral F, that of epsilon^2 a seeded BCa bootstrap.",
+            "* marks ANOVA where its assumptions fail, as in table A.4. The direction is the "
+            "shape of the group medians over the levels where the applying test is "
+            "significant (none where it is not). The CI of eta^2 is from the noncentral F, "
+            "that of epsilon^2 a seeded BCa bootstrap.",
             *skipped,
         ]
     )

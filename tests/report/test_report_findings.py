@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from spice.report.document_model import Table, blocks
 from tests.report.test_report_pvalues import runs_from_db
 
 ALPHA = 0.05
@@ -128,3 +129,16 @@ def test_each_significant_pair_has_its_direction(report: dict[str, Any]) -> None
             a, b = pair["medians"]
             want = "higher" if (a - b or pair["means"][0] - pair["means"][1]) > 0 else "lower"
             assert pair["direction"] == want
+
+
+def test_the_omnibus_table_shows_the_direction(report: dict[str, Any]) -> None:
+    tables = {b.title: b for b in blocks(report) if isinstance(b, Table)}
+    shown = 0
+    for i, metric in enumerate(report["metrics"], 1):
+        table = tables[f"Table {i}.3: across levels, {metric['label']}"]
+        column = table.header[0].index("direction")
+        for row, omni in zip(table.rows, metric["omnibus"], strict=True):
+            want = "n/a" if omni["reason"] is not None else omni["direction"]
+            assert row[column] == want
+            shown += want not in ("n/a", "none")
+    assert shown  # some are significant, with a direction
