@@ -7,66 +7,27 @@ one of report.json's, formatted here once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
+from spice.report.document_blocks import (
+    Block,
+    Figure,
+    Heading,
+    Paragraph,
+    Table,
+    fmt_num,
+    fmt_p,
+)
 from spice.report.document_figures import boxplot_png
+from spice.report.document_model_protocol import protocol_blocks
+from spice.report.document_model_replication import replication_blocks
 from spice.report.document_stats import where_text
 
-__all__ = ["Figure", "Heading", "Paragraph", "Table", "blocks", "fmt_p"]
-
-
-@dataclass(frozen=True)
-class Heading:
-    """A section title; level 1 is the document's title."""
-
-    text: str
-    level: int
-
-
-@dataclass(frozen=True)
-class Paragraph:
-    """Plain text."""
-
-    text: str
-    note: bool = False
-    """Set for notes on what was not computable (shown in a muted style)."""
-
-
-@dataclass(frozen=True)
-class Figure:
-    """A PNG image with its caption."""
-
-    png: bytes
-    caption: str
-
-
-@dataclass(frozen=True)
-class Table:
-    """A titled table: header rows, body rows of text, a note under it."""
-
-    title: str
-    header: list[list[str]]
-    rows: list[list[str]]
-    note: str = ""
-    numeric_from: int = 1
-    """Columns from this index on hold numbers (right-aligned)."""
-    spans: list[tuple[int, int, int]] = field(default_factory=list)
-    """Header cells spanning columns: (header row, first column, last column)."""
-
-
-Block = Heading | Paragraph | Figure | Table
-
-
-def fmt_p(p: float | None, mark: str = "") -> str:
-    """A p-value as in appendix A (three decimals, `< 0.001`), with its mark; `n/a` if None."""
-    if p is None:
-        return "n/a"
-    return ("< 0.001" if p < 0.001 else f"{p:.3f}") + mark
+__all__ = ["Block", "Figure", "Heading", "Paragraph", "Table", "blocks", "error_cell", "fmt_p"]
 
 
 def _num(x: float | None, digits: int = 3) -> str:
-    return "n/a" if x is None else f"{x:.{digits}g}"
+    return fmt_num(x, digits)
 
 
 def _with_ci(value: float | None, ci: list[float] | None) -> str:
@@ -85,10 +46,12 @@ def _effect(e: dict[str, float | None] | None) -> str:
 def blocks(report: dict[str, Any]) -> list[Block]:
     """Every block of the report, in reading order."""
     out: list[Block] = [Heading("SPICE campaign report", 1), *_header(report)]
+    out.extend(protocol_blocks(report))
     factors = report["campaign"]["factors"]
     for i, metric in enumerate(report["metrics"], 1):
         out.extend(_metric(i, metric, factors))
     out.extend(_errors(report))
+    out.extend(replication_blocks(report))
     out.extend(_appendix(report))
     return out
 
@@ -118,11 +81,16 @@ def _header(report: dict[str, Any]) -> list[Block]:
     rows.append(["significance level", f"{report['alpha']:g}"])
     intro = (
         "Per metric: box plots (Tukey hinges, outliers beyond 1.5 x IQR, runs per box), "
-        "Shapiro-Wilk per group and Bartlett across groups, pairwise comparisons "
-        "(Student t and Mann-Whitney U with continuity correction; * marks the test whose "
-        "assumptions fail), comparisons across levels (one-way ANOVA and Kruskal-Wallis, "
-        "marked the same way), effect sizes with 95% confidence intervals, Holm-adjusted "
-        "p-values over the comparisons of the metric, and Tukey HSD or Dunn's test after a "
+        "Shapiro-Wilk per group and Bartlett across groups, pairwise comparisons (Student t "
+        "and Mann-Whitney U; * marks the test whose assumptions fail; the U test is exact "
+        "when neither sample has 50 values or more and there are no ties, else the normal "
+        "approximation with tie and continuity correction, as R's wilcox.test, and each "
+        "comparison names the one it used), comparisons across levels (one-way ANOVA and "
+        "Kruskal-Wallis, marked the same way, with the direction of a significant one: "
+        "rises, falls, peaks or dips), effect sizes with 95% confidence intervals (Cohen's d "
+        "by its normal approximation, rank-biserial r by Newcombe's score interval, which "
+        "stays informative when the samples are fully separated), Holm-adjusted p-values "
+        "over the comparisons of the metric, and Tukey HSD or Dunn's test after a "
         "significant omnibus test. Then the errors per category (report 5.2.2)."
     )
     return [Table("Campaign", [["", ""]], rows, numeric_from=99), Paragraph(intro)]
@@ -177,14 +145,14 @@ def _pairs(i: int, m: dict[str, Any]) -> Table:
                 fmt_p(t["p"], r["marks"]["t"]),
                 fmt_p(u["p"], r["marks"]["mann_whitney"]),
                 fmt_p(r["assumptions"]["bartlett_p"]),
-                "t" if r["applies"] == "t" else "U",
+                r["test"],
                 fmt_p(r["holm_p"]),
                 _effect(r["effects"]["cohen_d"]),
                 _effect(r["effects"]["rank_biserial"]),
             ]
         )
     header = [
-        ["at", "pair", "n", "t-test p", "Mann-Whitney p", "Bartlett p", "applies", "Holm p",
+        ["at", "pair", "n", "t-test p", "Mann-Whitney p", "Bartlett p", "test used", "Holm p",
          "Cohen's d [95% CI]", "rank-biserial r [95% CI]"]
     ]  # fmt: skip
     note = (
@@ -204,7 +172,7 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
             "/".join(map(str, r["n"])),
         ]
         if r["reason"] is not None:
-            rows.append([*head, *(["n/a"] * 7)])
+            rows.append([*head, *(["n/a"] * 8)])
             skipped.append(f"{head[0]}, {head[1]}: not computable, {r['reason']}.")
             continue
         post = (
@@ -221,6 +189,7 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
                 fmt_p(r["kruskal"]["p"], r["marks"]["kruskal"]),
                 fmt_p(r["assumptions"]["bartlett_p"]),
                 fmt_p(r["holm_p"]),
+                r["direction"],
                 _with_ci(r["effects"]["eta_squared"], r["effects"].get("eta_squared_ci")),
                 _with_ci(r["effects"]["epsilon_squared"], r["effects"].get("epsilon_squared_ci")),
                 post,
@@ -228,12 +197,14 @@ def _omnibus(i: int, m: dict[str, Any]) -> Table:
         )
     header = [
         ["within", "across", "n", "ANOVA p", "Kruskal-Wallis p", "Bartlett p", "Holm p",
-         "eta^2 [95% CI]", "epsilon^2 [95% CI]", "post hoc (adjusted p)"]
+         "direction", "eta^2 [95% CI]", "epsilon^2 [95% CI]", "post hoc (adjusted p)"]
     ]  # fmt: skip
     note = " ".join(
         [
-            "* marks ANOVA where its assumptions fail, as in table A.4. The CI of eta^2 is "
-            "from the noncentral F, that of epsilon^2 a seeded BCa bootstrap.",
+            "* marks ANOVA where its assumptions fail, as in table A.4. The direction is the "
+            "shape of the group medians over the levels where the applying test is "
+            "significant (none where it is not). The CI of eta^2 is from the noncentral F, "
+            "that of epsilon^2 a seeded BCa bootstrap.",
             *skipped,
         ]
     )
@@ -247,17 +218,42 @@ def _errors(report: dict[str, Any]) -> list[Block]:
         Paragraph(
             "Counts summed over the runs of each group, in each run's metrics window, "
             "by the rules of spice.analysis.taxonomy (as spice metrics prints them). "
-            "Every category is counted for every strategy: a zero is a zero."
+            "'-' marks a category that does not apply to the strategy, as in the report's "
+            "tables 5.1-5.3: straight-line planner, stuck in workstation, deadlock (no "
+            "collision) and unable to move for a stepped planner (STAP), small collision for a "
+            "path planner (FPSP). Elsewhere a zero is a zero."
         )
     )
     out.extend(Paragraph(n, note=True) for n in e["notes"])
     for j, t in enumerate(e["tables"], 1):
         levels = [str(c["level"]) if t["factor"] else "all runs" for c in t["columns"]]
-        rows = [[cat, *(str(c["counts"][cat]) for c in t["columns"])] for cat in e["categories"]]
+        rows = [[cat, *(error_cell(c, cat) for c in t["columns"])] for cat in e["categories"]]
         rows.append(["runs counted", *(f"{c['counted']} of {c['runs']}" for c in t["columns"])])
         title = f"Table E.{j}: errors" + (f" for {where_text(t['where'])}" if t["where"] else "")
-        out.append(Table(title, [["error category", *levels]], rows))
+        counted = [
+            f"{c['counts'][cat]} {cat} for {c['level']}"
+            for c in t["columns"]
+            for cat in c.get("not_applicable", [])
+            if c["counts"][cat]
+        ]
+        note = (
+            "'- (n)': SPICE counted n in a category that does not apply to the strategy ("
+            + "; ".join(counted)
+            + ")."
+            if counted
+            else ""
+        )
+        out.append(Table(title, [["error category", *levels]], rows, note))
     return out
+
+
+def error_cell(column: dict[str, Any], category: str) -> str:
+    """A cell of an error table: the count, '-' where the category does not apply, and
+    '- (n)' where it does not but SPICE counted some (shown, never dropped)."""
+    n = column["counts"][category]
+    if category not in column.get("not_applicable", []):
+        return str(n)
+    return f"- ({n})" if n else "-"
 
 
 def _appendix(report: dict[str, Any]) -> list[Block]:
