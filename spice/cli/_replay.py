@@ -35,7 +35,8 @@ def register(commands: Any) -> None:
         metavar="N",
         help="with --scope control: check the run in N time segments at once, one per core, "
         "each later one starting from the fold of the log before it (default: the cores this "
-        "process may use; 1: one sequence)",
+        "process may use; 1: one sequence); a log of less than 16 MiB of data is checked in "
+        "one sequence, where segments cost more than they save",
     )
     parser.set_defaults(func=_run)
 

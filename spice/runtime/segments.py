@@ -45,6 +45,7 @@ from spice.runtime.resume import replay_system, resume
 __all__ = [
     "HISTORY_COST",
     "LOAD_COST",
+    "MIN_BYTES",
     "ByChunks",
     "Segmenter",
     "balanced",
@@ -72,15 +73,28 @@ class Segmenter(Protocol):
         ...
 
 
+#: The chunk data below which a replay in segments does not pay on 2 cores: forking and
+#: folding each worker's history cost more than they save (bench/RESULTS.md, issue 15:
+#: 5% slower at 5 carriers, 6.7 MB; even at 12, 15.7 MB; 45% faster at 50).
+MIN_BYTES = 16 << 20
+
+
 @dataclass(frozen=True)
 class ByChunks:
-    """`jobs` segments of about equal cost, from the sizes of the log's chunks."""
+    """`jobs` segments of about equal cost, from the sizes of the log's chunks.
+
+    A log with less than `min_bytes` of (uncompressed) chunk data is not cut.
+    """
 
     jobs: int
+    min_bytes: int = MIN_BYTES
 
     def cuts(self, log: LogReader, period_ns: int) -> list[int]:
         """Cuts from the chunk index (a clean log's), before anything is decoded."""
-        return cuts_of(log.chunk_spans(), self.jobs, period_ns)
+        spans = log.chunk_spans()
+        if sum(size for _, _, size in spans) < self.min_bytes:
+            return []
+        return cuts_of(spans, self.jobs, period_ns)
 
 
 def can_fork() -> bool:

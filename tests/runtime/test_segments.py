@@ -38,15 +38,15 @@ assert can_fork()
 out = {}
 for jobs in (1, 2):
     try:
-        r = replay(sys.argv[1], "control", segmenter=ByChunks(jobs) if jobs > 1 else None)
+        r = replay(sys.argv[1], "control", segmenter=ByChunks(jobs, 0) if jobs > 1 else None)
         out[str(jobs)] = [r.segments, r.events, r.decisions, r.digest, r.complete]
     except Divergence as err:
         out[str(jobs)] = [err.index, str(err)]
 # The segmented check alone: a clean pass, or None (then one sequence).
-r = _in_segments(Path(sys.argv[1]), ByChunks(2))
+r = _in_segments(Path(sys.argv[1]), ByChunks(2, 0))
 out["split"] = None if r is None else [r.segments, r.events, r.decisions, r.digest, r.complete]
 try:
-    r = replay(load_recording(sys.argv[1]), "control", segmenter=ByChunks(2))
+    r = replay(load_recording(sys.argv[1]), "control", segmenter=ByChunks(2, 0))
     out["recording"] = [r.events, r.decisions, r.digest, r.complete]
 except Divergence as err:
     out["recording"] = [err.index, str(err)]
@@ -67,7 +67,7 @@ def replayed(path: Path) -> dict[str, Any]:
 def _cut(path: Path) -> int:
     """Where a replay in two segments cuts the log."""
     with LogReader(path) as log:
-        (cut,) = ByChunks(2).cuts(log, _PERIOD)
+        (cut,) = ByChunks(2, 0).cuts(log, _PERIOD)
     return cut
 
 
@@ -155,3 +155,11 @@ def test_cuts_from_chunk_sizes_increase_on_periods_inside_the_log(
     assert len(cuts) <= jobs - 1
     assert all(at % _PERIOD == 0 and 0 < at <= spans[-1][1] for at in cuts)
     assert cuts == sorted(set(cuts))
+
+
+def test_a_log_too_small_to_pay_for_segments_is_not_cut(run: Path) -> None:
+    with LogReader(run) as log:
+        size = sum(s for _, _, s in log.chunk_spans())
+        assert ByChunks(2).cuts(log, _PERIOD) == []  # a 240 s 5-carrier log: well below
+        assert ByChunks(2, min_bytes=size).cuts(log, _PERIOD)
+        assert ByChunks(2, min_bytes=size + 1).cuts(log, _PERIOD) == []
