@@ -260,9 +260,9 @@ def _real_bag(g: Golden) -> str:
         "write_bag('real', carriers=6, duration_s=240.0)\n"
     )
     env = dict(g.env)
-    env["PYTHONPATH"] = os.pathsep.join(
-        p for p in (g.env.get("PYTHONPATH"), str(Path(__file__).resolve().parents[1])) if p
-    )
+    # The tests' bag writer: from the checkout the script runs in (or the one it runs from).
+    here = (str(Path(__file__).resolve().parents[1]), os.getcwd())
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (g.env.get("PYTHONPATH"), *here) if p)
     subprocess.run([g.python, "-c", code], cwd=g.out, env=env, check=True)
     return tree_digest(g.out / "real")
 
