@@ -80,8 +80,10 @@ from spice.events import (
 )
 from spice.floor import Pose2D
 from spice.floor.discs import disc_hits_polygon
+from spice.kernel.config import RunConfig
 from spice.kernel.strategies import strategy, strategy_names
 from spice.log import LogReader
+from spice.runtime.assemble import layout_turned
 from spice.scenario import Scenario, load_scenario
 
 __all__ = [
@@ -227,30 +229,41 @@ class NoFloor(SpiceError):
 def errors_of(
     log: LogReader,
     window: tuple[int, int],
-    scenario: str | None = None,
-    floors: dict[str, Gantries | NoFloor] | None = None,
+    floors: dict[tuple[str, bool], Gantries | NoFloor] | None = None,
 ) -> dict[str, int]:
     """Counts per category of a log's events in `window`: the one way to classify a run.
 
-    `scenario` names the floor the rules judge by (a database's `runs.scenario`);
-    None reads it from the log's `RunStarted`. `floors` keeps the floors
-    loaded, by scenario, across calls. NoFloor says why there is none.
+    The rules judge by the gantries the run stood among: its scenario's, in
+    the layout its profile and strategy put them (`scenario_of`), read from
+    the log's `RunStarted`. `floors` keeps the floors loaded across calls.
+    NoFloor says why there is none.
     """
-    if scenario is None:
-        header = next(iter(log.events([RunStarted.topic])), None)
-        if not isinstance(header, RunStarted):
-            raise NoFloor("the log has no RunStarted to name its scenario")
-        try:
-            scenario = str(json.loads(header.config)["scenario"])
-        except (KeyError, ValueError, TypeError):
-            raise NoFloor("its RunStarted.config names no scenario") from None
+    header = next(iter(log.events([RunStarted.topic])), None)
+    if not isinstance(header, RunStarted):
+        raise NoFloor("the log has no RunStarted to name its scenario")
+    try:
+        named = json.loads(header.config)
+    except ValueError:
+        named = None
+    if not isinstance(named, dict) or "scenario" not in named:
+        raise NoFloor("its RunStarted.config names no scenario")
+    try:
+        config = RunConfig.from_json(header.config)
+    except SpiceError:
+        raise NoFloor("its RunStarted.config is not a run configuration") from None
     floors = {} if floors is None else floors
-    if scenario not in floors:
+    try:
+        turned = layout_turned(config)
+    except SpiceError:  # an imported run's unknown strategy: the scenario's own layout
+        turned = False
+    key = (config.scenario, turned)
+    if key not in floors:
         try:
-            floors[scenario] = gantries_of(load_scenario(scenario))
+            scenario = load_scenario(config.scenario)
+            floors[key] = gantries_of(scenario.with_original_layout() if turned else scenario)
         except SpiceError as err:
-            floors[scenario] = NoFloor(f"its scenario cannot be loaded ({err})")
-    floor = floors[scenario]
+            floors[key] = NoFloor(f"its scenario cannot be loaded ({err})")
+    floor = floors[key]
     if isinstance(floor, NoFloor):
         raise NoFloor(str(floor))
     return classify_errors(log.events(list(TOPICS)), window, floor)

@@ -1,10 +1,12 @@
 """A campaign file and its expansion into runs.
 
-A campaign TOML names the scenario, the run duration, the repetitions, a base
-seed and, under `[factors]`, a list of levels per `RunConfig` field:
+A campaign TOML names the scenario, the profile (`spice.profiles`: `ideal`
+unless it says), the run duration, the repetitions, a base seed and, under
+`[factors]`, a list of levels per `RunConfig` field:
 
     name = "paper"
     scenario = "lab"
+    profile = "lab"
     duration_s = 600
     repetitions = 10
     base_seed = 1
@@ -16,7 +18,9 @@ seed and, under `[factors]`, a list of levels per `RunConfig` field:
 The design is the full factorial of the factors times the repetitions. Each
 run's seed is a hash of the base seed, the run's own factor levels and its
 repetition index, and of nothing else, so adding a level (or reordering the
-levels) never changes the seed, and hence the log, of a run already made.
+levels) never changes the seed, and hence the log, of a run already made. The
+profile is left out of the seed: runs that differ only in their profile share
+their seeds (common random numbers), so an ablation compares like with like.
 """
 
 from __future__ import annotations
@@ -50,12 +54,16 @@ FACTORS: dict[str, type] = {
     "carriers": int,
     "duration_s": float,
     "period_ms": int,
+    "profile": str,
 }
+#: Factors left out of a run's seed: runs that differ only in these share their seeds
+#: (common random numbers), so their difference is the factor's, not the noise's.
+_NOT_IN_SEED = frozenset({"profile"})
 
 #: How each factor appears in a file name: a prefix for numbers, none for names that
 #: already say what they are (`stap`, `nearest`).
 _PREFIX = {"carriers": "c", "duration_s": "d", "period_ms": "p", "queues": "q-"}
-_TOP = ("name", "scenario", "duration_s", "repetitions", "base_seed", "factors")
+_TOP = ("name", "scenario", "profile", "duration_s", "repetitions", "base_seed", "factors")
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,7 @@ class Campaign:
 
     name: str
     scenario: str = "lab"
+    profile: str = "ideal"
     duration_s: float = 600.0
     repetitions: int = 1
     base_seed: int = 1
@@ -133,6 +142,7 @@ def load_campaign(path: str | Path) -> Campaign:
             raise ConfigError(f"{path}: unknown key {key!r}; expected one of {', '.join(_TOP)}")
     name = _get(path, data, "name", str, Path(path).stem)
     scenario = _get(path, data, "scenario", str, "lab")
+    profile = _get(path, data, "profile", str, "ideal")
     duration = float(_get(path, data, "duration_s", float, 600.0))
     repetitions = _get(path, data, "repetitions", int, 1)
     base_seed = _get(path, data, "base_seed", int, 1)
@@ -146,7 +156,11 @@ def load_campaign(path: str | Path) -> Campaign:
     if not isinstance(table, dict):
         raise ConfigError(f"{path}: factors: expected a table of level lists")
     factors = tuple((key, _levels(path, key, value)) for key, value in table.items())
-    return Campaign(name, scenario, duration, repetitions, base_seed, factors)
+    try:
+        RunConfig(profile=profile).check()
+    except SpiceError as err:
+        raise ConfigError(f"{path}: profile: {err}") from None
+    return Campaign(name, scenario, profile, duration, repetitions, base_seed, factors)
 
 
 def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedRun, ...]:
@@ -154,7 +168,11 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
     names = [name for name, _ in campaign.factors]
     varied = [name for name, levels in campaign.factors if len(levels) > 1]
     width = max(2, len(str(campaign.repetitions)))
-    fixed: dict[str, Any] = {"scenario": campaign.scenario, "duration_s": campaign.duration_s}
+    fixed: dict[str, Any] = {
+        "scenario": campaign.scenario,
+        "duration_s": campaign.duration_s,
+        "profile": campaign.profile,
+    }
     runs: list[PlannedRun] = []
     seen: dict[str, dict[str, Level]] = {}
     for combo in itertools.product(*(levels for _, levels in campaign.factors)):
@@ -164,7 +182,8 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
         except SpiceError as err:
             raise ConfigError(f"{source}: factors {levels}: {err}") from None
         for rep in range(1, campaign.repetitions + 1):
-            seed = run_seed(campaign.base_seed, levels, rep)
+            seeded = {k: v for k, v in levels.items() if k not in _NOT_IN_SEED}
+            seed = run_seed(campaign.base_seed, seeded, rep)
             # A new config rather than `replace`: fields derived in `__post_init__` (the
             # strategy's queue points) must follow the levels, not a base config's.
             config = RunConfig(**{**fixed, **levels, "seed": seed})

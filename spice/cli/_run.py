@@ -35,6 +35,12 @@ def register(commands: Any) -> None:
     )
     parser.add_argument("--carriers", type=int, help="number of carriers (default: the scenario's)")
     parser.add_argument(
+        "--profile",
+        default="ideal",
+        help="how close to the real lab: ideal (default), lab, or a profile TOML file "
+        "(spice.profiles: localisation drift, DWB follower, body, operator, defects, spread)",
+    )
+    parser.add_argument(
         "--duration",
         type=float,
         default=600.0,
@@ -66,6 +72,7 @@ def _run(args: argparse.Namespace) -> int:
         carriers=args.carriers,
         duration_s=args.duration,
         seed=args.seed,
+        profile=args.profile,
     )
     config.check()
     out = Path(args.output)

@@ -44,6 +44,7 @@ from spice.events.kinds import CarrierStateName, carrier_state
 from spice.floor import Pose2D
 from spice.kernel.component import Component, Emitted, applies
 from spice.scenario import Fault
+from spice.sim.noise import NoiseSource, stream_id
 
 __all__ = ["CLEAR_DISTANCE", "FAULTS", "JOIN_LIMIT_NS", "LIFT_MIN", "STUCK_NS", "Operator"]
 
@@ -71,8 +72,27 @@ class Operator(Component):
         rescue: tuple[tuple[float, float], ...] = (),
         recorded: Sequence[Event] | None = None,
         faults: Sequence[Fault] = (),
+        *,
+        stuck_ns: int = STUCK_NS,
+        rescue_delay_ns: int = 0,
+        join_delay_ns: int = 0,
+        seed: int = 0,
     ) -> None:
+        """`stuck_ns`: how long a carrier with a goal stays within 5 cm before it counts as
+        stuck; `rescue_delay_ns`: how much later the tester has noticed, walked over and
+        lifted it (the lab profile's operator); `join_delay_ns`: each carrier is switched
+        on a uniform draw of up to this after the one before it (keyed by the seed and
+        its place in the order)."""
         self.to_join = carriers
+        self.stuck_ns = stuck_ns
+        self.rescue_delay_ns = rescue_delay_ns
+        delays = NoiseSource(seed, stream_id("operator.join"), (1.0,))
+        self.join_delays = tuple(
+            round(delays.uniform(k)[0] * join_delay_ns) if join_delay_ns else 0
+            for k in range(len(carriers))
+        )
+        """How long after the carrier before it (or the start) each is switched on, at least."""
+        self.last_join_ns = 0
         schedule: list[tuple[int, str, str]] = []
         for fault in faults:
             schedule.append((round(fault.at_s * _S), fault.carrier, fault.kind))
@@ -113,6 +133,7 @@ class Operator(Component):
     @applies
     def _joined(self, event: CarrierJoined) -> None:
         self.joined.append(event.carrier)
+        self.last_join_ns = event.t_ns
         self.states[event.carrier] = "STARTUP"
         self.xy[event.carrier] = (event.x, event.y)
         if len(self.joined) == len(self.to_join):
@@ -158,7 +179,7 @@ class Operator(Component):
         if self.rescue:
             for cid in sorted(self.still_since):
                 since = self.still_since[cid][0]
-                if self.goal.get(cid) and t_ns - since >= STUCK_NS:
+                if self.goal.get(cid) and t_ns - since >= self.stuck_ns + self.rescue_delay_ns:
                     return self._lift(t_ns, cid)
         return self._join(t_ns)
 
@@ -188,7 +209,9 @@ class Operator(Component):
         if not free:
             return ()
         spot = min(free, key=lambda s: (math.hypot(s[0] - x, s[1] - y), s))
-        note = f"stuck {STUCK_NS // 1_000_000_000} s at ({x:.2f}, {y:.2f}); moved clear"
+        note = f"stuck {self.stuck_ns // _S} s at ({x:.2f}, {y:.2f}); moved clear"
+        if self.rescue_delay_ns:
+            note += f" {self.rescue_delay_ns / _S:g} s later"
         return (
             FaultInjected(t_ns=t_ns, source=self.name, target=cid, kind="moved_clear", detail=note),
             Pose(t_ns=t_ns, source=self.name, carrier=cid, x=spot[0], y=spot[1], theta=0.0),
@@ -200,6 +223,8 @@ class Operator(Component):
         if len(self.joined) == len(self.to_join) or t_ns >= JOIN_LIMIT_NS:
             return ()
         if self.joined and self.states[self.joined[-1]] == "STARTUP":
+            return ()
+        if t_ns < self.last_join_ns + self.join_delays[len(self.joined)]:
             return ()
         for x, y in self.xy.values():
             if math.hypot(x - self.start.x, y - self.start.y) < CLEAR_DISTANCE:

@@ -18,12 +18,9 @@ time continues exactly as the original did.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-
-import numpy as np
-import numpy.typing as npt
 
 from spice.events import (
     CarrierArrived,
@@ -41,41 +38,24 @@ from spice.events import (
     StepAdvanced,
 )
 from spice.fleets.contact_events import new_contacts
-from spice.floor.discs import disc_hits_polygon
+from spice.fleets.drive import SLIP_SIGMA, Drives
+from spice.fleets.obstacles import Obstacles, World
 from spice.kernel.component import Emitted, applies
 from spice.kernel.roles import Plant
 from spice.kernel.strategies import PlanKind
+from spice.profiles import Profile
 from spice.sim.contacts import resolve, slide
-from spice.sim.controller import track
-from spice.sim.follow import FOLLOWER, blocked_ahead, follow
-from spice.sim.kinematics import POLYBOT, BodyState, Limits, step
-from spice.sim.noise import NoiseSource, stream_id
-from spice.sim.world import StaticWorld
+from spice.sim.kinematics import POLYBOT, BodyState, Limits
+from spice.sim.localisation import Localiser
 
 __all__ = ["LOCALISATION_SIGMA", "SLIP_SIGMA", "Simulator", "World"]
 
-#: Localisation error of the pose the controller sees: x, y in m, theta in rad.
-#: AMCL on a good lab map is typically within a few centimetres.
+#: Localisation error of the pose the controller sees: x, y in m, theta in rad (the ideal
+#: profile's white noise, `spice.profiles.Localisation`). AMCL on a good lab map is
+#: typically within a few centimetres.
 LOCALISATION_SIGMA = (0.02, 0.02, 0.01)
-#: Actuation slip per tick: relative error of v, additive error of omega (rad/s).
-SLIP_SIGMA = (0.02, 0.01)
 #: A contact ends when the carrier is this far clear of the wall or other carrier.
 _WALL_MARGIN = 0.01
-
-
-@dataclass(frozen=True)
-class World:
-    """The static world the carriers move in: walls of the fine map and workstation gantries.
-
-    A gantry's 1 m footprint is solid to every carrier but the one it called
-    in, from the call until that carrier is clear of it after its exit.
-    """
-
-    blocked: npt.NDArray[np.bool_]
-    resolution: float
-    origin: tuple[float, float]
-    footprints: tuple[tuple[str, npt.NDArray[np.float64]], ...] = ()
-    """(workstation id, 4 x 2 corners), sorted by id."""
 
 
 class Simulator(Plant):
@@ -92,28 +72,35 @@ class Simulator(Plant):
         period_ns: int,
         plan_kinds: Mapping[str, PlanKind],
         limits: Limits = POLYBOT,
+        profile: Profile | None = None,
+        localiser: Localiser | None = None,
     ) -> None:
         """`plan_kinds` says how each planner's plans are driven: `steps`, cell by cell with
-        the tracking controller; `path` (and any planner not named), followed."""
+        the tracking controller; `path` (and any planner not named), followed. `profile`
+        sets the localisation's white noise, the follower, the body and the robots'
+        spread (`spice.profiles`, ideal by default); `localiser`, the drift and jumps the
+        controllers see (shared with the control system's components)."""
+        profile = profile or Profile()
         self.world = world
         self.plan_kinds = dict(plan_kinds)
-        self.limits = limits
+        self.limits = dataclasses.replace(limits, radius=profile.body.radius_m)
+        self.offset = profile.body.offset_m
+        """How far behind the wheel axle (the pose) the body's centre is."""
         self.dt = period_ns / 1e9
-        # Precomputed disc-versus-walls tables: the check runs twice per carrier and tick.
-        self._walls = StaticWorld(world.blocked, world.resolution, world.origin, limits.radius)
-        self._near = StaticWorld(
-            world.blocked, world.resolution, world.origin, limits.radius + self._clearance()
-        )
+        self.obstacles = Obstacles(world, self.limits.radius, self._clearance())
         self.period_ns = period_ns
         self.index = {c: i for i, c in enumerate(carriers)}
-        self._loc = {
-            c: NoiseSource(seed, (stream_id("sim.localisation"), i), LOCALISATION_SIGMA)
-            for c, i in self.index.items()
-        }
-        self._slip = {
-            c: NoiseSource(seed, (stream_id("sim.slip"), i), SLIP_SIGMA)
-            for c, i in self.index.items()
-        }
+        self.drives = Drives(
+            carriers,
+            seed=seed,
+            dt=self.dt,
+            limits=self.limits,
+            localisation=profile.localisation,
+            localiser=localiser,
+            follower=profile.follower,
+            spread=profile.spread,
+            obstacles=self.obstacles,
+        )
         self.bodies: dict[str, BodyState] = {}
         self.paths: dict[str, tuple[int, tuple[tuple[float, float], ...]]] = {}
         self.goal_theta: dict[str, float | None] = {}
@@ -127,15 +114,10 @@ class Simulator(Plant):
         self._leaving: set[str] = set()
         self.touching: set[tuple[str, str]] = set()
         """Contacts in progress, (carrier, other carrier or `wall` or workstation), from the log."""
-        self._gantries = [
-            (ws, float(c[:, 0].mean()), float(c[:, 1].mean()), c.tolist())
-            for ws, c in world.footprints
-        ]
 
     def forget(self) -> None:
         """Drop the noise blocks drawn so far (each is drawn again as it was)."""
-        for source in (*self._loc.values(), *self._slip.values()):
-            source.forget()
+        self.drives.forget()
 
     # -- folding -------------------------------------------------------------
 
@@ -146,8 +128,8 @@ class Simulator(Plant):
     @applies
     def _pose(self, event: Pose) -> None:
         cid = event.carrier
-        self.bodies[cid] = BodyState(event.x, event.y, event.theta, event.v, event.omega)
-        if cid in self._leaving and self._gantry_hit(cid, event.x, event.y, 0.0, own=True) is None:
+        body = self.bodies[cid] = BodyState(event.x, event.y, event.theta, event.v, event.omega)
+        if cid in self._leaving and self._clear_of_own_gantry(cid, body):
             self._leaving.discard(cid)
             del self.inside[cid]
         if self.touching:
@@ -158,7 +140,7 @@ class Simulator(Plant):
     def _progress(self, cid: str, x: float, y: float) -> int:
         """The follower's progress after a pose: past every point within the look-ahead."""
         points = self.paths[cid][1]
-        i, last, reach = self.progress.get(cid, 0), len(points) - 1, FOLLOWER.lookahead
+        i, last, reach = self.progress.get(cid, 0), len(points) - 1, self.drives.follow.lookahead
         while i < last and math.hypot(points[i][0] - x, points[i][1] - y) < reach:
             i += 1
         return i
@@ -169,6 +151,10 @@ class Simulator(Plant):
 
     def _clearance(self) -> float:
         return self.limits.v_max * self.dt + _WALL_MARGIN
+
+    def _clear_of_own_gantry(self, cid: str, body: BodyState) -> bool:
+        bx, by = self._centre(body)
+        return self.obstacles.gantry(bx, by, self.inside.get(cid), 0.0, own=True) is None
 
     def _separate(self, cid: str) -> None:
         """Forget the contacts of a carrier that has moved clear of them.
@@ -181,12 +167,12 @@ class Simulator(Plant):
         for a, b in sorted(self.touching):
             if cid not in (a, b):
                 continue
-            body = self.bodies[a]
+            ax, ay = self._centre(self.bodies[a])
             if b in self.bodies:
-                other = self.bodies[b]
-                clear = (body.x - other.x) ** 2 + (body.y - other.y) ** 2 >= limit
+                bx, by = self._centre(self.bodies[b])
+                clear = (ax - bx) ** 2 + (ay - by) ** 2 >= limit
             else:
-                clear = self._static_hit(a, body.x, body.y, margin) != b
+                clear = self._static_hit(a, ax, ay, margin) != b
             if clear:
                 self.touching.discard((a, b))
 
@@ -263,7 +249,9 @@ class Simulator(Plant):
         tick = t_ns // self.period_ns
         ids = sorted(self.bodies)
         before = [self.bodies[c] for c in ids]
-        proposed = [self._drive(c, b, tick) for c, b in zip(ids, before, strict=True)]
+        proposed = [self._drive(c, b, tick, t_ns) for c, b in zip(ids, before, strict=True)]
+        if self.offset:  # contacts are of the bodies, whose centres are behind the axles
+            before, proposed = [self._body(b) for b in before], [self._body(b) for b in proposed]
         start_xy = [(b.x, b.y) for b in before]
         out: list[Event] = []
         moved: list[BodyState] = []
@@ -275,7 +263,7 @@ class Simulator(Plant):
             # where the carrier then slides along it.
             hit = self._static_hit(cid, slid.x, slid.y)
             if hit is not None:
-                slid = self._along_walls(cid, before[k], slid)
+                slid = self.obstacles.along_walls(self.inside.get(cid), before[k], slid)
                 # Gantries stop carriers but were virtual in the report's tests:
                 # only walls (and carriers) make contacts.
                 if hit == "wall" and (cid, hit) not in self.touching:
@@ -287,6 +275,8 @@ class Simulator(Plant):
                 t_ns, ids, before, proposed, moved, self.touching, self.limits.radius, self.name
             )
         )
+        if self.offset:
+            moved = [self._axle(b) for b in moved]
         poses = [
             Pose(
                 t_ns=t_ns,
@@ -302,29 +292,22 @@ class Simulator(Plant):
         ]
         return [*poses, *out]
 
-    def _drive(self, cid: str, body: BodyState, tick: int) -> BodyState:
+    def _drive(self, cid: str, body: BodyState, tick: int, t_ns: int) -> BodyState:
         """Where the carrier's drive would take it this period, before contacts."""
-        v_cmd = omega_cmd = 0.0
         target = None if cid in self.offline else self._target(cid)
-        if target is not None and self.following.get(cid):
-            nx, ny, nt = self._loc[cid].draw(tick)
-            x, y, theta = body.x + nx, body.y + ny, body.theta + nt
-            others = [
-                (b.x, b.y, b.v * math.cos(b.theta), b.v * math.sin(b.theta))
-                for c, b in sorted(self.bodies.items())
-                if c != cid
-            ]
-            path = self.paths[cid][1]
-            goal = self.goal_theta.get(cid)
-            v_cmd, omega_cmd, _ = follow(x, y, theta, path, self.progress.get(cid, 0), goal)
-            if blocked_ahead(x, y, theta, v_cmd, omega_cmd, others):
-                v_cmd = 0.0  # stop; turning on the spot towards the path cannot touch anyone
-        elif target is not None:
-            gx, gy, gtheta = target
-            nx, ny, nt = self._loc[cid].draw(tick)
-            v_cmd, omega_cmd = track(body.x + nx, body.y + ny, body.theta + nt, gx, gy, gtheta)
-        sv, sw = self._slip[cid].draw(tick)
-        return step(body, v_cmd, omega_cmd, self.dt, self.limits, (sv, sw))
+        following = target is not None and self.following.get(cid)
+        return self.drives.move(
+            cid,
+            body,
+            tick,
+            t_ns,
+            target,
+            self.paths[cid][1] if following else None,
+            self.progress.get(cid, 0),
+            self.goal_theta.get(cid),
+            self.bodies,
+            self.inside.get(cid),
+        )
 
     def _target(self, cid: str) -> tuple[float, float, float | None] | None:
         path = self.paths.get(cid)
@@ -338,42 +321,28 @@ class Simulator(Plant):
         x, y = points[max(i, 0)]
         return x, y, None
 
-    def _along_walls(self, cid: str, prev: BodyState, proposed: BodyState) -> BodyState:
-        """A move into a wall keeps its part along the wall (x or y alone), if that is free.
+    def _body(self, b: BodyState) -> BodyState:
+        """The body's centre for the axle's state `b` (`offset` behind it)."""
+        off = self.offset
+        return BodyState(
+            b.x - off * math.cos(b.theta), b.y - off * math.sin(b.theta), b.theta, b.v, b.omega
+        )
 
-        The maps are ragged: a carrier off its cell centre scrapes a wall and
-        slides along it, as a real one would, instead of sticking to it.
-        """
-        if self._static_hit(cid, proposed.x, proposed.y) is None:
-            return proposed
-        dx, dy = proposed.x - prev.x, proposed.y - prev.y
-        tries = ((dx, 0.0), (0.0, dy)) if abs(dx) >= abs(dy) else ((0.0, dy), (dx, 0.0))
-        for mx, my in tries:
-            if (mx or my) and self._static_hit(cid, prev.x + mx, prev.y + my) is None:
-                return BodyState(
-                    prev.x + mx, prev.y + my, proposed.theta, proposed.v, proposed.omega
-                )
-        return proposed
+    def _axle(self, b: BodyState) -> BodyState:
+        """The axle's state for the body's centre `b`."""
+        off = self.offset
+        return BodyState(
+            b.x + off * math.cos(b.theta), b.y + off * math.sin(b.theta), b.theta, b.v, b.omega
+        )
+
+    def _centre(self, b: BodyState) -> tuple[float, float]:
+        if not self.offset:
+            return b.x, b.y
+        return b.x - self.offset * math.cos(b.theta), b.y - self.offset * math.sin(b.theta)
 
     def _static_hit(self, cid: str, x: float, y: float, margin: float = 0.0) -> str | None:
         """`wall`, a workstation id whose gantry is solid to this carrier, or None."""
-        if (self._near if margin else self._walls).hits(x, y):
-            return "wall"
-        return self._gantry_hit(cid, x, y, margin)
-
-    def _gantry_hit(
-        self, cid: str, x: float, y: float, margin: float, own: bool = False
-    ) -> str | None:
-        """The gantry a disc at (x, y) touches: others' only, or only its own with `own`."""
-        r = self.limits.radius + margin
-        reach = (0.5 * math.sqrt(2.0) + r) ** 2  # a gantry's corner radius plus the disc
-        mine = self.inside.get(cid)
-        for ws, cx, cy, corners in self._gantries:
-            if (ws == mine) != own or (x - cx) ** 2 + (y - cy) ** 2 > reach:
-                continue
-            if disc_hits_polygon(x, y, r, corners):
-                return ws
-        return None
+        return self.obstacles.hit(x, y, self.inside.get(cid), margin)
 
     def _static_contact(self, t_ns: int, cid: str, what: str, body: BodyState) -> Contact:
         return Contact(

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from spice.errors import LogError, UsageError
 from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
 from spice.kernel.strategies import strategy, strategy_names
+from spice.profiles import load_profile
 
 __all__ = ["RunConfig"]
 
@@ -34,6 +35,9 @@ class RunConfig:
     duration_s: float = 600.0
     seed: int = 1
     period_ms: int = 100
+    profile: str = "ideal"
+    """How close to the real lab the run behaves: a shipped profile (`ideal`, `lab`) or the
+    path of a profile file (`spice.profiles`)."""
 
     def __post_init__(self) -> None:
         if not self.queues:
@@ -65,6 +69,7 @@ class RunConfig:
             raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
         if not 10 <= self.period_ms <= 1000:
             raise UsageError(f"period {self.period_ms} ms: expected 10 to 1000 ms")
+        load_profile(self.profile)  # ConfigError naming the file and the field
 
     @classmethod
     def from_json(cls, text: str, where: object = "config") -> RunConfig:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from spice.events import CarrierJoined, Pose
 from spice.kernel.component import Component, applies
+from spice.sim.localisation import Localiser
 
 __all__ = ["TracksPositions"]
 
@@ -18,8 +19,11 @@ class TracksPositions(Component):
     poses a later one overwrites (`spice.runtime.history`).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, seen: Localiser | None = None) -> None:
+        """`seen`: the localisation error the control system sees in the poses (the lab
+        profile's drift and jumps); without it, the poses as they are."""
         self.xy: dict[str, tuple[float, float]] = {}
+        self.seen = seen
 
     @applies
     def _track_joined(self, event: CarrierJoined) -> None:
@@ -27,4 +31,7 @@ class TracksPositions(Component):
 
     @applies(latest_wins=True)
     def _track_pose(self, event: Pose) -> None:
-        self.xy[event.carrier] = (event.x, event.y)
+        if self.seen is None:
+            self.xy[event.carrier] = (event.x, event.y)
+        else:
+            self.xy[event.carrier] = self.seen.seen(event.carrier, event.x, event.y, event.t_ns)

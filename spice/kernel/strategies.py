@@ -30,6 +30,8 @@ from spice.errors import UsageError
 from spice.kernel.choices import QueueKind, SchemeName
 from spice.kernel.component import Component
 from spice.kernel.roles import Traffic
+from spice.profiles import Profile
+from spice.sim.localisation import Localiser
 
 if TYPE_CHECKING:
     # For annotations only: the command line reads the registry's names, and
@@ -76,6 +78,12 @@ class Site:
     """Centres of the parking cells: where idle carriers wait, and rescued ones are put."""
     priority: SchemeName = "fixed"
     """The priority scheme of a prioritised planner (report 4.4.4)."""
+    profile: Profile = field(default_factory=Profile)
+    """How close to the real lab the run behaves (`spice.profiles`)."""
+    localiser: Localiser | None = None
+    """The localisation error the control system sees, where the profile has one."""
+    seed: int = 0
+    """The run's seed, for the draws a component makes from its own streams."""
     _parts: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def part(self, key: str, make: Callable[[], _T]) -> _T:

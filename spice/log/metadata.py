@@ -57,6 +57,10 @@ class RunMetadata(msgspec.Struct, frozen=True, kw_only=True):
     """The sources whose events are the run's inputs (the rest are decisions)."""
     config: str | None = None
     """The `RunConfig` as canonical JSON."""
+    profile: str | None = None
+    """The run profile's name (`spice.profiles`); absent in logs made before profiles."""
+    profile_params: str | None = None
+    """JSON: every value of the run profile."""
     spice_version: str | None = None
     created_at: str | None = None
     """Wall clock: when the run was made (an imported one: when it was recorded)."""

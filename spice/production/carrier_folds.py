@@ -31,6 +31,7 @@ from spice.events.kinds import CarrierStateName, GoalPurpose, carrier_state, goa
 from spice.floor import Pose2D
 from spice.kernel.component import Component, applies
 from spice.production.products import Product
+from spice.sim.localisation import Localiser
 
 __all__ = [
     "FOLLOW_DISTANCE",
@@ -87,8 +88,10 @@ class CarrierFolds(Component):
 
     memos = ("_due_ns", "_waiting")
 
-    def __init__(self, stations: Mapping[str, StationPoses]) -> None:
+    def __init__(self, stations: Mapping[str, StationPoses], seen: Localiser | None = None) -> None:
+        """`seen`: the localisation error the carriers see in their poses (the lab profile)."""
         self.stations = dict(stations)
+        self.seen = seen
         self.carriers: dict[str, CarrierState] = {}
         self._by_id: tuple[tuple[str, CarrierState], ...] = ()
         """`carriers` sorted by id, for `tick`: it changes only when one joins."""
@@ -115,7 +118,10 @@ class CarrierFolds(Component):
         # Only an overwrite, read by no applier (see `TracksPositions`).
         c = self.carriers.get(event.carrier)
         if c is not None:
-            c.x, c.y = event.x, event.y
+            if self.seen is None:
+                c.x, c.y = event.x, event.y
+            else:
+                c.x, c.y = self.seen.seen(event.carrier, event.x, event.y, event.t_ns)
 
     @applies
     def _state(self, event: StateChanged) -> None:

@@ -7,7 +7,8 @@ type still open in its current stage, so identical products may take
 different routes.
 
 The report's task allocator ended the fourth variant after its third step (a
-bug noted in 5.3); here every variant ends with the back cover.
+bug noted in 5.3); here every variant ends with the back cover, unless the lab
+profile's defect `fourth_variant_three_steps` asks for the bug.
 """
 
 from __future__ import annotations
@@ -59,8 +60,16 @@ VARIANTS: dict[str, Stages] = {
 }
 
 
-def variant(index: int) -> tuple[str, Stages]:
-    """The name and stages of the `index`-th task the allocator hands out (cycling)."""
+def variant(index: int, *, fourth_ends_early: bool = False) -> tuple[str, Stages]:
+    """The name and stages of the `index`-th task the allocator hands out (cycling).
+
+    With `fourth_ends_early` the fourth variant keeps its name but ends after
+    its third step, before the back cover: the lab's allocator bug (report 5.3).
+    """
     names = list(VARIANTS)
-    name = names[index % len(names)]
-    return name, VARIANTS[name]
+    k = index % len(names)
+    name = names[k]
+    stages = VARIANTS[name]
+    if fourth_ends_early and k == 3:
+        stages = stages[:-1]
+    return name, stages

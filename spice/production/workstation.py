@@ -39,12 +39,15 @@ from spice.events import (
 from spice.events.kinds import StationStateName, station_state
 from spice.floor import Pose2D
 from spice.kernel.component import Component, Emitted, applies, reacts
+from spice.sim.noise import NoiseSource, stream_id
 
 __all__ = ["HEARTBEAT_TIMEOUT_NS", "StationSpec", "StationState", "Workstations"]
 
 #: Silence after which a workstation drops a registered carrier (the report gives no value).
 HEARTBEAT_TIMEOUT_NS = 5_000_000_000
 _S = 1_000_000_000
+#: The unit a processing's draw is keyed by: a start time is on a control period.
+_TICK_NS = 1_000_000
 _IDLE: tuple[StationStateName, ...] = ("STARTUP", "READY_FOR_ROBOT")
 
 
@@ -77,8 +80,16 @@ class Workstations(Component):
     name = "workstations"
     memos = ("_due_ns",)
 
-    def __init__(self, specs: Sequence[StationSpec]) -> None:
+    def __init__(self, specs: Sequence[StationSpec], *, jitter_ns: int = 0, seed: int = 0) -> None:
+        """`jitter_ns`: each processing lasts its time plus a uniform draw within this,
+        either way (the lab profile's spread), keyed by the run's seed, the workstation and
+        the time it started, so the fold of the log draws what the run drew."""
         self.specs = {s.id: s for s in sorted(specs, key=lambda s: s.id)}
+        self.jitter_ns = jitter_ns
+        self._jitter = {
+            ws: NoiseSource(seed, (stream_id("production.processing"), i), (1.0,))
+            for i, ws in enumerate(self.specs)
+        }
         self.stations = {
             s.id: StationState(slots=[None] * len(s.queue_points)) for s in self.specs.values()
         }
@@ -93,8 +104,10 @@ class Workstations(Component):
         periods, and few of them find anything due)."""
 
     def forget(self) -> None:
-        """Drop the due time: the next tick looks at every workstation."""
+        """Drop the due time (the next tick looks at every workstation) and noise blocks."""
         self._due_ns = 0
+        for source in self._jitter.values():
+            source.forget()
 
     # -- folding -------------------------------------------------------------
 
@@ -161,7 +174,11 @@ class Workstations(Component):
     def _processing(self, event: ProcessingStarted) -> None:
         self._due_ns = 0
         spec = self.specs[event.workstation]
-        self.stations[event.workstation].done_at_ns = event.t_ns + spec.processing_ns
+        took = spec.processing_ns
+        if self.jitter_ns:
+            (u,) = self._jitter[event.workstation].uniform(event.t_ns // _TICK_NS)
+            took += round((2.0 * u - 1.0) * self.jitter_ns)
+        self.stations[event.workstation].done_at_ns = event.t_ns + took
 
     @applies
     def _done(self, event: ProcessingDone) -> None:

@@ -37,7 +37,7 @@ def fold_errors(
     """Counts per category of every run (None where not computable), and why not."""
     from spice.log import LogReader
 
-    floors: dict[str, Gantries | NoFloor] = {}
+    floors: dict[tuple[str, bool], Gantries | NoFloor] = {}
     counts: dict[str, dict[str, int] | None] = {}
     why: dict[str, list[str]] = {}
     bar: Iterator[Run] = tqdm(
@@ -59,7 +59,7 @@ def fold_errors(
         assert run.scenario is not None
         try:
             with LogReader(run.file) as log:
-                counts[run.run_id] = errors_of(log, run.window_ns, run.scenario, floors)
+                counts[run.run_id] = errors_of(log, run.window_ns, floors)
         except NoFloor as err:
             counts[run.run_id] = None
             why.setdefault(str(err), []).append(run.run_id)

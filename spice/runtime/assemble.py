@@ -16,28 +16,33 @@ and the plant's places (`spice.runtime.feeds`).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from spice.errors import ConfigError
 from spice.events import Event
+from spice.fleets.obstacles import World
 from spice.fleets.operator import Operator
-from spice.fleets.simulator import Simulator, World
-from spice.floor import FREE
+from spice.fleets.simulator import Simulator
+from spice.floor import FREE, WorkstationGeometry, disc_hits_polygon
 from spice.kernel.component import Component
 from spice.kernel.config import RunConfig
 from spice.kernel.roles import Traffic
 from spice.kernel.strategies import Site, Strategy, plan_kinds, strategy
 from spice.production.carrier import Carriers, StationPoses
 from spice.production.workstation import StationSpec, Workstations
+from spice.profiles import load_profile
 from spice.scenario import Scenario, load_scenario
+from spice.sim.localisation import Localiser
 from spice.swarm import SwarmManager, TaskAllocator, WorkstationAllocator
 from spice.swarm.allocators import Station
+from spice.traffic.stap import stap_layout
 from spice.traffic.stap.strategy import layout_of
 
-__all__ = ["System", "assemble", "site_of"]
+__all__ = ["System", "assemble", "layout_turned", "scenario_of", "site_of"]
 
 _S = 1_000_000_000
 
@@ -76,13 +81,33 @@ class System:
             self.plant = new
 
 
-def site_of(config: RunConfig, scenario: Scenario | None = None) -> Site:
-    """The floor and settings a run's components are built from."""
+def scenario_of(config: RunConfig, scenario: Scenario | None = None) -> Scenario:
+    """The scenario as a run of `config` has it: its carrier count, and its layout.
+
+    With the profile's `stap_layout_turned` a run of a path planner stands on the
+    scenario's `original_layout` (the lab's FPSP tests; report 5.3).
+    """
     scenario = scenario or load_scenario(config.scenario)
     if config.carriers is not None:
         scenario = dataclasses.replace(
             scenario, carriers=dataclasses.replace(scenario.carriers, count=config.carriers)
         )
+    if layout_turned(config):
+        scenario = scenario.with_original_layout()
+    return scenario
+
+
+def layout_turned(config: RunConfig) -> bool:
+    """Whether a run of `config` stands on its scenario's original layout (report 5.3):
+    the profile's `stap_layout_turned` and a strategy whose plans are paths."""
+    turned = load_profile(config.profile).defects.stap_layout_turned
+    return turned and not strategy(config.strategy).stepped
+
+
+def site_of(config: RunConfig, scenario: Scenario | None = None) -> Site:
+    """The floor and settings a run's components are built from."""
+    given = scenario or load_scenario(config.scenario)
+    scenario = scenario_of(config, given)
     geometry = {ws.id: ws.geometry() for ws in scenario.workstations}
     site = Site(
         scenario=scenario,
@@ -90,12 +115,40 @@ def site_of(config: RunConfig, scenario: Scenario | None = None) -> Site:
         floor_map=scenario.floor_map(),
         parking=(),
         priority=config.priority,  # type: ignore[arg-type]  # checked by RunConfig.check
+        profile=load_profile(config.profile),
+        seed=config.seed,
     )
+    if site.profile.localisation.drifts:
+        period_ns = config.period_ms * 1_000_000
+        site.localiser = Localiser(
+            config.seed, scenario.carriers.ids, site.profile.localisation, period_ns
+        )
     # The parking cells are the STAP layout's: off every entry, exit, queue point and the
     # start, on the 0.5 m grid (both planners park there).
-    layout = layout_of(site)
-    site.parking = tuple(layout.centre(c) for c in layout.parking)
+    if scenario.workstations == given.workstations:
+        layout = layout_of(site)
+        site.parking = tuple(layout.centre(c) for c in layout.parking)
+    else:  # the original layout, which is not on STAP's cells: its spots clear of it
+        layout = stap_layout(dataclasses.replace(given, carriers=scenario.carriers))
+        site.parking = _clear_of(tuple(layout.centre(c) for c in layout.parking), geometry)
     return site
+
+
+def _clear_of(
+    spots: tuple[tuple[float, float], ...], geometry: Mapping[str, WorkstationGeometry]
+) -> tuple[tuple[float, float], ...]:
+    """The spots 0.5 m or more from every pose of the workstations and off their footprints."""
+    poses = [
+        (p.x, p.y)
+        for g in geometry.values()
+        for p in (g.entry, g.processing, g.exit, *g.queue_points)
+    ]
+    return tuple(
+        s
+        for s in spots
+        if all(math.hypot(s[0] - x, s[1] - y) >= 0.5 for x, y in poses)
+        and not any(disc_hits_polygon(s[0], s[1], 0.25, g.footprint) for g in geometry.values())
+    )
 
 
 def assemble(
@@ -114,6 +167,7 @@ def assemble(
     feeds), and the simulated world is then not built.
     """
     site = site_of(config, scenario)
+    profile = site.profile
     chosen = strategy(config.strategy)
     scenario = site.scenario
     carriers = scenario.carriers.ids
@@ -127,6 +181,12 @@ def assemble(
             recorded,
             # A counterfactual's faults are among the recorded inputs it replays.
             faults=scenario.faults if recorded is None else (),
+            stuck_ns=round(profile.operator.stuck_s * _S),
+            rescue_delay_ns=round(
+                (profile.operator.notice_s + profile.operator.walk_s + profile.operator.move_s) * _S
+            ),
+            join_delay_ns=round(profile.spread.start_delay_s * _S),
+            seed=config.seed,
         )
     traffic = chosen.traffic(site)
     plant = plant or _simulator(config, site, carriers)
@@ -135,7 +195,7 @@ def assemble(
     components: list[Component] = [
         operator,
         SwarmManager(),
-        TaskAllocator(),
+        TaskAllocator(fourth_ends_early=profile.defects.fourth_variant_three_steps),
         WorkstationAllocator(
             [
                 Station(
@@ -152,9 +212,14 @@ def assemble(
                     ws.id, ws.type, round(ws.processing_s * _S), geometry[ws.id].queue_points
                 )
                 for ws in stations
-            ]
+            ],
+            jitter_ns=round(profile.spread.processing_jitter_s * _S),
+            seed=config.seed,
         ),
-        Carriers({ws: StationPoses(g.processing, g.exit) for ws, g in geometry.items()}),
+        Carriers(
+            {ws: StationPoses(g.processing, g.exit) for ws, g in geometry.items()},
+            seen=site.localiser,
+        ),
         traffic,
         plant,
     ]
@@ -192,4 +257,6 @@ def _simulator(config: RunConfig, site: Site, carriers: Sequence[str]) -> Simula
         seed=config.seed,
         period_ns=config.period_ms * 1_000_000,
         plan_kinds=plan_kinds(),
+        profile=site.profile,
+        localiser=site.localiser,
     )

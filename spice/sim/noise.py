@@ -98,6 +98,16 @@ class NoiseSource:
         self._seed, self._key, self.sigma, self._block = state
         self._blocks = {}
 
+    def uniform(self, tick: int) -> tuple[float, ...]:
+        """The noise of `tick` mapped to (0, 1) through the normal CDF, one per entry of sigma.
+
+        Uniform on (0, 1) for each entry whose sigma is non-zero (a zero sigma gives 0.5).
+        """
+        return tuple(
+            0.5 * (1.0 + math.erf(d / (s * math.sqrt(2.0)))) if s else 0.5
+            for d, s in zip(self.draw(tick), self.sigma, strict=True)
+        )
+
     def draw(self, tick: int) -> tuple[float, ...]:
         """The noise of `tick` (>= 0): one value per entry of sigma."""
         index, offset = divmod(tick, self._block)

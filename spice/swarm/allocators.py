@@ -52,7 +52,9 @@ class TaskAllocator(Component):
 
     name = "task_allocator"
 
-    def __init__(self) -> None:
+    def __init__(self, *, fourth_ends_early: bool = False) -> None:
+        """`fourth_ends_early`: the lab's bug, the fourth variant without its last step."""
+        self.fourth_ends_early = fourth_ends_early
         self.states: dict[str, str] = {}
         self.carriers: set[str] = set()
         self.next_task = 0
@@ -84,7 +86,7 @@ class TaskAllocator(Component):
         task_id = self.next_task
         for carrier in sorted(self.carriers):
             if self.states.get(carrier) == "READY_FOR_TASK":
-                name, stages = variant(task_id)
+                name, stages = variant(task_id, fourth_ends_early=self.fourth_ends_early)
                 out.append(
                     TaskAssigned(
                         t_ns=t_ns,

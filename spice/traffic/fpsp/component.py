@@ -37,6 +37,8 @@ from spice.events import (
 from spice.floor import CARRIER_RADIUS, WorkstationGeometry
 from spice.kernel.component import Emitted, applies, reacts
 from spice.kernel.roles import Traffic
+from spice.sim.localisation import Localiser
+from spice.sim.noise import NoiseSource, stream_id
 from spice.traffic.fpsp.mask import Path, straight_line
 from spice.traffic.fpsp.planner import FpspPlanner, Scheme, priority_order, promote
 
@@ -63,8 +65,17 @@ class FpspTraffic(Traffic):
         stations: Mapping[str, WorkstationGeometry],
         parking: tuple[tuple[float, float], ...],
         scheme: Scheme = "fixed",
+        seen: Localiser | None = None,
+        *,
+        skip_entry: float = 0.0,
+        seed: int = 0,
     ) -> None:
-        super().__init__()
+        """`skip_entry`: the chance that a carrier called in omits the entry point and drives
+        the straight line from where it is (the lab's 'straight-line planner' error, report
+        5.2.2 item 1), drawn per call from the seed, the carrier and the call's time."""
+        super().__init__(seen)
+        self.skip_entry = skip_entry
+        self._skips = NoiseSource(seed, stream_id("fpsp.skip_entry"), (1.0,))
         self.planner = planner
         self.stations = dict(sorted(stations.items()))
         self.parking = parking
@@ -219,7 +230,10 @@ class FpspTraffic(Traffic):
                     t_ns=t_ns, source=self.name, carrier=carrier, planner="fpsp", reason=reason
                 )
             ]
-        planner = "straight" if goal.purpose == "exit" else "fpsp"
+        straight = goal.purpose == "exit" or (
+            goal.purpose == "processing" and self._skips_entry(carrier, goal)
+        )
+        planner = "straight" if straight else "fpsp"
         waypoints = tuple(Waypoint(x=x, y=y) for x, y in path)
         return [
             PlanEmitted(
@@ -249,6 +263,9 @@ class FpspTraffic(Traffic):
             return straight_line(here, out), ""
         target = (goal.x, goal.y)
         tail: Path = ()
+        if goal.purpose == "processing" and self._skips_entry(carrier, goal):
+            station = self._station(goal)
+            return straight_line(here, (station.processing.x, station.processing.y)), ""
         if goal.purpose == "processing":
             station = self._station(goal)
             target = (station.entry.x, station.entry.y)
@@ -262,6 +279,16 @@ class FpspTraffic(Traffic):
         if result.outcome == "path":
             return result.path + tail, ""
         return None, "wait" if result.outcome == "wait" else "no path"
+
+    def _skips_entry(self, carrier: str, goal: GoalSet) -> bool:
+        """Whether this call's plan omits the entry point (the same answer on every retry)."""
+        if not self.skip_entry:
+            return False
+        # Keyed by the call (its goal's time, in ms) and the carrier's name, not by any
+        # count: a fold of the log from anywhere asks the same question the run asked.
+        key = goal.t_ns // 1_000_000 * 1000 + stream_id(carrier) % 1000
+        (u,) = self._skips.uniform(key)
+        return u < self.skip_entry
 
     def _station(self, goal: GoalSet) -> WorkstationGeometry:
         best = min(

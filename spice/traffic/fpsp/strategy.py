@@ -23,11 +23,19 @@ def _traffic(site: Site) -> Traffic:
     planner = FpspPlanner(
         site.part("fpsp.costmap", lambda: build_costmap(site.floor_map, site.geometry.values()))
     )
-    return FpspTraffic(planner, site.geometry, site.parking, scheme=site.priority)
+    return FpspTraffic(
+        planner,
+        site.geometry,
+        site.parking,
+        scheme=site.priority,
+        seen=site.localiser,
+        skip_entry=site.profile.defects.straight_line_skips_entry,
+        seed=site.seed,
+    )
 
 
 def _queue_points(site: Site) -> Component:
-    return DynamicQueues(scenario_queue_floor(site.scenario))
+    return DynamicQueues(scenario_queue_floor(site.scenario), seen=site.localiser)
 
 
 #: FPSP's own plans are paths; into and out of a workstation it drives straight lines.

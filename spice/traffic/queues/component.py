@@ -25,6 +25,7 @@ from spice.events import (
 from spice.floor import Pose2D
 from spice.kernel.component import Emitted, applies
 from spice.kernel.positions import TracksPositions
+from spice.sim.localisation import Localiser
 from spice.traffic.queues.dynamic import QueueFloor
 
 __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
@@ -40,8 +41,8 @@ class DynamicQueues(TracksPositions):
 
     name = "queues"
 
-    def __init__(self, floor: QueueFloor) -> None:
-        super().__init__()
+    def __init__(self, floor: QueueFloor, seen: Localiser | None = None) -> None:
+        super().__init__(seen)
         self.floor = floor
         self.points: dict[str, list[Pose2D]] = {
             ws: list(points) for ws, points in floor.initial_points().items()

@@ -33,6 +33,7 @@ from spice.events import (
 )
 from spice.kernel.component import Emitted, applies, reacts
 from spice.kernel.roles import Traffic
+from spice.sim.localisation import Localiser
 from spice.traffic.errors import GoalTakenError
 from spice.traffic.model import Cell, Plan
 from spice.traffic.stap.grid import UNREACHABLE, Grid
@@ -65,8 +66,10 @@ class StapTraffic(Traffic):
     name = "stap"
     memos = ("_watch",)
 
-    def __init__(self, layout: StapLayout, spacing: bool = True) -> None:
-        super().__init__()
+    def __init__(
+        self, layout: StapLayout, spacing: bool = True, seen: Localiser | None = None
+    ) -> None:
+        super().__init__(seen)
         self.layout = layout
         self.spacing = spacing
         self.token = Token(layout.token_grid)

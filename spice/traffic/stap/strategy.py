@@ -16,7 +16,7 @@ def layout_of(site: Site) -> StapLayout:
 
 
 def _traffic(site: Site) -> Traffic:
-    return StapTraffic(layout_of(site))
+    return StapTraffic(layout_of(site), seen=site.localiser)
 
 
 STAP = Strategy(

@@ -1,161 +1,44 @@
-"""Scenario files: the floor, the workstations, the carriers and their start pose.
-
-A scenario is a TOML file (read with `tomllib`)::
-
-    name = "lab"
-    floor = "../maps/a4_lab.yaml"        # map_server YAML, relative to this file
-
-    [carriers]
-    count = 5                            # ids polybot01 .. polybot05
-    prefix = "polybot"                   # optional, this is the default
-
-    [start]                              # shared start pose, metres and radians
-    x = 4.25
-    y = 1.25
-    theta = 1.5707963267948966
-
-    [processing]                         # optional, seconds per workstation type
-    drill = 8.0                          # types left out take 5 s (report 3.3.2)
-
-    [[workstations]]
-    id = "lid_cell"
-    type = "lid"                         # back_cover, drill, fuses or lid
-    x = 2.5
-    y = 2.5
-    heading = 0.0                        # radians; carriers drive through along it
-    queue_side = "right"                 # side of the static queue points
-
-    [params]                             # free-form, for the strategies (queue gains ...)
-
-    [[faults]]                           # optional: a carrier loses its link (report 5.2.2)
-    carrier = "polybot02"
-    at_s = 120.0                         # seconds after the last carrier was switched on
-    kind = "disconnect"                  # disconnect or reconnect
-    for_s = 8.0                          # optional, with disconnect: back on after this long
-
-Carrier ids are the prefix and a 1-based number zero-padded to two digits (or
-more for 100 carriers and up): `polybot01`, `polybot02`, ... Workstations are
-kept sorted by id, so iteration order does not depend on the file's order.
-Shipped scenarios and their map are package data in `spice/data/` (found next
-to this module, so they work from an installed wheel); `fixtures/` is test data.
-A fault is injected as an input of the run (`FaultInjected`, source `faults`),
-at the first control period at or after its time: replay feeds it back as
-recorded, and a counterfactual keeps it. Every mistake raises one ConfigError
-line naming the file and the field, e.g.
-`lab.toml: workstations[2].type: 'lids' is not a workstation type (...)`.
-"""
+"""Reading scenario files: every mistake one ConfigError line naming the file and the field."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 from spice.errors import ConfigError
-from spice.floor import (
-    OccupancyMap,
-    Pose2D,
-    QueueSide,
-    WorkstationGeometry,
-    layout_problems,
-    load_map,
-    workstation_geometry,
+from spice.floor import OccupancyMap, Pose2D, layout_problems, load_map
+from spice.scenario.model import (
+    DEFAULT_PROCESSING_S,
+    FAULT_KINDS,
+    WORKSTATION_TYPES,
+    Carriers,
+    Fault,
+    Scenario,
+    Workstation,
 )
 
-__all__ = [
-    "DEFAULT_PROCESSING_S",
-    "FAULT_KINDS",
-    "WORKSTATION_TYPES",
-    "Carriers",
-    "Fault",
-    "Scenario",
-    "Workstation",
-    "load_scenario",
-    "shipped_scenarios",
-]
+__all__ = ["load_scenario", "shipped_scenarios"]
 
-#: Workstation types of the report's product (3.3.2), sorted.
-WORKSTATION_TYPES = ("back_cover", "drill", "fuses", "lid")
-#: Processing time of a workstation (report 3.3.2: "a fixed amount of time (5 seconds)").
-DEFAULT_PROCESSING_S = 5.0
-
-_DATA = Path(__file__).parent / "data" / "scenarios"
+_DATA = Path(__file__).parents[1] / "data" / "scenarios"
 _ID = re.compile(r"^[a-z][a-z0-9_]*$")
-_TOP = {"name", "floor", "carriers", "start", "processing", "workstations", "params", "faults"}
-#: What a scheduled fault does to a carrier: its link drops, or comes back.
-FAULT_KINDS = ("disconnect", "reconnect")
-
-
-@dataclass(frozen=True, slots=True)
-class Workstation:
-    """One workstation: where it stands, what it does and where its queue is."""
-
-    id: str
-    type: str
-    x: float
-    y: float
-    heading: float
-    processing_s: float
-    queue_side: QueueSide
-
-    def geometry(self) -> WorkstationGeometry:
-        """Its gantry poses, footprint and static queue points."""
-        return workstation_geometry(self.x, self.y, self.heading, self.queue_side)
-
-
-@dataclass(frozen=True, slots=True)
-class Carriers:
-    """The fleet: `count` carriers named `prefix` + a zero-padded number from 01."""
-
-    count: int
-    prefix: str = "polybot"
-
-    @property
-    def ids(self) -> tuple[str, ...]:
-        """The carrier ids in order, e.g. ('polybot01', 'polybot02', 'polybot03')."""
-        width = max(2, len(str(self.count)))
-        return tuple(f"{self.prefix}{n:0{width}d}" for n in range(1, self.count + 1))
-
-
-@dataclass(frozen=True, slots=True)
-class Fault:
-    """A fault the scenario schedules: `kind` for `carrier`, `at_s` after the protocol's start."""
-
-    carrier: str
-    at_s: float
-    kind: str
-    for_s: float | None = None
-    """With `disconnect`: the carrier reconnects this long after."""
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario; `floor` is the absolute path of the map YAML."""
-
-    name: str
-    source: Path
-    floor: Path
-    workstations: tuple[Workstation, ...]
-    carriers: Carriers
-    start: Pose2D
-    params: Mapping[str, Any]
-    faults: tuple[Fault, ...] = ()
-
-    def floor_map(self) -> OccupancyMap:
-        """Load the floor map (the scenario was validated against it)."""
-        return load_map(self.floor)
-
-    def workstation(self, workstation_id: str) -> Workstation:
-        """The workstation with this id (KeyError if there is none)."""
-        for station in self.workstations:
-            if station.id == workstation_id:
-                return station
-        raise KeyError(workstation_id)
+_TOP = {
+    "name",
+    "floor",
+    "carriers",
+    "start",
+    "processing",
+    "workstations",
+    "params",
+    "faults",
+    "original_layout",
+}
+_OPTIONAL = {"processing", "params", "faults", "original_layout"}
 
 
 def shipped_scenarios() -> tuple[str, ...]:
@@ -196,7 +79,7 @@ class _Reader:
         return ConfigError(f"{self.path.name}: {field}: {message}")
 
     def scenario(self, doc: dict[str, Any]) -> Scenario:
-        self.keys("", doc, required=_TOP - {"processing", "params", "faults"}, optional=_TOP)
+        self.keys("", doc, required=_TOP - _OPTIONAL, optional=_TOP)
         name = self.string("name", doc["name"])
         floor = (self.path.parent / self.string("floor", doc["floor"])).resolve()
         carriers = self.carriers(doc["carriers"])
@@ -213,6 +96,10 @@ class _Reader:
         self.check_layout(omap, stations, start)
         params = self.table("params", doc.get("params", {}))
         faults = self.faults(doc.get("faults", []), carriers)
+        original = self.original(doc.get("original_layout", []), stations)
+        if original:
+            moved = {ws.id: ws for ws in original}
+            self.check_layout(omap, [moved.get(s.id, s) for s in stations], start)
         return Scenario(
             name=name,
             source=self.path.resolve(),
@@ -222,7 +109,35 @@ class _Reader:
             start=start,
             params=_freeze(params),
             faults=faults,
+            original_layout=tuple(sorted(original, key=lambda s: s.id)),
         )
+
+    def original(self, value: Any, stations: list[Workstation]) -> list[Workstation]:
+        """`[[original_layout]]`: a workstation's id and what differed (x, y, heading, side)."""
+        if not isinstance(value, list):
+            raise self.fail("original_layout", "needs [[original_layout]] tables.")
+        by_id = {s.id: s for s in stations}
+        out: list[Workstation] = []
+        for i, item in enumerate(value):
+            at = f"original_layout[{i}]"
+            table = self.table(at, item)
+            fields = {"id", "x", "y", "heading", "queue_side"}
+            self.keys(at, table, required={"id"}, optional=fields)
+            ident = self.string(f"{at}.id", table["id"])
+            if ident not in by_id:
+                raise self.fail(f"{at}.id", f"{ident!r} is not one of the workstations.")
+            if any(w.id == ident for w in out):
+                raise self.fail(f"{at}.id", f"{ident!r} is given twice.")
+            side = table.get("queue_side", by_id[ident].queue_side)
+            if side not in ("left", "right"):
+                raise self.fail(f"{at}.queue_side", f"{side!r} is not 'left' or 'right'.")
+            ws = by_id[ident]
+            x, y, heading = (
+                self.number(f"{at}.{k}", table[k]) if k in table else getattr(ws, k)
+                for k in ("x", "y", "heading")
+            )
+            out.append(dataclasses.replace(ws, x=x, y=y, heading=heading, queue_side=side))
+        return out
 
     def carriers(self, value: Any) -> Carriers:
         table = self.table("carriers", value)

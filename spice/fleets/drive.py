@@ -1,0 +1,156 @@
+"""What each carrier's drive does in a period: its controller's command, turned into motion.
+
+A carrier on a stepped plan (STAP) is steered onto its cell by the tracking
+controller (`spice.sim.controller.track`); one on a path (FPSP, straight
+lines) follows it (`spice.sim.follow`, DWB-like), slowing near a gantry as DWB
+slowed near high cost (`spice.profiles.Follower`) and stopping for the
+carriers ahead. Both controllers see the pose the localisation reports (the
+true pose, the run's drift and jumps, and a period's white noise); the drive
+then moves the true body with the robot's own speed and turn gains (the lab
+profile's spread between robots) and the period's actuation slip.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from spice.fleets.obstacles import Obstacles
+from spice.profiles import Follower, Localisation, Spread
+from spice.sim.controller import track
+from spice.sim.follow import FOLLOWER, FollowParams, blocked_ahead, follow
+from spice.sim.kinematics import BodyState, Limits, step
+from spice.sim.localisation import Localiser
+from spice.sim.noise import NoiseSource, stream_id
+
+__all__ = ["SLIP_SIGMA", "Drives"]
+
+#: Actuation slip per tick: relative error of v, additive error of omega (rad/s).
+SLIP_SIGMA = (0.02, 0.01)
+#: The bounds of a robot's speed and turn gains, however far the spread's draw goes.
+_GAIN_BOUNDS = (0.5, 1.5)
+
+
+class Drives:
+    """The drives of a run's carriers: their controllers, gains and noise."""
+
+    def __init__(
+        self,
+        carriers: Sequence[str],
+        *,
+        seed: int,
+        dt: float,
+        limits: Limits,
+        localisation: Localisation,
+        localiser: Localiser | None,
+        follower: Follower,
+        spread: Spread,
+        obstacles: Obstacles,
+    ) -> None:
+        self.dt, self.limits, self.obstacles = dt, limits, obstacles
+        self.localiser = localiser
+        sigma = (localisation.noise_m, localisation.noise_m, localisation.noise_rad)
+        self._loc = {
+            c: NoiseSource(seed, (stream_id("sim.localisation"), i), sigma)
+            for i, c in enumerate(carriers)
+        }
+        self._slip = {
+            c: NoiseSource(seed, (stream_id("sim.slip"), i), SLIP_SIGMA)
+            for i, c in enumerate(carriers)
+        }
+        self.follow = (
+            FOLLOWER
+            if follower.lookahead_m == FOLLOWER.lookahead
+            else FollowParams(lookahead=follower.lookahead_m)
+        )
+        self.slow_within = follower.slow_within_m
+        self.slow_factor = follower.slow_factor
+        self.gains = _gains(seed, carriers, spread)
+        """Per carrier: (speed gain, turn gain), drawn once per run (1, 1 without a spread)."""
+
+    def forget(self) -> None:
+        """Drop the noise blocks drawn so far (each is drawn again as it was)."""
+        for source in (*self._loc.values(), *self._slip.values()):
+            source.forget()
+        if self.localiser is not None:
+            self.localiser.forget()
+
+    def move(
+        self,
+        cid: str,
+        body: BodyState,
+        tick: int,
+        t_ns: int,
+        target: tuple[float, float, float | None] | None,
+        path: tuple[tuple[float, float], ...] | None,
+        progress: int,
+        goal_theta: float | None,
+        others: Mapping[str, BodyState],
+        inside: str | None,
+    ) -> BodyState:
+        """Where the carrier's drive takes it this period, before contacts.
+
+        `target` is where the tracking controller steers (None: stand still);
+        `path` the path to follow instead, from point `progress`, to end facing
+        `goal_theta` (None: any way).
+        """
+        v_cmd = omega_cmd = 0.0
+        if target is not None:
+            nx, ny, nt = self._loc[cid].draw(tick)
+            x, y, theta = body.x + nx, body.y + ny, body.theta + nt
+            if self.localiser is not None:
+                x, y = self.localiser.seen(cid, x, y, t_ns)
+            if path is not None:
+                v_cmd, omega_cmd = self._follow(
+                    cid, x, y, theta, path, progress, goal_theta, others
+                )
+                if self.slow_within and self._near_gantry(x, y, inside):
+                    v_cmd *= self.slow_factor
+            else:
+                v_cmd, omega_cmd = track(x, y, theta, target[0], target[1], target[2])
+        sv, sw = self._slip[cid].draw(tick)
+        gv, gw = self.gains.get(cid, (1.0, 1.0))
+        if gv != 1.0 or gw != 1.0:
+            v_cmd, omega_cmd = v_cmd * gv, omega_cmd * gw
+        return step(body, v_cmd, omega_cmd, self.dt, self.limits, (sv, sw))
+
+    def _follow(
+        self,
+        cid: str,
+        x: float,
+        y: float,
+        theta: float,
+        path: tuple[tuple[float, float], ...],
+        progress: int,
+        goal_theta: float | None,
+        others: Mapping[str, BodyState],
+    ) -> tuple[float, float]:
+        near = [
+            (b.x, b.y, b.v * math.cos(b.theta), b.v * math.sin(b.theta))
+            for c, b in sorted(others.items())
+            if c != cid
+        ]
+        v, omega, _ = follow(x, y, theta, path, progress, goal_theta, self.follow)
+        if blocked_ahead(x, y, theta, v, omega, near, self.follow):
+            v = 0.0  # stop; turning on the spot towards the path cannot touch anyone
+        return v, omega
+
+    def _near_gantry(self, x: float, y: float, inside: str | None) -> bool:
+        """Whether the carrier is within `slow_within` of a gantry, its own included."""
+        obstacles, margin = self.obstacles, self.slow_within
+        return (
+            obstacles.gantry(x, y, inside, margin) is not None
+            or obstacles.gantry(x, y, inside, margin, own=True) is not None
+        )
+
+
+def _gains(seed: int, carriers: Sequence[str], spread: Spread) -> dict[str, tuple[float, float]]:
+    if not (spread.speed_sd or spread.turn_sd):
+        return {}
+    low, high = _GAIN_BOUNDS
+    source = NoiseSource(seed, stream_id("sim.spread"), (spread.speed_sd, spread.turn_sd))
+    out = {}
+    for i, c in enumerate(carriers):
+        dv, dw = source.draw(i)
+        out[c] = (min(max(1.0 + dv, low), high), min(max(1.0 + dw, low), high))
+    return out

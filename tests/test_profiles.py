@@ -1,0 +1,95 @@
+"""Run profiles: the files, their validation, and whole runs of the lab profile."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from spice.checks import check_log
+from spice.errors import ConfigError
+from spice.kernel.config import RunConfig
+from spice.kernel.strategies import strategy_names
+from spice.log import LogReader
+from spice.profiles import Profile, load_profile, shipped_profiles
+from spice.runtime.recording import load_recording
+from spice.runtime.replay import replay
+from spice.runtime.simulation import simulate
+
+
+def test_the_shipped_profiles_are_ideal_and_lab_and_ideal_is_every_default() -> None:
+    assert set(shipped_profiles()) >= {"ideal", "lab"}
+    assert load_profile("ideal") == Profile()
+    lab = load_profile("lab")
+    assert lab.name == "lab" and lab != Profile(name="lab")
+    assert lab.localisation.drifts and lab.defects.fourth_variant_three_steps
+
+
+def test_without_a_section_it_is_back_at_ideal_values() -> None:
+    lab = load_profile("lab")
+    assert lab.without("body").body == Profile().body
+    assert lab.without("body").follower == lab.follower
+    with pytest.raises(ConfigError, match="no profile section 'bodies'"):
+        lab.without("bodies")
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ('name = "x"\n[localisation]\ndrift_m = -0.1\n', "localisation.drift_m"),
+        ('name = "x"\n[body]\nradius_m = "big"\n', "body.radius_m"),
+        ('name = "x"\n[defects]\nfourth_variant_three_steps = 1\n', "defects.fourth_variant"),
+        ('name = "x"\n[spread]\nspeeds = 0.1\n', "spread.speeds"),
+        ('name = "x"\n[weather]\nrain = 1\n', "weather"),
+        ('name = ""\n', "name"),
+        ('name = "x"\n[follower]\nslow_factor = 0.0\n', "follower.slow_factor"),
+    ],
+)
+def test_a_bad_value_is_one_line_naming_the_file_and_the_field(
+    tmp_path: Path, text: str, field: str
+) -> None:
+    path = tmp_path / "mine.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ConfigError, match=rf"mine\.toml: {field}") as caught:
+        load_profile(path)
+    assert "\n" not in str(caught.value)
+
+
+def test_an_unknown_profile_name_is_a_usage_error_of_the_run(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "spice", "run", "--profile", "lax", "-o", str(tmp_path / "r.mcap")],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2 and "no shipped profile is named 'lax'" in done.stderr
+    assert "Traceback" not in done.stderr and not (tmp_path / "r.mcap").exists()
+
+
+@pytest.fixture(scope="module", params=strategy_names())
+def lab_run(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("lab") / f"{request.param}.mcap"
+    config = RunConfig(strategy=request.param, carriers=4, duration_s=240.0, seed=5, profile="lab")
+    simulate(config, path)
+    return path
+
+
+def test_a_lab_run_replays_in_both_scopes_and_keeps_the_invariants(lab_run: Path) -> None:
+    recording = load_recording(lab_run)
+    assert recording.config.profile == "lab"
+    assert replay(recording, "control").complete
+    assert replay(recording).complete
+    assert check_log(lab_run) == []
+
+
+def test_a_run_records_its_profile_and_every_value(lab_run: Path) -> None:
+    with LogReader(lab_run) as log:
+        meta = log.run_metadata()
+    assert meta.profile == "lab" and meta.profile_params == load_profile("lab").canonical()
+
+
+def test_the_same_config_gives_the_same_lab_run(lab_run: Path, tmp_path: Path) -> None:
+    again = tmp_path / "again.mcap"
+    simulate(load_recording(lab_run).config, again)
+    assert load_recording(again).digest == load_recording(lab_run).digest
