@@ -60,13 +60,15 @@ CANDIDATES: tuple[tuple[str, str], ...] = (
     ("origin", "CASE WHEN r.imported_from IS NULL THEN 'sim' ELSE 'real' END"),
     ("allocator", "r.allocator"),
     ("priority", "json_extract_string(r.config, '$.priority')"),
+    # Logs made before profiles existed ran what `ideal` is.
+    ("profile", "coalesce(json_extract_string(r.config, '$.profile'), 'ideal')"),
     ("queues", "r.queues"),
     ("scenario", "r.scenario"),
     ("floor", "r.floor"),
     ("duration_s", "r.duration_s"),
 )
 #: Candidates that are settings of simulated runs only: None for a real run.
-_SIM_ONLY = frozenset({"duration_s"})
+_SIM_ONLY = frozenset({"duration_s", "profile"})
 
 _NUMERIC = ("BIGINT", "INTEGER", "DOUBLE", "FLOAT", "HUGEINT", "SMALLINT", "DECIMAL", "REAL")
 DB_NAME = "runs.duckdb"
@@ -227,11 +229,13 @@ def _candidates(con: Any) -> list[tuple[str, str]]:
     out = []
     for name, sql in CANDIDATES:
         derived = name == "origin" and "imported_from" in columns
-        derived |= sql.startswith("json_") and "config" in columns
+        derived |= "json_extract" in sql and "config" in columns
         if name in _SIM_ONLY and name in columns and real is not None:
             out.append((name, f"CASE WHEN {real} THEN NULL ELSE r.{name} END"))
         elif name in columns:  # a real column (a future `origin`) wins over a derivation
             out.append((name, f"r.{name}"))
+        elif derived and name in _SIM_ONLY and real is not None:
+            out.append((name, f"CASE WHEN {real} THEN NULL ELSE {sql} END"))
         elif derived or (sql.startswith("r.") and sql[2:] in columns):
             out.append((name, sql))
     return out

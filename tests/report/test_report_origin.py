@@ -80,7 +80,8 @@ def test_origin_is_the_one_factor_with_both_levels(
     assert campaign["factors"] == [{"name": "origin", "levels": ["real", "sim"], "numeric": False}]
     assert campaign["constant"]["strategy"] == "stap"
     assert campaign["constant"]["carriers"] == CARRIERS
-    assert campaign["dropped"] == {"duration_s": "origin"}
+    # Settings of simulated runs only (a real run has none) vary with the origin alone.
+    assert campaign["dropped"] == {"duration_s": "origin", "profile": "origin"}
     by_id = {r["run_id"]: r for r in rows}
     assert {r["run_id"]: r["levels"] for r in report["runs"]} == {
         run_id: {"origin": r["origin"]} for run_id, r in by_id.items()
