@@ -33,6 +33,7 @@ from typing import Any
 from spice.errors import ConfigError
 
 __all__ = [
+    "BOUNDS",
     "Body",
     "Defects",
     "Follower",
@@ -175,6 +176,41 @@ class Profile:
         """Every value as canonical JSON (sorted keys, compact): what the metadata records."""
         return json.dumps(dataclasses.asdict(self), sort_keys=True, separators=(",", ":"))
 
+    def value(self, key: str) -> float | bool:
+        """One value by its dotted key (`localisation.jump_m`); ConfigError if there is none."""
+        section, _, name = key.partition(".")
+        if section not in _SECTIONS or not hasattr(getattr(self, section), name):
+            raise ConfigError(
+                f"{key!r} is not a profile value; expected one of {', '.join(_BOUNDS)}"
+            )
+        value: float | bool = getattr(getattr(self, section), name)
+        return value
+
+    def with_values(self, values: dict[str, float], name: str | None = None) -> Profile:
+        """This profile with the numeric values `values` (dotted keys) set, each checked
+        against its bounds as a file's would be."""
+        out = self
+        for key, value in values.items():
+            self.value(key)  # a known key
+            if key not in _BOUNDS:
+                raise ConfigError(f"{key}: is not a numeric profile value")
+            checked = _number("profile", key, value)
+            section, _, field_name = key.partition(".")
+            table = dataclasses.replace(getattr(out, section), **{field_name: checked})
+            out = dataclasses.replace(out, **{section: table})
+        return out if name is None else dataclasses.replace(out, name=name)
+
+    def to_toml(self) -> str:
+        """The profile as a TOML file `load_profile` reads back to an equal profile."""
+        lines = [f"name = {json.dumps(self.name)}"]
+        for section in _SECTIONS:
+            lines += ["", f"[{section}]"]
+            for f in dataclasses.fields(getattr(self, section)):
+                value = getattr(getattr(self, section), f.name)
+                text = ("true" if value else "false") if isinstance(value, bool) else repr(value)
+                lines.append(f"{f.name} = {text}")
+        return "\n".join(lines) + "\n"
+
     def without(self, section: str) -> Profile:
         """This profile with one section at its `ideal` values (an ablation)."""
         if section not in _SECTIONS:
@@ -184,6 +220,7 @@ class Profile:
         return dataclasses.replace(self, name=f"{self.name}-{section}", **{section: ideal})
 
 
+#: The sections, in the order of files and metadata.
 _SECTIONS: dict[str, type[Any]] = {
     "localisation": Localisation,
     "follower": Follower,
@@ -217,6 +254,10 @@ _BOUNDS: dict[str, tuple[float, float]] = {
     "spread.start_delay_s": (0.0, 600.0),
     "spread.processing_jitter_s": (0.0, 60.0),
 }
+
+
+#: The dotted keys of every numeric value, with their bounds: what a calibration may fit.
+BOUNDS = _BOUNDS
 
 
 def shipped_profiles() -> tuple[str, ...]:

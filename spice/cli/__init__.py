@@ -20,6 +20,7 @@ Command = Callable[[argparse.Namespace], int]
 
 def _parser() -> argparse.ArgumentParser:
     from spice.cli import (
+        _calibrate,
         _campaign,
         _check,
         _diff,
@@ -59,6 +60,7 @@ def _parser() -> argparse.ArgumentParser:
         _export,
         _import,
         _campaign,
+        _calibrate,
         _report,
     ):
         module.register(commands)
