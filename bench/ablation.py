@@ -86,8 +86,8 @@ def row(name: str, report: dict[str, Any], loss: float) -> str:
         tasks.append(f"{sum(values) / len(values):.1f}" if values else "-")
     # A rate over all groups, per the report's 10 runs of 600 s: the mean group's count.
     exposure = sum(groups.exposure_s.values())
-    counts = {c: sum(g.get(c, 0) for g in groups.counts.values()) for c in SHORT}
-    counts = {c: n * 6000 / exposure if exposure else 0.0 for c, n in counts.items()}
+    totals = {c: sum(g.get(c, 0) for g in groups.counts.values()) for c in SHORT}
+    counts = {c: n * 6000 / exposure if exposure else 0.0 for c, n in totals.items()}
     errors = " / ".join(f"{counts[c]:.0f}" for c in SHORT)
     return (
         f"| {name} | {every['directional_matched']}/{every['directional']} | "
