@@ -41,10 +41,17 @@ is a rule over the events of the metrics window (see `spice.analysis.metrics`):
     0.6 m of it;
   - **unable to move**: anything else (it had a path and room, and did not
     move).
-- **straight-line planner**: a carrier arriving at a processing pose without
-  having passed within 0.15 m of that workstation's entry since it was
-  called in (it cut into the gantry instead of driving in straight); only
-  for spatial planners, where the entry is a pose (STAP's lanes are cells).
+- **straight-line planner**: a carrier arriving at a processing pose whose
+  way in omitted the entry point (report 5.2.2 item 1: the straight-line
+  planner applied from where the carrier stood); only for spatial planners,
+  where the entry is a pose (STAP's lanes are cells). In a simulated run the
+  plans are SPICE's own, so the rule reads them: the carrier's last plan since
+  it was called in was the straight-line planner's. A path rule ("it passed
+  within 0.15 m of the entry") called a follower that rounds the corner at
+  the entry, as DWB does (5.3), a skip: 19 "skips" per 600 s run of the lab
+  profile, where the report saw 0 for FPSP-SQ. An imported run's plans come
+  from its own markers, which do not say which planner drew them: there the
+  path rule judges, as a tester watching would.
 
 Every category is counted for every strategy, but not every one applies to
 every strategy, as the report's tables 5.1-5.3 mark with '-' (`applies`): the
@@ -266,7 +273,9 @@ def errors_of(
     floor = floors[key]
     if isinstance(floor, NoFloor):
         raise NoFloor(str(floor))
-    return classify_errors(log.events(list(TOPICS)), window, floor)
+    # A simulated run's plans are SPICE's planners' own, and say which planner drew them.
+    planned = log.run_metadata().imported_from is None
+    return classify_errors(log.events(list(TOPICS)), window, floor, planned=planned)
 
 
 def applies(category: str, stepped: bool) -> bool:
@@ -296,10 +305,15 @@ def classify_errors(
     events: Iterable[Event],
     window: tuple[int, int],
     gantries: Mapping[str, tuple[Pose2D, np.ndarray]],
+    *,
+    planned: bool = False,
 ) -> dict[str, int]:
     """Counts per category (`CATEGORIES`) of the events in `window` = (start_ns, end_ns).
 
     `gantries` maps workstation ids to (entry pose, 4 x 2 footprint corners).
+    `planned`: the plans are SPICE's planners' own (a simulated run), so a
+    straight-line error is a straight-line plan into the workstation, not a
+    path that missed the entry.
     """
     start, end = window
     counts: Counter[str] = Counter({c: 0 for c in CATEGORIES})
@@ -307,6 +321,7 @@ def classify_errors(
     xy: dict[str, tuple[float, float]] = {}
     called: dict[str, str] = {}
     passed_entry: dict[str, bool] = {}
+    straight: dict[str, bool] = {}  # the last plan since the call was a straight line
     waiting: set[str] = set()
     spatial = False
     for e in events:
@@ -328,8 +343,13 @@ def classify_errors(
             # A workstation the scenario does not know (an imported run's) has no entry to judge.
             called[e.carrier] = e.workstation
             passed_entry[e.carrier] = e.workstation not in gantries
+            straight[e.carrier] = False
         elif isinstance(e, CarrierArrived) and e.at == "processing":
-            if inside and spatial and not passed_entry.get(e.carrier, True):
+            if planned:
+                skipped = straight.get(e.carrier, False) and e.workstation in gantries
+            else:
+                skipped = not passed_entry.get(e.carrier, True)
+            if inside and spatial and skipped:
                 counts["straight-line planner"] += 1
         elif isinstance(e, CarrierArrived) and e.at == "exit":
             called.pop(e.carrier, None)
@@ -338,6 +358,8 @@ def classify_errors(
                 waiting.add(e.carrier)
         elif isinstance(e, PlanEmitted):
             waiting.discard(e.carrier)
+            if e.carrier in called:
+                straight[e.carrier] = e.planner == "straight"
         elif isinstance(e, StateChanged) and e.new == "ERROR" and e.old != "ERROR" and inside:
             counts["system error"] += 1
         elif isinstance(e, FaultInjected) and inside:

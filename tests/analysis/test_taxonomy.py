@@ -24,6 +24,7 @@ from spice.events import (
     Contact,
     Event,
     FaultInjected,
+    PlanEmitted,
     PlanFailed,
     Pose,
     RunStarted,
@@ -160,6 +161,30 @@ def test_the_straight_line_error_is_an_arrival_that_skipped_the_entry() -> None:
     assert count(via_entry) == {}
     assert count(cut_in) == {"straight-line planner": 1}
     assert count([header("stap"), *cut_in[1:]]) == {}  # STAP's lanes are cells, not poses
+
+
+def plan(t: int, c: str, planner: str) -> PlanEmitted:
+    return PlanEmitted(
+        t_ns=t, source="planner", carrier=c, planner=planner, start_step=0, waypoints=()
+    )
+
+
+def test_in_a_simulated_run_the_straight_line_error_is_the_straight_line_plan() -> None:
+    called = CarrierCalled(t_ns=1, source="ws", carrier="c", workstation="ws")
+    arrived = CarrierArrived(t_ns=9, source="c", carrier="c", workstation="ws", at="processing")
+    # Round the corner at the entry, 0.3 m off it, on the planner's way in: no error.
+    rounded = [header(), called, plan(2, "c", "fpsp"), pose(3, "c", G.entry.x, G.entry.y + 0.3)]
+    skipped = [header(), called, plan(2, "c", "straight"), pose(3, "c", G.entry.x, G.entry.y)]
+    replanned = [*skipped[:3], plan(4, "c", "fpsp")]
+
+    def planned(events: list[Event]) -> dict[str, int]:
+        result = classify_errors([*events, arrived], (0, 1000 * _S), GANTRIES, planned=True)
+        return {k: v for k, v in result.items() if v}
+
+    assert planned(rounded) == {}
+    assert count([*rounded, arrived]) == {"straight-line planner": 1}  # the path rule's call
+    assert planned(skipped) == {"straight-line planner": 1}
+    assert planned(replanned) == {}  # the last plan into the workstation is what it drove
 
 
 def test_a_workstation_the_scenario_does_not_know_is_not_judged() -> None:
