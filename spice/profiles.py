@@ -128,16 +128,21 @@ class OperatorModel:
 class Defects:
     """The lab's known defects, as switches (report 5.2.2 item 1, 5.3).
 
-    `straight_line_skips_entry`: the chance that an FPSP carrier called into a
-    workstation omits the entry point and drives the straight line from where
-    it is (the 'straight-line planner' error). `fourth_variant_three_steps`:
+    `straight_line_skips_entry_dq`, `_sq`: the chance that an FPSP-DQ (FPSP-SQ)
+    carrier called into a workstation omits the entry point and drives the
+    straight line from where it is (the 'straight-line planner' error). Two
+    chances, as the report saw 34 such errors in FPSP-DQ runs and 1 in
+    FPSP-SQ runs of the same planner: the mistake (an "implementation mistake
+    that is solvable", 5.3) lay on the dynamic queues' way in, which the
+    report does not trace further. `fourth_variant_three_steps`:
     the fourth product variant ends after its third step (5.3's allocator
     bug). `stap_layout_turned`: in STAP runs the fuses and drill cells stand
     turned 90 degrees and 0.5 m further along x, as the lab had to move them
     onto STAP's cells (5.3, "Test Error Sources").
     """
 
-    straight_line_skips_entry: float = 0.0
+    straight_line_skips_entry_dq: float = 0.0
+    straight_line_skips_entry_sq: float = 0.0
     fourth_variant_three_steps: bool = False
     stap_layout_turned: bool = False
 
@@ -248,7 +253,8 @@ _BOUNDS: dict[str, tuple[float, float]] = {
     "operator.notice_s": (0.0, 600.0),
     "operator.walk_s": (0.0, 600.0),
     "operator.move_s": (0.0, 600.0),
-    "defects.straight_line_skips_entry": (0.0, 1.0),
+    "defects.straight_line_skips_entry_dq": (0.0, 1.0),
+    "defects.straight_line_skips_entry_sq": (0.0, 1.0),
     "spread.speed_sd": (0.0, 0.5),
     "spread.turn_sd": (0.0, 0.5),
     "spread.start_delay_s": (0.0, 600.0),

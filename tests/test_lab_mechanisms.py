@@ -169,3 +169,17 @@ def test_with_the_defect_every_call_in_drives_the_straight_line() -> None:
     into = [e for e in h.of(PlanEmitted) if e.planner == "straight"]  # type: ignore[attr-defined]
     calls = [e for e in h.of(GoalSet) if e.purpose == "processing"]  # type: ignore[attr-defined]
     assert calls and len(into) >= len(calls)  # every entry, and every exit, is a straight line
+
+
+def test_each_queue_kind_skips_the_entry_at_its_own_chance(tmp_path: Path) -> None:
+    path = tmp_path / "skips.toml"
+    path.write_text(
+        'name = "skips"\n[defects]\nstraight_line_skips_entry_dq = 0.3\n'
+        "straight_line_skips_entry_sq = 0.02\n",
+        encoding="utf-8",
+    )
+    chances = {
+        name: assemble(RunConfig(strategy=name, carriers=2, profile=str(path))).traffic.skip_entry  # type: ignore[attr-defined]
+        for name in ("fpsp-sq", "fpsp-dq")
+    }
+    assert chances == {"fpsp-sq": 0.02, "fpsp-dq": 0.3}

@@ -34,7 +34,7 @@ carriers = [3]
 reference = "paper"
 errors = ["stuck in workstation", "small collision", "straight-line planner"]
 [[parameter]]
-key = "defects.straight_line_skips_entry"
+key = "defects.straight_line_skips_entry_dq"
 low = 0.0
 high = 0.5
 [optimiser]
@@ -76,8 +76,8 @@ def test_every_candidate_is_a_campaign_of_the_same_seeds_with_its_own_profile(
             with LogReader(log) as reader:
                 meta = reader.run_metadata()
             params = json.loads(meta.profile_params or "{}")
-            value = record["values"]["defects.straight_line_skips_entry"]  # type: ignore[index]
-            assert params["defects"]["straight_line_skips_entry"] == value
+            value = record["values"]["defects.straight_line_skips_entry_dq"]  # type: ignore[index]
+            assert params["defects"]["straight_line_skips_entry_dq"] == value
             mine.append(json.loads(meta.config)["seed"])
         seeds = seeds or mine
         assert mine == seeds  # common random numbers
@@ -89,14 +89,14 @@ def test_the_start_is_evaluated_first_and_the_best_is_written_as_a_profile(
     _, out = calibrated
     summary = json.loads((out / "calibration.json").read_text())
     records = history(out)
-    assert summary["start"]["values"] == {"defects.straight_line_skips_entry": 0.1}  # lab's
+    assert summary["start"]["values"] == {"defects.straight_line_skips_entry_dq": 0.1}  # lab's
     assert summary["start"]["id"] == records[0]["id"]
     best = min(records, key=lambda r: r["loss"])  # type: ignore[arg-type, return-value]
     assert summary["best"]["loss"] == best["loss"] <= summary["start"]["loss"]
     fitted = load_profile(out / "fitted.toml")
     assert (
-        fitted.defects.straight_line_skips_entry
-        == best["values"]["defects.straight_line_skips_entry"]
+        fitted.defects.straight_line_skips_entry_dq
+        == best["values"]["defects.straight_line_skips_entry_dq"]
     )  # type: ignore[index]
     assert fitted.localisation == load_profile("lab").localisation  # the rest as it started
     assert (out / "loss.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -143,7 +143,7 @@ def test_it_calibrates_to_a_folder_of_imported_real_runs(tmp_path: Path) -> None
             'strategy = ["fpsp-sq", "stap"]\ncarriers = [3]', 'strategy = ["stap"]\ncarriers = [6]'
         )
         .replace("duration_s = 20", "duration_s = 60")
-        .replace("defects.straight_line_skips_entry", "spread.speed_sd")
+        .replace("defects.straight_line_skips_entry_dq", "spread.speed_sd")
         .replace("high = 0.5", "high = 0.3")
     )
     path.write_text(text, encoding="utf-8")

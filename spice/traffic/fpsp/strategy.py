@@ -19,7 +19,15 @@ from spice.traffic.queues.dynamic import scenario_queue_floor
 __all__ = ["FPSP_DQ", "FPSP_SQ"]
 
 
-def _traffic(site: Site) -> Traffic:
+def _traffic_sq(site: Site) -> Traffic:
+    return _traffic(site, site.profile.defects.straight_line_skips_entry_sq)
+
+
+def _traffic_dq(site: Site) -> Traffic:
+    return _traffic(site, site.profile.defects.straight_line_skips_entry_dq)
+
+
+def _traffic(site: Site, skip_entry: float) -> Traffic:
     planner = FpspPlanner(
         site.part("fpsp.costmap", lambda: build_costmap(site.floor_map, site.geometry.values()))
     )
@@ -29,7 +37,7 @@ def _traffic(site: Site) -> Traffic:
         site.parking,
         scheme=site.priority,
         seen=site.localiser,
-        skip_entry=site.profile.defects.straight_line_skips_entry,
+        skip_entry=skip_entry,
         seed=site.seed,
     )
 
@@ -44,7 +52,7 @@ _PLANNERS: dict[str, PlanKind] = {"fpsp": "path", "straight": "path"}
 FPSP_SQ = Strategy(
     name="fpsp-sq",
     summary="prioritised A* on the costmap with static queue points (report 4.4.4)",
-    traffic=_traffic,
+    traffic=_traffic_sq,
     planners=_PLANNERS,
     rescues=True,
 )
@@ -52,7 +60,7 @@ FPSP_SQ = Strategy(
 FPSP_DQ = Strategy(
     name="fpsp-dq",
     summary="prioritised A* with dynamic queue points in potential fields (report 3.5)",
-    traffic=_traffic,
+    traffic=_traffic_dq,
     planners=_PLANNERS,
     queues="dynamic",
     queue_points=_queue_points,
