@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spice.checks import check_log
 from spice.errors import ConfigError
 from spice.kernel.config import RunConfig
 from spice.kernel.strategies import strategy_names
 from spice.log import LogReader
-from spice.profiles import Profile, load_profile, shipped_profiles
+from spice.profiles import BOUNDS, Profile, load_profile, profile_of, shipped_profiles
 from spice.runtime.recording import load_recording
 from spice.runtime.replay import replay
 from spice.runtime.simulation import simulate
@@ -93,3 +96,28 @@ def test_the_same_config_gives_the_same_lab_run(lab_run: Path, tmp_path: Path) -
     again = tmp_path / "again.mcap"
     simulate(load_recording(lab_run).config, again)
     assert load_recording(again).digest == load_recording(lab_run).digest
+
+
+@pytest.mark.parametrize("key", sorted(BOUNDS))
+def test_every_numeric_value_is_checked_against_its_bounds(tmp_path: Path, key: str) -> None:
+    section, _, name = key.partition(".")
+    low, high = BOUNDS[key]
+    path = tmp_path / "mine.toml"
+    for bad in (low - 1.0, high + 1.0, float("nan")):
+        path.write_text(f'name = "x"\n[{section}]\n{name} = {bad!r}\n')
+        with pytest.raises(ConfigError, match=rf"mine\.toml: {key}: .* is outside") as caught:
+            load_profile(path)
+        assert "\n" not in str(caught.value)
+    path.write_text(f'name = "x"\n[{section}]\n{name} = {low!r}\n')
+    assert load_profile(path).value(key) == low
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_a_profile_written_as_toml_reads_back_equal(data: st.DataObject) -> None:
+    values = {
+        key: data.draw(st.floats(low, high, allow_nan=False), label=key)
+        for key, (low, high) in sorted(BOUNDS.items())
+    }
+    profile = load_profile("lab").with_values(values, name="drawn")
+    assert profile_of(tomllib.loads(profile.to_toml())) == profile
