@@ -156,7 +156,9 @@ def _error_blocks(rep: dict[str, Any], first: int) -> list[Block]:
             "exposure differs) and their ratio, SPICE / report. '-' is a category that does not "
             "apply. Of the report's cells with "
             f"{e['factor_two_from']} or more, SPICE is within a factor of two in "
-            f"{s['within_factor_two']} and not in {s['flagged']} (marked !), of "
+            f"{s['within_factor_two']} and not in {s['flagged']} (marked !, each listed "
+            f"under its table with why, where that is known: {s.get('flagged_explained', 0)} "
+            "of them), of "
             f"{s['report_5_or_more']}; {s['compared']} of {s['cells']} cells have a SPICE count."
         )
     ]
@@ -170,6 +172,13 @@ def _error_blocks(rep: dict[str, Any], first: int) -> list[Block]:
         rows = [[r["category"], *(x for c in r["cells"] for x in _cell(c))] for r in t["rows"]]
         title = f"Table R.{k}: table {t['table']} ({t['carriers']} carriers) beside SPICE's"
         out.append(Table(title, header, rows, "! : not within a factor of two.", 1, spans))
+        misses = [
+            f"! {c['strategy']}, {r['category']}: {c['why'] or 'not explained.'}"
+            for r in t["rows"]
+            for c in r["cells"]
+            if c["flagged"] and isinstance(c["report"], int) and c["report"] >= e["factor_two_from"]
+        ]
+        out.extend(Paragraph(text) for text in misses)
     return out
 
 

@@ -25,6 +25,7 @@ __all__ = [
     "SHIPPED",
     "ErrorTable",
     "Finding",
+    "Miss",
     "PValue",
     "Reference",
     "load_reference",
@@ -42,7 +43,7 @@ _TESTS = {
     "omnibus": {"anova": "anova", "kruskal-wallis": "kruskal"},
 }
 _P = re.compile(r"^(<\s*)?(0(\.\d+)?|1(\.0+)?)$")
-_TOP = ("name", "title", "alpha", "protocol", "summary", "finding", "errors")
+_TOP = ("name", "title", "alpha", "protocol", "summary", "finding", "errors", "miss")
 _FINDING = ("id", "metric", "kind", "carriers", "strategy", "a", "b", "direction", "claim",
             "quote", "p", "test", "table", "section", "source", "note")  # fmt: skip
 
@@ -105,6 +106,26 @@ class ErrorTable:
 
 
 @dataclass(frozen=True)
+class Miss:
+    """Why SPICE is known not to reproduce cells of the error tables (a `[[miss]]`)."""
+
+    category: str
+    why: str
+    strategies: tuple[str, ...] = ()
+    """The strategies it concerns; empty: every one."""
+    carriers: tuple[int, ...] = ()
+    """The tables (by carrier count) it concerns; empty: every one."""
+
+    def covers(self, category: str, strategy: str, carriers: int) -> bool:
+        """Whether this note explains the cell (category, strategy, carriers)."""
+        return (
+            category == self.category
+            and (not self.strategies or strategy in self.strategies)
+            and (not self.carriers or carriers in self.carriers)
+        )
+
+
+@dataclass(frozen=True)
 class Reference:
     """A reference file, read and checked."""
 
@@ -121,6 +142,12 @@ class Reference:
     held_out: tuple[str, ...]
     findings: tuple[Finding, ...]
     errors: tuple[ErrorTable, ...]
+    misses: tuple[Miss, ...] = ()
+    """Known misses of the error tables, with why: shown beside a flagged cell."""
+
+    def why(self, category: str, strategy: str, carriers: int) -> str | None:
+        """The first `[[miss]]` note that explains the cell, or None."""
+        return next((m.why for m in self.misses if m.covers(category, strategy, carriers)), None)
 
 
 def shipped_names() -> list[str]:
@@ -174,6 +201,7 @@ def _reference(path: Path, label: str, digest: str, data: dict[str, Any]) -> Ref
     if twice:
         check.fail(f"finding {twice[0]}", "id", "each id once")
     errors = tuple(_errors(check, e, i) for i, e in enumerate(data.get("errors", []), 1))
+    misses = tuple(_miss(check, m, i, strategies) for i, m in enumerate(data.get("miss", []), 1))
     return Reference(
         name=check.string(data, "name", ""),
         title=check.string(data, "title", ""),
@@ -187,6 +215,7 @@ def _reference(path: Path, label: str, digest: str, data: dict[str, Any]) -> Ref
         held_out=tuple(held),
         findings=findings,
         errors=errors,
+        misses=misses,
     )
 
 
@@ -270,6 +299,22 @@ def _errors(check: _Checker, e: Any, i: int) -> ErrorTable:
         rows[category] = tuple(None if c == "-" else int(c) for c in cells)
     name, carriers = check.string(e, "table", where), check.whole(e, "carriers", where)
     return ErrorTable(name, carriers, strategies, rows)
+
+
+def _miss(check: _Checker, m: Any, i: int, strategies: tuple[str, ...]) -> Miss:
+    where = f"miss {i}: "
+    if not isinstance(m, dict):
+        check.fail(f"miss {i}", "", "a table with category and why")
+    check.keys(m, ("category", "strategies", "carriers", "why"), where)
+    category = check.string(m, "category", where)
+    if category not in CATEGORIES:
+        check.fail(f"{where}category", repr(category), f"one of {', '.join(CATEGORIES)}")
+    named = tuple(check.strings(m, "strategies", where)) if "strategies" in m else ()
+    for strategy in named:
+        if strategy not in strategies:
+            check.fail(f"{where}strategies", repr(strategy), f"one of {', '.join(strategies)}")
+    carriers = tuple(check.wholes(m, "carriers", where)) if "carriers" in m else ()
+    return Miss(category, check.string(m, "why", where), named, carriers)
 
 
 def _is_int(value: Any) -> bool:

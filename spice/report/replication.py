@@ -262,6 +262,10 @@ def _errors(ref: Reference, report: dict[str, Any]) -> dict[str, Any]:
                 _cell(s, n, columns.get(s), category, exposure)
                 for s, n in zip(table.strategies, counts, strict=True)
             ]
+            for c in cells:
+                c["why"] = (
+                    ref.why(category, c["strategy"], table.carriers) if c["flagged"] else None
+                )
             rows.append({"category": category, "cells": cells})
         tables.append({"table": table.table, "carriers": table.carriers, "rows": rows})
     cells = [c for t in tables for r in t["rows"] for c in r["cells"]]
@@ -275,6 +279,7 @@ def _errors(ref: Reference, report: dict[str, Any]) -> dict[str, Any]:
             "compared": sum(c["spice"] is not None for c in cells),
             "report_5_or_more": len(big),
             "flagged": sum(c["flagged"] for c in big),
+            "flagged_explained": sum(c["flagged"] and c["why"] is not None for c in big),
             "within_factor_two": sum(c["ratio"] is not None and not c["flagged"] for c in big),
         },
     }

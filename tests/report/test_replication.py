@@ -15,7 +15,7 @@ from typing import Any
 import pytest
 
 from spice.report.document import build_report, to_json
-from spice.report.document_data import DEFAULT_METRICS, Dataset, Factor, Run
+from spice.report.document_data import DEFAULT_METRICS, Dataset, Factor, ReportError, Run
 from spice.report.document_errors import error_tables
 from spice.report.document_html import render_html
 from spice.report.document_model import blocks
@@ -220,6 +220,39 @@ def test_error_tables_side_by_side_scale_ratio_and_flag() -> None:
         for t in rep["errors"]["tables"]
     }
     assert empty == {"5.1": True, "5.2": True, "5.3": False}
+    assert deadlock["why"] == load_reference("paper").why("deadlock (no collision)", DQ, 5)
+    assert stuck["why"] is None  # not flagged: nothing to explain
+
+
+def test_a_flagged_cell_says_why_where_a_miss_explains_it(tmp_path: Path) -> None:
+    from spice.report.reference import SHIPPED, Miss
+
+    note = (
+        '[[miss]]\ncategory = "deadlock (no collision)"\nstrategies = ["fpsp-dq"]\n'
+        'carriers = [5]\nwhy = "Because of the test."\n\n'
+    )
+    text = (SHIPPED / "paper.toml").read_text(encoding="utf-8")
+    path = tmp_path / "ref.toml"
+    path.write_text(
+        text.replace("\n[[finding]]\n", "\n" + note + "[[finding]]\n", 1), encoding="utf-8"
+    )
+    ref = load_reference(str(path))
+    assert ref.misses[0] == Miss(
+        "deadlock (no collision)", "Because of the test.", ("fpsp-dq",), (5,)
+    )
+    assert ref.why("deadlock (no collision)", "fpsp-dq", 5) == "Because of the test."
+    assert ref.why("deadlock (no collision)", "fpsp-dq", 4) != "Because of the test."
+    assert ref.why("deadlock (no collision)", "fpsp-sq", 5) != "Because of the test."
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        text.replace(
+            "\n[[finding]]\n", "\n" + note.replace("fpsp-dq", "fpsp-xx") + "[[finding]]\n", 1
+        )
+    )
+    with pytest.raises(
+        ReportError, match=r"bad\.toml: miss 1: strategies = 'fpsp-xx': expected one"
+    ):
+        load_reference(str(bad))
 
 
 def test_the_section_is_drawn_and_deterministic(tmp_path: Path) -> None:
