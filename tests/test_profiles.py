@@ -121,3 +121,42 @@ def test_a_profile_written_as_toml_reads_back_equal(data: st.DataObject) -> None
     }
     profile = load_profile("lab").with_values(values, name="drawn")
     assert profile_of(tomllib.loads(profile.to_toml())) == profile
+
+
+def scenario_naming(tmp_path: Path, profile: str) -> Path:
+    """The lab scenario, copied, with `profile = ...` at its top."""
+    from spice.scenario import load_scenario
+
+    lab = load_scenario("lab")
+    text = lab.source.read_text(encoding="utf-8")
+    text = text.replace('floor = "../maps/a4_lab.yaml"', f'floor = "{lab.floor}"')
+    path = tmp_path / "mine.toml"
+    path.write_text(text.replace('name = "lab"', f'name = "mine"\nprofile = "{profile}"'))
+    return path
+
+
+def test_a_scenario_may_name_the_profile_of_runs_that_name_none(tmp_path: Path) -> None:
+    from spice.campaign.plan import Campaign, plan_runs
+    from spice.cli import main
+
+    scenario = scenario_naming(tmp_path, "lab")
+    log = tmp_path / "run.mcap"
+    args = ["run", "--scenario", str(scenario), "--carriers", "2", "--duration", "5"]
+    assert main([*args, "-o", str(log)]) == 0
+    with LogReader(log) as reader:
+        assert reader.run_metadata().profile == "lab"
+    assert main([*args, "--profile", "ideal", "-o", str(tmp_path / "ideal.mcap")]) == 0
+    with LogReader(tmp_path / "ideal.mcap") as reader:
+        assert reader.run_metadata().profile == "ideal"  # the run's choice wins
+    own = Campaign(name="c", scenario=str(scenario), factors=(("strategy", ("stap",)),))
+    assert [r.config.profile for r in plan_runs(own)] == ["lab"]
+    named = Campaign(name="c", scenario=str(scenario), profile="ideal")
+    assert [r.config.profile for r in plan_runs(named)] == ["ideal"]
+    assert [r.config.profile for r in plan_runs(Campaign(name="c"))] == ["ideal"]
+
+
+def test_a_scenario_naming_an_unknown_profile_is_one_line(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"^mine\.toml: profile: no shipped profile is named"):
+        from spice.scenario import load_scenario
+
+        load_scenario(str(scenario_naming(tmp_path, "labb")))

@@ -1,7 +1,7 @@
 """A campaign file and its expansion into runs.
 
-A campaign TOML names the scenario, the profile (`spice.profiles`: `ideal`
-unless it says), the run duration, the repetitions, a base seed and, under
+A campaign TOML names the scenario, the profile (`spice.profiles`: the
+scenario's own unless it says, else `ideal`), the run duration, the repetitions, a base seed and, under
 `[factors]`, a list of levels per `RunConfig` field:
 
     name = "paper"
@@ -72,7 +72,8 @@ class Campaign:
 
     name: str
     scenario: str = "lab"
-    profile: str = "ideal"
+    profile: str | None = None
+    """The runs' profile; None: each scenario's own (`Scenario.profile`), else `ideal`."""
     duration_s: float = 600.0
     repetitions: int = 1
     base_seed: int = 1
@@ -142,7 +143,7 @@ def load_campaign(path: str | Path) -> Campaign:
             raise ConfigError(f"{path}: unknown key {key!r}; expected one of {', '.join(_TOP)}")
     name = _get(path, data, "name", str, Path(path).stem)
     scenario = _get(path, data, "scenario", str, "lab")
-    profile = _get(path, data, "profile", str, "ideal")
+    profile = _get(path, data, "profile", str, None) if "profile" in data else None
     duration = float(_get(path, data, "duration_s", float, 600.0))
     repetitions = _get(path, data, "repetitions", int, 1)
     base_seed = _get(path, data, "base_seed", int, 1)
@@ -157,7 +158,8 @@ def load_campaign(path: str | Path) -> Campaign:
         raise ConfigError(f"{path}: factors: expected a table of level lists")
     factors = tuple((key, _levels(path, key, value)) for key, value in table.items())
     try:
-        RunConfig(profile=profile).check()
+        if profile is not None:
+            RunConfig(profile=profile).check()
     except SpiceError as err:
         raise ConfigError(f"{path}: profile: {err}") from None
     return Campaign(name, scenario, profile, duration, repetitions, base_seed, factors)
@@ -168,17 +170,18 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
     names = [name for name, _ in campaign.factors]
     varied = [name for name, levels in campaign.factors if len(levels) > 1]
     width = max(2, len(str(campaign.repetitions)))
-    fixed: dict[str, Any] = {
-        "scenario": campaign.scenario,
-        "duration_s": campaign.duration_s,
-        "profile": campaign.profile,
-    }
+    fixed: dict[str, Any] = {"scenario": campaign.scenario, "duration_s": campaign.duration_s}
+    if campaign.profile is not None:
+        fixed["profile"] = campaign.profile
     runs: list[PlannedRun] = []
     seen: dict[str, dict[str, Level]] = {}
     for combo in itertools.product(*(levels for _, levels in campaign.factors)):
         levels = dict(zip(names, combo, strict=True))
+        settings = {**fixed, **levels}
+        if "profile" not in settings:  # the scenario's own, else ideal
+            settings["profile"] = _scenario_profile(str(settings["scenario"]))
         try:  # levels valid alone may not be together (queue points follow the strategy)
-            RunConfig(**{**fixed, **levels}).check()
+            RunConfig(**settings).check()
         except SpiceError as err:
             raise ConfigError(f"{source}: factors {levels}: {err}") from None
         for rep in range(1, campaign.repetitions + 1):
@@ -186,7 +189,7 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
             seed = run_seed(campaign.base_seed, seeded, rep)
             # A new config rather than `replace`: fields derived in `__post_init__` (the
             # strategy's queue points) must follow the levels, not a base config's.
-            config = RunConfig(**{**fixed, **levels, "seed": seed})
+            config = RunConfig(**{**settings, "seed": seed})
             parts = [_label(name, levels[name]) for name in varied]
             file_name = "-".join([*parts, f"r{rep:0{width}d}"]) + ".mcap"
             if file_name in seen and seen[file_name] != levels:
@@ -197,6 +200,17 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
             seen[file_name] = levels
             runs.append(PlannedRun(config, file_name, tuple(levels.items()), rep))
     return tuple(runs)
+
+
+def _scenario_profile(scenario: str) -> str:
+    """The profile a scenario names for its runs, or `ideal`."""
+    from spice.scenario import load_scenario
+
+    try:
+        return load_scenario(scenario).profile or "ideal"
+    except SpiceError:
+        # Its runs fail, each naming the scenario's fault (as every other fault of a run).
+        return "ideal"
 
 
 def _get(path: str | Path, data: dict[str, Any], key: str, kind: type, default: Any) -> Any:

@@ -36,8 +36,8 @@ def register(commands: Any) -> None:
     parser.add_argument("--carriers", type=int, help="number of carriers (default: the scenario's)")
     parser.add_argument(
         "--profile",
-        default="ideal",
-        help="how close to the real lab: ideal (default), lab, or a profile TOML file "
+        help="how close to the real lab: ideal, lab, or a profile TOML file (default: the "
+        "scenario's `profile`, else ideal) "
         "(spice.profiles: localisation drift, DWB follower, body, operator, defects, spread)",
     )
     parser.add_argument(
@@ -62,6 +62,7 @@ def register(commands: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     from spice.kernel.config import RunConfig
     from spice.runtime.simulation import simulate
+    from spice.scenario import load_scenario
 
     config = RunConfig(
         scenario=args.scenario,
@@ -72,7 +73,7 @@ def _run(args: argparse.Namespace) -> int:
         carriers=args.carriers,
         duration_s=args.duration,
         seed=args.seed,
-        profile=args.profile,
+        profile=args.profile or load_scenario(args.scenario).profile or "ideal",
     )
     config.check()
     out = Path(args.output)

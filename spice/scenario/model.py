@@ -93,6 +93,9 @@ class Scenario:
     original_layout: tuple[Workstation, ...] = ()
     """Workstations as they stood before the layout was changed to fit STAP's cells
     (`[[original_layout]]`, report 5.3); the lab profile puts the path planners' runs there."""
+    profile: str | None = None
+    """The run profile of this scenario's runs where the run or campaign names none
+    (`spice.profiles`); None: `ideal`."""
 
     def with_original_layout(self) -> Scenario:
         """This scenario with the workstations of `original_layout` in their places."""

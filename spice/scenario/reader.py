@@ -13,6 +13,7 @@ from typing import Any
 
 from spice.errors import ConfigError
 from spice.floor import OccupancyMap, Pose2D, layout_problems, load_map
+from spice.profiles import load_profile
 from spice.scenario.model import (
     DEFAULT_PROCESSING_S,
     FAULT_KINDS,
@@ -37,8 +38,9 @@ _TOP = {
     "params",
     "faults",
     "original_layout",
+    "profile",
 }
-_OPTIONAL = {"processing", "params", "faults", "original_layout"}
+_OPTIONAL = {"processing", "params", "faults", "original_layout", "profile"}
 
 
 def shipped_scenarios() -> tuple[str, ...]:
@@ -100,6 +102,7 @@ class _Reader:
         if original:
             moved = {ws.id: ws for ws in original}
             self.check_layout(omap, [moved.get(s.id, s) for s in stations], start)
+        profile = self.profile(doc.get("profile"))
         return Scenario(
             name=name,
             source=self.path.resolve(),
@@ -110,7 +113,22 @@ class _Reader:
             params=_freeze(params),
             faults=faults,
             original_layout=tuple(sorted(original, key=lambda s: s.id)),
+            profile=profile,
         )
+
+    def profile(self, value: Any) -> str | None:
+        """`profile`: the run profile of runs that name none (a shipped name or a .toml
+        path relative to this file, stored absolute)."""
+        if value is None:
+            return None
+        name = self.string("profile", value)
+        if name.endswith(".toml"):
+            name = str((self.path.parent / name).resolve())
+        try:
+            load_profile(name)
+        except ConfigError as err:
+            raise self.fail("profile", str(err)) from None
+        return name
 
     def original(self, value: Any, stations: list[Workstation]) -> list[Workstation]:
         """`[[original_layout]]`: a workstation's id and what differed (x, y, heading, side)."""
