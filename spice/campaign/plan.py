@@ -1,8 +1,9 @@
 """A campaign file and its expansion into runs.
 
 A campaign TOML names the scenario, the profile (`spice.profiles`: the
-scenario's own unless it says, else `ideal`), the run duration, the repetitions, a base seed and, under
-`[factors]`, a list of levels per `RunConfig` field:
+scenario's own unless it says, else `ideal`), the run duration, the
+repetitions, a base seed and, under `[factors]`, a list of levels per
+`RunConfig` field:
 
     name = "paper"
     scenario = "lab"
