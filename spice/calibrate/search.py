@@ -13,6 +13,10 @@ of simulating them again: a killed calibration resumes where it stopped.
 The start is evaluated first: its loss is the "before" of `calibration.json`.
 The best candidate becomes `DIR/fitted.toml`, a profile file any run, campaign
 or calibration can name; `DIR/loss.png` plots the loss of every evaluation.
+Then the start and the best run again on the validation campaign's seeds
+(`DIR/validation/ID/`): the best of many noisy draws is partly the luckiest,
+and only fresh seeds say whether the fit holds (`calibration.json`'s
+`validation.holds`, and the command's last line).
 """
 
 from __future__ import annotations
@@ -75,6 +79,13 @@ class CalibrationResult:
     simulated: int
     """How many of them this call simulated (the others came from the history)."""
     files: list[Path]
+    validation: dict[str, Evaluation] = dataclasses.field(default_factory=dict)
+    """The start and the best evaluated again on the validation campaign, by id."""
+
+    @property
+    def holds(self) -> bool:
+        """Whether the best beats the start on the validation campaign's seeds too."""
+        return self.validation[self.best.id].loss < self.validation[self.start.id].loss
 
 
 def candidate_id(values: dict[str, float]) -> str:
@@ -147,8 +158,14 @@ def calibrate(
         )
     start = evaluations[0]
     best = min(evaluations, key=lambda e: (e.loss, e.index))
-    files = _write_outputs(cal, out, start, best, evaluations)
-    return CalibrationResult(out, start, best, evaluations, simulated, files)
+    validation = {
+        e.id: _evaluate(
+            cal, out, e.id, e.values, target, -1, jobs, executor, scheduler, validating=True
+        )
+        for e in (start, best)
+    }
+    files = _write_outputs(cal, out, start, best, evaluations, validation)
+    return CalibrationResult(out, start, best, evaluations, simulated, files, validation)
 
 
 def _claim(out: Path, cal: Calibration) -> None:
@@ -209,19 +226,22 @@ def _evaluate(
     jobs: int | None,
     executor: str,
     scheduler: str | None,
+    *,
+    validating: bool = False,
 ) -> Evaluation:
+    """One candidate's loss: its profile file, its campaign (or the validation's), its report."""
     started = time.perf_counter()
     folder = out / "candidates"
     folder.mkdir(exist_ok=True)
     profile = cal.profile.with_values(values, name=f"{cal.profile.name}-{cid}")
     profile_path = folder / f"{cid}.toml"
     profile_path.write_text(profile.to_toml(), encoding="utf-8")
-    campaign = dataclasses.replace(cal.campaign, profile=str(profile_path))
+    design = cal.validation_campaign if validating else cal.campaign
+    campaign = dataclasses.replace(design, profile=str(profile_path))
     plan = Plan(campaign, plan_runs(campaign, source=cal.file))
-    result = run_campaign(
-        plan, folder / cid, jobs, progress=False, executor=executor, scheduler=scheduler
-    )
-    loss = target(groups_of(_report_of(folder / cid)))
+    runs = (out / "validation" if validating else folder) / cid
+    result = run_campaign(plan, runs, jobs, progress=False, executor=executor, scheduler=scheduler)
+    loss = target(groups_of(_report_of(runs)))
     return Evaluation(
         index, cid, values, loss.loss, loss.errors, loss.metrics, loss.terms,
         len(result.broken), time.perf_counter() - started,
@@ -247,12 +267,21 @@ def _history(path: Path) -> dict[str, Evaluation]:
 
 
 def _write_outputs(
-    cal: Calibration, out: Path, start: Evaluation, best: Evaluation, evaluations: list[Evaluation]
+    cal: Calibration,
+    out: Path,
+    start: Evaluation,
+    best: Evaluation,
+    evaluations: list[Evaluation],
+    validation: dict[str, Evaluation],
 ) -> list[Path]:
     fitted = cal.profile.with_values(best.values, name=f"{cal.profile.name}-fitted")
+    before, after = validation[start.id].loss, validation[best.id].loss
+    verdict = "holds" if after < before else "does NOT hold: keep the start's values"
     header = (
         f"# Fitted by `spice calibrate {cal.file}`: loss {start.loss:.4g} at the start "
         f"({cal.profile.name}), {best.loss:.4g} fitted, after {len(evaluations)} evaluations.\n"
+        f"# On the validation seeds (base seed {cal.validation_campaign.base_seed}): "
+        f"{before:.4g} at the start, {after:.4g} fitted: the fit {verdict}.\n"
     )
     paths = [out / "fitted.toml", out / "calibration.json", out / "loss.png"]
     paths[0].write_text(header + fitted.to_toml(), encoding="utf-8")
@@ -278,6 +307,14 @@ def _write_outputs(
         "evaluations": len(evaluations),
         "start": start.record(),
         "best": best.record(),
+        "validation": {
+            "base_seed": cal.validation_campaign.base_seed,
+            "repetitions": cal.validation_campaign.repetitions,
+            "runs": len(plan_runs(cal.validation_campaign)),
+            "start": validation[start.id].record(),
+            "best": validation[best.id].record(),
+            "holds": after < before,
+        },
         "history": HISTORY,
     }
     paths[1].write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n", encoding="utf-8")

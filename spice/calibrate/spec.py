@@ -27,12 +27,22 @@
     popsize = 3                      # scipy's: a population of popsize x parameters
     maxiter = 2                      # generations after the first
 
+    [validation]                     # the start and the best again, on other seeds
+    base_seed = 7
+    repetitions = 5
+
+The best of many noisy candidates is partly the luckiest: its loss on the
+seeds it was chosen on flatters it. So the start and the best are run once
+more on a campaign of other seeds (`[validation]`; by default the campaign's
+design with base seed + 1000), and that is the comparison to trust.
+
 Cycle time, workstation occupancy and enqueued time may not be targets: they
 are what tells whether the fit generalises (the reference's `held_out`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,7 +59,7 @@ __all__ = ["HELD_OUT", "Calibration", "Parameter", "load_calibration"]
 HELD_OUT = ("mean_cycle_time_s", "mean_occupancy_pct", "mean_enqueued_time_s")
 #: Metrics a calibration may fit (the report's section 5.2.1 findings besides the held out).
 FITTABLE = ("tasks_completed", "mean_task_time_s")
-_TOP = ("name", "profile", "campaign", "target", "parameter", "optimiser")
+_TOP = ("name", "profile", "campaign", "target", "parameter", "optimiser", "validation")
 _CAMPAIGN = ("scenario", "duration_s", "repetitions", "base_seed", "factors")
 _TARGET = ("reference", "runs", "metrics", "errors", "weights")
 _OPTIMISER = ("seed", "popsize", "maxiter")
@@ -85,6 +95,16 @@ class Calibration:
     seed: int = 1
     popsize: int = 3
     maxiter: int = 2
+    validation: Campaign | None = None
+    """The campaign the start and the best run again on (other seeds); None: the
+    campaign's design with its base seed + 1000."""
+
+    @property
+    def validation_campaign(self) -> Campaign:
+        """The validation campaign (`validation`, or its default)."""
+        if self.validation is not None:
+            return self.validation
+        return dataclasses.replace(self.campaign, base_seed=self.campaign.base_seed + 1000)
 
     @property
     def plan(self) -> Plan:
@@ -155,10 +175,28 @@ def load_calibration(path: str | Path) -> Calibration:
     seed = _int(where, "optimiser.seed", optimiser.get("seed", 1), 0)
     popsize = _int(where, "optimiser.popsize", optimiser.get("popsize", 3), 1)
     maxiter = _int(where, "optimiser.maxiter", optimiser.get("maxiter", 2), 0)
+    validation = _validation(where, campaign, data.get("validation"))
     return Calibration(
         name, where, profile, campaign, parameters, reference, runs, metrics, errors,
-        weights, seed, popsize, maxiter,
+        weights, seed, popsize, maxiter, validation,
     )  # fmt: skip
+
+
+def _validation(where: str, campaign: Campaign, table: Any) -> Campaign | None:
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: validation: expected a table (base_seed, repetitions)")
+    _known(where, "validation.", table, ("base_seed", "repetitions"))
+    seed = _int(where, "validation.base_seed", table.get("base_seed", 0), 0)
+    if seed == campaign.base_seed:
+        raise ConfigError(
+            f"{where}: validation.base_seed: {seed} is the campaign's; expected other seeds"
+        )
+    repetitions = _int(
+        where, "validation.repetitions", table.get("repetitions", campaign.repetitions), 2
+    )
+    return dataclasses.replace(campaign, base_seed=seed, repetitions=repetitions)
 
 
 def _known(where: str, prefix: str, table: dict[str, Any], keys: tuple[str, ...]) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 __all__ = ["register"]
@@ -61,4 +62,16 @@ def _run(args: argparse.Namespace) -> int:
     for key, value in best.values.items():
         print(f"  {key} = {value:g}  (start {start.values[key]:g})")
     print(f"wrote {', '.join(str(p) for p in result.files)}")
+    before = result.validation[start.id].loss
+    after = result.validation[best.id].loss
+    seeds = f"on the validation seeds (base seed {cal.validation_campaign.base_seed})"
+    if result.holds:
+        print(f"the fit holds {seeds}: loss {before:.4g} at the start, {after:.4g} fitted")
+    else:
+        print(
+            f"spice: the fit does not hold {seeds}: loss {before:.4g} at the start, "
+            f"{after:.4g} fitted; keep the start's values, or give the search more runs "
+            "per candidate",
+            file=sys.stderr,
+        )
     return 0

@@ -89,7 +89,8 @@ def test_the_start_is_evaluated_first_and_the_best_is_written_as_a_profile(
     _, out = calibrated
     summary = json.loads((out / "calibration.json").read_text())
     records = history(out)
-    assert summary["start"]["values"] == {"defects.straight_line_skips_entry_dq": 0.1}  # lab's
+    lab = load_profile("lab").defects.straight_line_skips_entry_dq
+    assert summary["start"]["values"] == {"defects.straight_line_skips_entry_dq": lab}
     assert summary["start"]["id"] == records[0]["id"]
     best = min(records, key=lambda r: r["loss"])  # type: ignore[arg-type, return-value]
     assert summary["best"]["loss"] == best["loss"] <= summary["start"]["loss"]
@@ -100,6 +101,18 @@ def test_the_start_is_evaluated_first_and_the_best_is_written_as_a_profile(
     )  # type: ignore[index]
     assert fitted.localisation == load_profile("lab").localisation  # the rest as it started
     assert (out / "loss.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The start and the best again, on the validation campaign's other seeds.
+    check = summary["validation"]
+    assert check["base_seed"] == 9 + 1000 and check["runs"] == 4
+    assert check["holds"] == (check["best"]["loss"] < check["start"]["loss"])
+    for which in ("start", "best"):
+        logs = sorted((out / "validation" / summary[which]["id"]).glob("*.mcap"))
+        assert len(logs) == 4
+        with LogReader(logs[0]) as reader:
+            seed = json.loads(reader.run_metadata().config)["seed"]
+        first = sorted((out / "candidates" / summary[which]["id"]).glob("*.mcap"))[0]
+        with LogReader(first) as reader:
+            assert json.loads(reader.run_metadata().config)["seed"] != seed
     assert tomllib.loads((out / "fitted.toml").read_text())["name"] == "lab-fitted"
 
 

@@ -72,6 +72,8 @@ def test_a_good_file_reads(tmp_path: Path) -> None:
         ('profile = "lab"', 'profile = "nowhere"', "profile"),
         ("high = 30.0", "high = 30.0\n[optimiser]\npopsize = 0", "optimiser.popsize"),
         ('name = "t"', 'name = "t"\nbudget = 3', "budget: unknown key"),
+        ("high = 30.0", "high = 30.0\n[validation]\nbase_seed = 1", "validation.base_seed"),
+        ("high = 30.0", "high = 30.0\n[validation]\nrepetitions = 1", "validation.repetitions"),
     ],
 )
 def test_a_bad_field_is_one_line_naming_it(tmp_path: Path, old: str, new: str, field: str) -> None:
