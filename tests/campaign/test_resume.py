@@ -28,7 +28,10 @@ def _children(pid: int) -> set[int]:
     """The live child processes of `pid` (Linux /proc), empty elsewhere."""
     found: set[int] = set()
     for task in Path(f"/proc/{pid}/task").glob("*"):
-        found.update(int(c) for c in (task / "children").read_text().split())
+        try:
+            found.update(int(c) for c in (task / "children").read_text().split())
+        except (FileNotFoundError, ProcessLookupError):
+            continue  # a thread that ended between the listing and the read has no children
     return found
 
 
