@@ -2,6 +2,6 @@
 
 The real PolyBot runs were recorded with `ros2 bag record` on Humble; this
 package maps such bags onto the event catalog and writes simulated runs back
-out as bags (see `../shared/ros2/RECORDINGS.md` in the project notes and the
+out as bags (see `docs/recordings.md` and the
 README's ROS 2 section).
 """

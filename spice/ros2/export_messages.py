@@ -6,7 +6,7 @@ ready for `serialize_cdr`. Times are bag times, integer nanoseconds since the
 epoch.
 
 The simulator names its states after the report (section 3.3.1); the real
-stack's state machines used the names of `../shared/ros2/RECORDINGS.md`.
+stack's state machines used the names of `docs/recordings.md`.
 `CARRIER_STATE_NAMES` maps one onto the other; a name it does not know is
 published as it is. Workstations use the same names in both. The coarse
 `RobotState.state` follows from the state: STARTUP and ERROR are their own
