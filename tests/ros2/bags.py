@@ -5,7 +5,7 @@ Test code, kept out of the `spice` package: `bench/import_speed.py` and
 
 `write_bag(path)` records what the scripted run of `tests.ros2._script`
 (not SPICE's simulator) would have put on the lab's topics
-(`../shared/ros2/RECORDINGS.md`): every agent's state transitions, task data,
+(`docs/recordings.md`): every agent's state transitions, task data,
 `/tf` at 10 Hz per carrier, workstations as static frames, plans at 1 Hz,
 the costmaps and `/system_performance`. The carriers' frames differ as real
 stacks do: `polybot03_base_link`, `polybot05/base_link` under `map`, and
