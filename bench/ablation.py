@@ -24,12 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from spice.calibrate.loss import groups_of, loss_against_reference
+from spice.calibrate.search import report_of
 from spice.calibrate.spec import load_calibration
 from spice.campaign.plan import Campaign, Plan, plan_runs
 from spice.campaign.runner import run_campaign
 from spice.profiles import Profile, load_profile
-from spice.report.document import build_report
-from spice.report.document_data import load_dataset, open_source
 from spice.report.reference import load_reference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,12 +60,7 @@ def evaluate(
     path.write_text(profile.to_toml(), encoding="utf-8")
     plan_of = dataclasses.replace(campaign, profile=str(path))
     run_campaign(Plan(plan_of, plan_runs(plan_of)), folder, jobs, progress=False)
-    con, kind = open_source(folder)
-    try:
-        data = load_dataset(con, str(folder), kind, (), 600.0)
-        return build_report(data, reference=load_reference("paper"))
-    finally:
-        con.close()
+    return report_of(folder, load_reference("paper"))
 
 
 def row(name: str, report: dict[str, Any], loss: float) -> str:

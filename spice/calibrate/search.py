@@ -30,7 +30,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import differential_evolution
@@ -42,7 +42,10 @@ from spice.campaign.plan import Plan, plan_runs
 from spice.campaign.runner import run_campaign
 from spice.errors import SpiceError, UsageError
 
-__all__ = ["CalibrationResult", "Evaluation", "calibrate", "candidate_id"]
+if TYPE_CHECKING:
+    from spice.report.reference import Reference
+
+__all__ = ["CalibrationResult", "Evaluation", "calibrate", "candidate_id", "report_of"]
 
 HISTORY = "history.jsonl"
 _DIGITS = 4
@@ -162,7 +165,7 @@ def calibrate(
         e.id: _evaluate(
             cal, out, e.id, e.values, target, -1, jobs, executor, scheduler, validating=True
         )
-        for e in (start, best)
+        for e in {start.id: start, best.id: best}.values()  # once if the start is the best
     }
     files = _write_outputs(cal, out, start, best, evaluations, validation)
     return CalibrationResult(out, start, best, evaluations, simulated, files, validation)
@@ -197,21 +200,22 @@ def _target(cal: Calibration) -> Target:
         ref = load_reference(cal.reference)
         return lambda g: loss_against_reference(g, ref, cal.metrics, cal.errors, cal.weights)
     assert cal.runs is not None
-    real = groups_of(_report_of(cal.runs))
+    real = groups_of(report_of(cal.runs))
     if not real.values:
         raise SpiceError(f"{cal.runs}: no runs with metrics to calibrate to")
     return lambda g: loss_against_runs(g, real, cal.metrics, cal.errors, cal.weights)
 
 
-def _report_of(folder: Path) -> dict[str, Any]:
-    """The report dict of a folder of runs (its runs.duckdb, or its logs)."""
+def report_of(folder: Path, reference: Reference | None = None) -> dict[str, Any]:
+    """The report dict of a folder of runs (its runs.duckdb, or its logs), with the
+    `reference`'s replication if one is given."""
     from spice.report.document import build_report
     from spice.report.document_data import load_dataset, open_source
 
     con, kind = open_source(folder)
     try:
         data = load_dataset(con, str(folder.resolve()), kind, (), 600.0)
-        return build_report(data)
+        return build_report(data, reference=reference)
     finally:
         con.close()
 
@@ -241,7 +245,7 @@ def _evaluate(
     plan = Plan(campaign, plan_runs(campaign, source=cal.file))
     runs = (out / "validation" if validating else folder) / cid
     result = run_campaign(plan, runs, jobs, progress=False, executor=executor, scheduler=scheduler)
-    loss = target(groups_of(_report_of(runs)))
+    loss = target(groups_of(report_of(runs)))
     return Evaluation(
         index, cid, values, loss.loss, loss.errors, loss.metrics, loss.terms,
         len(result.broken), time.perf_counter() - started,

@@ -176,11 +176,15 @@ def plan_runs(campaign: Campaign, *, source: str = "campaign") -> tuple[PlannedR
         fixed["profile"] = campaign.profile
     runs: list[PlannedRun] = []
     seen: dict[str, dict[str, Level]] = {}
+    profiles: dict[str, str] = {}
     for combo in itertools.product(*(levels for _, levels in campaign.factors)):
         levels = dict(zip(names, combo, strict=True))
         settings = {**fixed, **levels}
         if "profile" not in settings:  # the scenario's own, else ideal
-            settings["profile"] = _scenario_profile(str(settings["scenario"]))
+            scenario = str(settings["scenario"])
+            if scenario not in profiles:  # a scenario file is read once per plan
+                profiles[scenario] = _scenario_profile(scenario)
+            settings["profile"] = profiles[scenario]
         try:  # levels valid alone may not be together (queue points follow the strategy)
             RunConfig(**settings).check()
         except SpiceError as err:
