@@ -173,7 +173,8 @@ def epsilon_squared_ci(groups: Sequence[np.ndarray]) -> tuple[float, float]:
     scale = (n * n - 1) / (n + 1)
 
     def statistic(*samples: np.ndarray, axis: int = -1) -> np.ndarray:
-        return kruskal_h([np.moveaxis(x, axis, -1) for x in samples]) / scale
+        eta: np.ndarray = kruskal_h([np.moveaxis(x, axis, -1) for x in samples]) / scale
+        return eta
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # degenerate resamples: reported as nan below

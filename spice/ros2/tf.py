@@ -73,7 +73,8 @@ def decode_tf(raw: bytes) -> list[Transform]:
                 raise ValueError("child frame id beyond the message")
             child = raw[at + 4 : end - 1].decode()
             at = end + (-(end - 4) % 8)
-            out.append((parent, child, *seven(raw, at)))
+            x, y, z, qx, qy, qz, qw = seven(raw, at)
+            out.append((parent, child, x, y, z, qx, qy, qz, qw))
             at += 56
     except struct.error as err:
         raise ValueError(f"TFMessage ends early: {err}") from err
