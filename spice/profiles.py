@@ -138,13 +138,20 @@ class Defects:
     the fourth product variant ends after its third step (5.3's allocator
     bug). `stap_layout_turned`: in STAP runs the fuses and drill cells stand
     turned 90 degrees and 0.5 m further along x, as the lab had to move them
-    onto STAP's cells (5.3, "Test Error Sources").
+    onto STAP's cells (5.3, "Test Error Sources"). `queues_as_lab_code`:
+    FPSP-DQ's queue points move as the lab's code moved them (its cost rings,
+    maxima and launch-file values, every 1.2 s: `spice.traffic.queues.lab_field`)
+    instead of as the report's text describes them (Choset's potentials, summed,
+    at 3 Hz); the lab's points settled about 1.4 m from their entries, "placed
+    further away from the workstation" (5.3), where the text's formula puts them
+    on the entry's apron.
     """
 
     straight_line_skips_entry_dq: float = 0.0
     straight_line_skips_entry_sq: float = 0.0
     fourth_variant_three_steps: bool = False
     stap_layout_turned: bool = False
+    queues_as_lab_code: bool = False
 
 
 @dataclass(frozen=True, slots=True)

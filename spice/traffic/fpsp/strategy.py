@@ -2,7 +2,8 @@
 
 The report's testers rescued stuck carriers by hand in the FPSP runs (report
 5.2.2), so both have the operator's rescues; `fpsp-dq` moves its queue points
-in potential fields (report 3.5).
+in potential fields (report 3.5): as the report describes them, or with the
+lab profile as the lab's code computed them (`spice.traffic.queues.lab_field`).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from spice.kernel.strategies import PlanKind, Site, Strategy
 from spice.traffic.fpsp.component import FpspTraffic
 from spice.traffic.fpsp.planner import FpspPlanner
 from spice.traffic.queues.component import DynamicQueues
-from spice.traffic.queues.dynamic import scenario_queue_floor
+from spice.traffic.queues.dynamic import QueueFloor, scenario_queue_floor
+from spice.traffic.queues.lab_field import LabQueueFloor
 
 __all__ = ["FPSP_DQ", "FPSP_SQ"]
 
@@ -43,7 +45,14 @@ def _traffic(site: Site, skip_entry: float) -> Traffic:
 
 
 def _queue_points(site: Site) -> Component:
-    return DynamicQueues(scenario_queue_floor(site.scenario), seen=site.localiser)
+    floor: QueueFloor | LabQueueFloor
+    if site.profile.defects.queues_as_lab_code:
+        scenario = site.scenario
+        stations = {ws.id: ws.geometry() for ws in scenario.workstations}
+        floor = LabQueueFloor(scenario.floor_map(), stations)
+    else:
+        floor = scenario_queue_floor(site.scenario)
+    return DynamicQueues(floor, seen=site.localiser)
 
 
 #: FPSP's own plans are paths; into and out of a workstation it drives straight lines.

@@ -19,7 +19,9 @@ from spice.events import (
     Event,
     GoalReached,
     PlanEmitted,
+    QueueAssigned,
     QueueMoved,
+    QueueReleased,
     WorkstationAssigned,
 )
 from spice.floor import Pose2D
@@ -27,6 +29,7 @@ from spice.kernel.component import Emitted, applies
 from spice.kernel.positions import TracksPositions
 from spice.sim.localisation import Localiser
 from spice.traffic.queues.dynamic import QueueFloor
+from spice.traffic.queues.lab_field import LabQueueFloor
 
 __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
 
@@ -41,9 +44,14 @@ class DynamicQueues(TracksPositions):
 
     name = "queues"
 
-    def __init__(self, floor: QueueFloor, seen: Localiser | None = None) -> None:
+    def __init__(self, floor: QueueFloor | LabQueueFloor, seen: Localiser | None = None) -> None:
+        """`floor`: the report's fields (`QueueFloor`, stepped at 3 Hz) or the lab's code
+        (`LabQueueFloor`, whose points move every 1.2 s)."""
         super().__init__(seen)
         self.floor = floor
+        self.period_ns = floor.period_ns if isinstance(floor, LabQueueFloor) else UPDATE_PERIOD_NS
+        self.queued: dict[tuple[str, int], str] = {}
+        """(workstation, slot) -> the carrier holding that point."""
         self.points: dict[str, list[Pose2D]] = {
             ws: list(points) for ws, points in floor.initial_points().items()
         }
@@ -69,22 +77,44 @@ class DynamicQueues(TracksPositions):
             self.headed.pop(event.carrier, None)
 
     @applies
+    def _queued(self, event: QueueAssigned) -> None:
+        self._release(event.carrier)
+        self.queued[(event.workstation, event.slot)] = event.carrier
+
+    @applies
+    def _released(self, event: QueueReleased) -> None:
+        self._release(event.carrier)
+
+    def _release(self, carrier: str) -> None:
+        for key in [k for k, c in self.queued.items() if c == carrier]:
+            del self.queued[key]
+
+    @applies
     def _moved(self, event: QueueMoved) -> None:
         self.points[event.workstation][event.slot] = Pose2D(event.x, event.y, event.theta)
         self._announced = True
 
     def tick(self, t_ns: int) -> Emitted:
-        """Step every queue point at 3 Hz; a `QueueMoved` for each that moved."""
-        if self._announced and t_ns % UPDATE_PERIOD_NS:
+        """Step every queue point at 3 Hz (the lab's: 1.2 s); a `QueueMoved` for each that
+        moved."""
+        if self._announced and t_ns % self.period_ns:
             return ()
         if not self._announced:
             return self._all(t_ns, self.points)
         import numpy as np
 
         paths = {c: np.asarray(p) for c, p in sorted(self.paths.items()) if len(p) > 1}
-        moved = self.floor.step(
-            self.points, UPDATE_PERIOD_NS / 1e9, dict(sorted(self.xy.items())), paths, self.headed
-        )
+        xy = dict(sorted(self.xy.items()))
+        if isinstance(self.floor, LabQueueFloor):
+            moved = self.floor.step(
+                self.points,
+                self.period_ns / 1e9,
+                xy,
+                paths,
+                queued=dict(sorted(self.queued.items())),
+            )
+        else:
+            moved = self.floor.step(self.points, self.period_ns / 1e9, xy, paths, self.headed)
         out: list[Event] = []
         for ws in sorted(moved):
             for slot, (old, new) in enumerate(zip(self.points[ws], moved[ws], strict=True)):
