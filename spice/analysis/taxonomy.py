@@ -255,7 +255,7 @@ def errors_of(
     if not isinstance(named, dict) or "scenario" not in named:
         raise NoFloor("its RunStarted.config names no scenario")
     try:
-        config = RunConfig.from_json(header.config)
+        config = RunConfig.from_json(header.config).pinned(log.run_metadata().profile_params)
     except SpiceError:
         raise NoFloor("its RunStarted.config is not a run configuration") from None
     floors = {} if floors is None else floors

@@ -10,10 +10,10 @@ import dataclasses
 import json
 from dataclasses import dataclass
 
-from spice.errors import LogError, UsageError
+from spice.errors import ConfigError, LogError, UsageError
 from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
 from spice.kernel.strategies import strategy, strategy_names
-from spice.profiles import load_profile
+from spice.profiles import Profile, load_profile, profile_of
 
 __all__ = ["RunConfig"]
 
@@ -38,6 +38,11 @@ class RunConfig:
     profile: str = "ideal"
     """How close to the real lab the run behaves: a shipped profile (`ideal`, `lab`) or the
     path of a profile file (`spice.profiles`)."""
+    profile_values: str = ""
+    """The profile's values as a log recorded them (its metadata's `profile_params`); when
+    set, the run is rebuilt with exactly these, whatever `profile` names today. Replays and
+    counterfactuals of a log set it, so a log made before a shipped profile changed still
+    replays as it was made; empty (and left out of `canonical`) for a new run."""
 
     def __post_init__(self) -> None:
         if not self.queues:
@@ -69,7 +74,25 @@ class RunConfig:
             raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
         if not 10 <= self.period_ms <= 1000:
             raise UsageError(f"period {self.period_ms} ms: expected 10 to 1000 ms")
-        load_profile(self.profile)  # ConfigError naming the file and the field
+        self.run_profile()  # ConfigError naming the file and the field
+
+    def run_profile(self) -> Profile:
+        """The profile this run is built with: the recorded values if any, else `profile`."""
+        if not self.profile_values:
+            return load_profile(self.profile)
+        try:
+            document = json.loads(self.profile_values)
+        except ValueError as err:
+            raise ConfigError(f"profile_values: not JSON ({err})") from err
+        if not isinstance(document, dict):
+            raise ConfigError("profile_values: expected a JSON object of profile sections")
+        return profile_of(document, "the log's profile_params")
+
+    def pinned(self, profile_params: str | None) -> RunConfig:
+        """This config with the profile values a log recorded (`profile_params`), if any."""
+        if not profile_params or self.profile_values:
+            return self
+        return dataclasses.replace(self, profile_values=profile_params)
 
     @classmethod
     def from_json(cls, text: str, where: object = "config") -> RunConfig:
@@ -80,5 +103,8 @@ class RunConfig:
             raise LogError(f"{where}: not a run configuration: {err}") from err
 
     def canonical(self) -> str:
-        """The config as canonical JSON (sorted keys, compact)."""
-        return json.dumps(dataclasses.asdict(self), sort_keys=True, separators=(",", ":"))
+        """The config as canonical JSON (sorted keys, compact); `profile_values` only if set."""
+        fields = dataclasses.asdict(self)
+        if not self.profile_values:
+            del fields["profile_values"]
+        return json.dumps(fields, sort_keys=True, separators=(",", ":"))

@@ -34,7 +34,6 @@ from spice.kernel.roles import Traffic
 from spice.kernel.strategies import Site, Strategy, plan_kinds, strategy
 from spice.production.carrier import Carriers, StationPoses
 from spice.production.workstation import StationSpec, Workstations
-from spice.profiles import load_profile
 from spice.scenario import Scenario, load_scenario
 from spice.sim.localisation import Localiser
 from spice.swarm import SwarmManager, TaskAllocator, WorkstationAllocator
@@ -100,7 +99,7 @@ def scenario_of(config: RunConfig, scenario: Scenario | None = None) -> Scenario
 def layout_turned(config: RunConfig) -> bool:
     """Whether a run of `config` stands on its scenario's original layout (report 5.3):
     the profile's `stap_layout_turned` and a strategy whose plans are paths."""
-    turned = load_profile(config.profile).defects.stap_layout_turned
+    turned = config.run_profile().defects.stap_layout_turned
     return turned and not strategy(config.strategy).stepped
 
 
@@ -115,7 +114,7 @@ def site_of(config: RunConfig, scenario: Scenario | None = None) -> Site:
         floor_map=scenario.floor_map(),
         parking=(),
         priority=config.priority,  # type: ignore[arg-type]  # checked by RunConfig.check
-        profile=load_profile(config.profile),
+        profile=config.run_profile(),
         seed=config.seed,
     )
     if site.profile.localisation.drifts:

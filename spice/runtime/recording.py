@@ -61,7 +61,10 @@ class Recording:
             return 0, None
         if run.parent_config is None:
             raise LogError(f"{self.path}: metadata names a fork but no parent_config")
-        return run.fork_ns, RunConfig.from_json(run.parent_config, self.path)
+        parent = RunConfig.from_json(run.parent_config, self.path)
+        # The parent ran with the same values unless the fork swapped the profile.
+        same = parent.profile == self.config.profile
+        return run.fork_ns, parent.pinned(run.profile_params) if same else parent
 
     def is_input(self, event: Event) -> bool:
         """Whether the event came from outside the system in this run."""
@@ -98,6 +101,7 @@ def load_recording(
     if not events or not isinstance(events[0], RunStarted):
         raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
     config = RunConfig.from_json(events[0].config, f"{path}: RunStarted.config")
+    config = config.pinned(run.profile_params)
     return Recording(
         Path(path),
         config,

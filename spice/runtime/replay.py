@@ -67,7 +67,7 @@ def _in_segments(path: Path, segmenter: Segmenter) -> ReplayResult | None:
         if meta.fork_ns is not None or meta.config is None:
             return None
         try:
-            config = RunConfig.from_json(meta.config)
+            config = RunConfig.from_json(meta.config).pinned(meta.profile_params)
         except SpiceError:
             return None
         cuts = segmenter.cuts(log, config.period_ms * 1_000_000) if log.report.clean else []

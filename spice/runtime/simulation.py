@@ -21,7 +21,6 @@ from spice.fleets.operator import Operator
 from spice.kernel.config import RunConfig
 from spice.kernel.loop import Loop, Pace
 from spice.log import LogWriter, RunMetadata
-from spice.profiles import load_profile
 from spice.runtime.assemble import assemble
 from spice.runtime.record import RunResult, record
 from spice.scenario import Scenario, load_scenario
@@ -54,7 +53,7 @@ def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStart
 
 def run_metadata(config: RunConfig, header: RunStarted, scenario: str) -> RunMetadata:
     """The `spice.run` record of a simulated run (a counterfactual adds its parent)."""
-    profile = load_profile(config.profile)
+    profile = config.run_profile()
     return RunMetadata(
         run_id=header.run_id,
         scenario=scenario,
