@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 import duckdb
 
 from spice.analysis.database import DatabaseError, duckdb_message
+from spice.errors import UsageError
 
 __all__ = ["Result", "fetch_all", "fetch_rows", "run_query"]
 
@@ -73,7 +74,10 @@ def run_query(
         timer.daemon = True
         timer.start()
     try:
-        return fetch(con.execute(sql))
+        cursor = con.execute(sql)
+        if cursor is None:  # DuckDB's answer to no statement at all ("", a comment)
+            raise UsageError("the query has no SQL statement in it (empty, or only a comment)")
+        return fetch(cursor)
     except duckdb.Error as err:
         if interrupted.is_set():
             raise DatabaseError(

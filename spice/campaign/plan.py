@@ -137,8 +137,10 @@ def load_campaign(path: str | Path) -> Campaign:
         raise ConfigError(f"{path}: no such campaign file") from None
     except OSError as err:
         raise ConfigError(f"{path}: cannot read: {err.strerror}") from err
-    except tomllib.TOMLDecodeError as err:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ConfigError(f"{path}: not valid TOML: {err}") from err
+    if not data:
+        raise ConfigError(f"{path}: an empty campaign file; expected at least [factors] or a name")
     for key in data:
         if key not in _TOP:
             raise ConfigError(f"{path}: unknown key {key!r}; expected one of {', '.join(_TOP)}")

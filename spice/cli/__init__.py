@@ -7,8 +7,10 @@ line on stderr with exit code 2 and no traceback.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Callable
+from typing import Any, NoReturn
 
 from spice import __version__
 from spice.errors import SpiceError
@@ -16,6 +18,27 @@ from spice.errors import SpiceError
 __all__ = ["main"]
 
 Command = Callable[[argparse.Namespace], int]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error as one line (`spice run: error: ...`) and exit 2, and a
+    negative number in any notation (`-1e30`, `-inf`) taken as a value, not an option."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE
+
+    def error(self, message: str) -> NoReturn:
+        command = self.prog.removeprefix("spice").strip()
+        where = f"{command}: " if command else ""
+        raise _ArgumentError(f"{where}{message} (see {self.prog} --help)")
+
+
+class _ArgumentError(Exception):
+    """A command line argparse refused, for `main` to print as one line."""
+
+
+_NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -39,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
         _state,
     )
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="spice", description="Swarm production research: runs, logs, replay and reports."
     )
     parser.add_argument("--version", action="version", version=f"spice {__version__}")
@@ -69,7 +92,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `spice` console script; returns the exit code."""
-    args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
+    except _ArgumentError as err:
+        print(f"spice: error: {err}", file=sys.stderr)
+        return 2
     command: Command = args.func
     try:
         return command(args)
@@ -83,3 +110,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("spice: interrupted", file=sys.stderr)
         return 130
+    except OSError as err:
+        # What the file system refused (a path under a regular file, a full disk, no
+        # permission): one line naming the path; the writers leave no half file behind.
+        where = err.filename if err.filename is not None else "output"
+        why = err.strerror or str(err)
+        if isinstance(err, FileExistsError | NotADirectoryError):
+            why = "is a file, where the output needs a folder"
+        print(f"spice: error: {where}: {why}", file=sys.stderr)
+        return 2

@@ -6,6 +6,8 @@ import argparse
 import sys
 from typing import Any
 
+from spice.cli._types import seconds
+
 __all__ = ["register"]
 
 
@@ -22,7 +24,7 @@ def register(commands: Any) -> None:
     parser.add_argument("file", metavar="FILE", help="the campaign TOML (pipelines/paper.toml)")
     parser.add_argument("--reps", type=int, metavar="N", help="repetitions instead of the file's")
     parser.add_argument(
-        "--duration", type=float, metavar="S", help="seconds per run instead of the file's"
+        "--duration", type=seconds(), metavar="S", help="seconds per run instead of the file's"
     )
     parser.add_argument("--jobs", type=int, metavar="J", help="processes (default: all cores)")
     parser.add_argument(

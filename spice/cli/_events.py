@@ -8,6 +8,7 @@ from typing import Any
 
 import msgspec
 
+from spice.cli._types import seconds
 from spice.errors import UsageError
 from spice.log import LogReader
 
@@ -21,8 +22,10 @@ def register(commands: Any) -> None:
     parser = commands.add_parser("events", help="print events as JSON lines")
     parser.add_argument("log", help="an MCAP run log")
     parser.add_argument("--topic", action="append", help="only this topic (repeatable)")
-    parser.add_argument("--since", type=float, metavar="S", help="from this run time, seconds")
-    parser.add_argument("--until", type=float, metavar="S", help="before this run time, seconds")
+    parser.add_argument("--since", type=seconds(), metavar="S", help="from this run time, seconds")
+    parser.add_argument(
+        "--until", type=seconds(), metavar="S", help="before this run time, seconds"
+    )
     parser.add_argument("--limit", type=int, metavar="N", help="at most N events")
     parser.set_defaults(func=_run)
 

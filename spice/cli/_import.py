@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from spice.cli._types import seconds
 from spice.errors import UsageError
 
 __all__ = ["register"]
@@ -33,7 +34,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--last",
-        type=float,
+        type=seconds(),
         metavar="S",
         help="keep the last S seconds before the bag's end (the report analysed 600), with "
         "the state at the window's start; default: the whole bag",

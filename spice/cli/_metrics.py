@@ -8,6 +8,7 @@ import sys
 from typing import Any
 
 from spice.analysis import Metrics, metrics_of_reader
+from spice.cli._types import seconds
 from spice.errors import UsageError
 from spice.log import LogReader
 
@@ -36,7 +37,7 @@ def register(commands: Any) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--last",
-        type=float,
+        type=seconds(),
         default=600.0,
         metavar="S",
         help="the window: the last S seconds of the run (default 600, the report's "

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from spice.cli._types import seconds
 from spice.errors import UsageError
 
 __all__ = ["register"]
@@ -26,7 +27,7 @@ def register(commands: Any) -> None:
     parser.add_argument(
         "--from",
         dest="from_s",
-        type=float,
+        type=seconds(),
         metavar="T",
         help="fork at run time T (seconds): keep the history before it",
     )

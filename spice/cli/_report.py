@@ -6,6 +6,8 @@ import argparse
 import math
 from typing import Any
 
+from spice.cli._types import seconds
+
 __all__ = ["register"]
 
 
@@ -37,7 +39,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--last",
-        type=float,
+        type=seconds(),
         default=600.0,
         metavar="S",
         help="the metrics window: the last S seconds of each run (default 600, the report's "

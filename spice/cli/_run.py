@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from spice.cli._types import seconds
 from spice.kernel.choices import ALLOCATORS, QUEUES
 from spice.kernel.strategies import strategy_names
 
@@ -42,7 +43,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--duration",
-        type=float,
+        type=seconds(),
         default=600.0,
         metavar="S",
         help="seconds of run time after the last carrier was switched on (default 600)",

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from spice.cli._types import seconds
 from spice.errors import SpiceError, UsageError
 
 __all__ = ["register"]
@@ -33,7 +34,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--timeout",
-        type=float,
+        type=seconds(),
         default=60.0,
         metavar="S",
         help="stop the query after S seconds (default 60)",

@@ -15,7 +15,11 @@ from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
 from spice.kernel.strategies import strategy, strategy_names
 from spice.profiles import Profile, load_profile, profile_of
 
-__all__ = ["RunConfig"]
+__all__ = ["MAX_SECONDS", "RunConfig"]
+
+#: The longest time a run or an option may name, s: about 31 years, so that every time
+#: is an integer count of nanoseconds well inside 64 bits.
+MAX_SECONDS = 1e9
 
 
 @dataclass(frozen=True)
@@ -68,8 +72,11 @@ class RunConfig:
             raise UsageError(f"--priority {self.priority!r}: expected one of {', '.join(SCHEMES)}")
         if self.carriers is not None and self.carriers < 1:
             raise UsageError(f"--carriers {self.carriers}: expected at least 1 carrier")
-        if not self.duration_s > 0:
-            raise UsageError(f"--duration {self.duration_s}: expected a positive number of seconds")
+        if not 0 < self.duration_s <= MAX_SECONDS:
+            raise UsageError(
+                f"--duration {self.duration_s}: expected a positive number of seconds up to "
+                f"{MAX_SECONDS:g}"
+            )
         if self.seed < 0:
             raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
         if not 10 <= self.period_ms <= 1000:

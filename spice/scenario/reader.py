@@ -40,6 +40,8 @@ _TOP = {
     "original_layout",
     "profile",
 }
+#: The longest time a scenario may name, s (as `spice.kernel.config.MAX_SECONDS`).
+MAX_SECONDS = 1e9
 _OPTIONAL = {"processing", "params", "faults", "original_layout", "profile"}
 
 
@@ -178,7 +180,7 @@ class _Reader:
         self.keys("processing", table, required=set(), optional=set(WORKSTATION_TYPES))
         times = dict.fromkeys(WORKSTATION_TYPES, DEFAULT_PROCESSING_S)
         for kind, seconds in table.items():
-            times[kind] = self.number(f"processing.{kind}", seconds)
+            times[kind] = self.seconds(f"processing.{kind}", seconds)
             if times[kind] <= 0:
                 raise self.fail(f"processing.{kind}", f"{seconds} s is not a positive time.")
         return times
@@ -231,14 +233,14 @@ class _Reader:
                 raise self.fail(
                     f"{at}.kind", f"{kind!r} is not a fault kind (expected {expected})."
                 )
-            at_s = self.number(f"{at}.at_s", table["at_s"])
+            at_s = self.seconds(f"{at}.at_s", table["at_s"])
             if at_s < 0:
                 raise self.fail(f"{at}.at_s", f"{at_s:g} s is before the protocol's start.")
             for_s = None
             if "for_s" in table:
                 if kind != "disconnect":
                     raise self.fail(f"{at}.for_s", "is only for a disconnect (how long it lasts).")
-                for_s = self.number(f"{at}.for_s", table["for_s"])
+                for_s = self.seconds(f"{at}.for_s", table["for_s"])
                 if for_s <= 0:
                     raise self.fail(f"{at}.for_s", f"{for_s:g} s is not a positive time.")
             out.append(Fault(carrier, at_s, kind, for_s))
@@ -280,6 +282,13 @@ class _Reader:
         if not _ID.match(text):
             raise self.fail(at, f"{text!r} is not an id (lower case, digits and _, e.g. lid_cell).")
         return text
+
+    def seconds(self, at: str, value: Any) -> float:
+        """A finite time a run can hold: at most `MAX_SECONDS` (31 years), so it fits in ns."""
+        found = self.number(at, value)
+        if abs(found) > MAX_SECONDS:
+            raise self.fail(at, f"{value!r} s is more than {MAX_SECONDS:g} s.")
+        return found
 
     def number(self, at: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):

@@ -332,7 +332,7 @@ def test_a_crashed_run_gives_the_metrics_of_its_readable_part(
         (["{missing}"], "missing.mcap: no such file"),
         (["{text}"], "not an MCAP file"),
         (["{log}", "--last", "-1"], "--last -1: expected seconds of 0 or more"),
-        (["{log}", "--last", "nan"], "--last nan"),
+        (["{log}", "--last", "nan"], "argument --last: 'nan'"),
     ],
 )
 def test_errors_are_one_line_with_exit_code_2(
