@@ -11,6 +11,7 @@ import os
 import platform
 from collections.abc import Callable
 from datetime import UTC, datetime
+from pathlib import Path
 
 import msgspec
 import numpy as np
@@ -25,11 +26,33 @@ from spice.runtime.assemble import assemble
 from spice.runtime.record import RunResult, record
 from spice.scenario import Scenario, load_scenario
 
-__all__ = ["INPUT_SOURCES", "RunResult", "run_header", "run_metadata", "simulate"]
+__all__ = ["INPUT_SOURCES", "RunResult", "run_header", "run_id", "run_metadata", "simulate"]
 
 _S = 1_000_000_000
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
 INPUT_SOURCES = ("operator", "faults")
+
+
+def run_id(config: RunConfig, scenario: Scenario, carriers: int) -> str:
+    """A run's id: scenario, strategy, carriers and seed, then each setting that differs
+    from its default (`-a` allocator, `-p` priority, `-d` duration, `-t` period, the
+    profile's name), so runs that differ in anything but their log's name never share one
+    (`spice ingest` keeps one run per id)."""
+    default = RunConfig(strategy=config.strategy)
+    parts = [f"{scenario.name}-{config.strategy}-{carriers}-s{config.seed}"]
+    if config.queues != default.queues:
+        parts.append(f"q{config.queues}")
+    if config.allocator != default.allocator:
+        parts.append(f"a{config.allocator}")
+    if config.priority != default.priority:
+        parts.append(f"p{config.priority}")
+    if config.duration_s != default.duration_s:
+        parts.append(f"d{config.duration_s:g}")
+    if config.period_ms != default.period_ms:
+        parts.append(f"t{config.period_ms}")
+    if config.profile != default.profile:
+        parts.append(Path(config.profile).stem)
+    return "-".join(parts)
 
 
 def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStarted:
@@ -37,7 +60,7 @@ def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStart
     return RunStarted(
         t_ns=0,
         source="runtime",
-        run_id=f"{scenario.name}-{config.strategy}-{carriers}-s{config.seed}",
+        run_id=run_id(config, scenario, carriers),
         scenario=scenario.name,
         floor=str(scenario.floor),
         strategy=config.strategy,

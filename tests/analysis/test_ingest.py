@@ -35,8 +35,16 @@ def counts(db: Path) -> dict[str, int]:
     }
 
 
-def short_run(path: Path, seed: int = 1, duration: float = 20.0) -> Path:
-    simulate(RunConfig(carriers=3, duration_s=duration, seed=seed), path, overwrite=True)
+def short_run(path: Path, seed: int = 1, duration: float = 20.0, jitter: float = 0.0) -> Path:
+    """A 3-carrier run; `jitter` (processing jitter, s, in a profile file named `p` beside
+    it) gives other bytes under the same run id."""
+    profile = "ideal"
+    if jitter:
+        profile_file = path.parent / "p.toml"
+        profile_file.write_text(f'name = "p"\n[spread]\nprocessing_jitter_s = {jitter}\n')
+        profile = str(profile_file)
+    config = RunConfig(carriers=3, duration_s=duration, seed=seed, profile=profile)
+    simulate(config, path, overwrite=True)
     return path
 
 
@@ -154,10 +162,10 @@ def test_a_second_ingest_skips_every_run(fixtures: Fixtures, db_copy: Path) -> N
 
 def test_a_changed_file_replaces_its_rows(tmp_path: Path) -> None:
     db = tmp_path / "runs.duckdb"
-    run = short_run(tmp_path / "run.mcap", duration=20.0)
+    run = short_run(tmp_path / "run.mcap", jitter=0.5)
     first = ingest_runs([run], db)
     assert len(first.added) == 1
-    short_run(run, duration=30.0)  # the same run id, other bytes
+    short_run(run, jitter=2.0)  # the same run id, other bytes
     report = ingest_runs([tmp_path], db)
     assert report.replaced == first.added and report.added == []
     with LogReader(run) as log:
@@ -173,10 +181,10 @@ def test_a_failed_replacement_keeps_the_old_rows(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     db = tmp_path / "runs.duckdb"
-    run = short_run(tmp_path / "run.mcap", duration=20.0)
+    run = short_run(tmp_path / "run.mcap", jitter=0.5)
     ingest_runs([run], db)
     before = counts(db)
-    short_run(run, duration=30.0)
+    short_run(run, jitter=2.0)
     real = _write._insert_sql
 
     def broken(table: Any) -> str:  # the last table of the run fails to insert
@@ -255,14 +263,14 @@ def test_a_run_that_fails_to_write_fails_alone(
     real = _write.stack
 
     def stack(runs: list[Any], table: str) -> Any:
-        if table == "fleet_pose" and any(run.run_id.endswith("s2") for run in runs):
+        if table == "fleet_pose" and any("-s2-" in run.run_id for run in runs):
             raise duckdb.ConversionException("cannot convert this run")
         return real(runs, table)
 
     monkeypatch.setattr(_write, "stack", stack)
     report = ingest_runs([good, bad], tmp_path / "runs.duckdb")  # one batch, then each alone
-    assert report.added == ["lab-stap-3-s1"]
+    assert report.added == ["lab-stap-3-s1-d20"]
     assert report.failed == [(bad, "cannot convert this run")]
     assert query(tmp_path / "runs.duckdb", "SELECT DISTINCT run_id FROM fleet_pose") == [
-        ("lab-stap-3-s1",)
+        ("lab-stap-3-s1-d20",)
     ]

@@ -81,5 +81,5 @@ def test_a_database_of_an_earlier_version_gets_the_column(
     con = duckdb.connect(str(db), read_only=True)
     origins = con.execute("SELECT run_id, origin FROM runs ORDER BY run_id").fetchall()
     con.close()
-    assert origins == [("lab-stap-3-s2", "sim"), ("real-later", "real"), ("real-real", "real")]
+    assert origins == [("lab-stap-3-s2-d240", "sim"), ("real-later", "real"), ("real-real", "real")]
     assert "origin" in dict(RUNS_COLUMNS)
