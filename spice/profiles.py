@@ -142,9 +142,9 @@ class Defects:
     FPSP-DQ's queue points move as the lab's code moved them (its cost rings,
     maxima and launch-file values, every 1.2 s: `spice.traffic.queues.lab_field`)
     instead of as the report's text describes them (Choset's potentials, summed,
-    at 3 Hz); the lab's points settled about 1.4 m from their entries, "placed
-    further away from the workstation" (5.3), where the text's formula puts them
-    on the entry's apron.
+    at 3 Hz). The lab's points jump every 1.2 s by up to 0.6 m, and FPSP-DQ's drive
+    from its queue point into the workstation takes longer, as the report
+    found its queue points made it (5.3).
     """
 
     straight_line_skips_entry_dq: float = 0.0

@@ -24,7 +24,7 @@ def register(commands: Any) -> None:
     parser.add_argument("file", metavar="FILE", help="the campaign TOML (pipelines/paper.toml)")
     parser.add_argument("--reps", type=int, metavar="N", help="repetitions instead of the file's")
     parser.add_argument(
-        "--duration", type=seconds(), metavar="S", help="seconds per run instead of the file's"
+        "--duration", type=seconds, metavar="S", help="seconds per run instead of the file's"
     )
     parser.add_argument("--jobs", type=int, metavar="J", help="processes (default: all cores)")
     parser.add_argument(

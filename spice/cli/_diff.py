@@ -31,7 +31,7 @@ def register(commands: Any) -> None:
     parser = commands.add_parser("diff", help="compare two runs")
     parser.add_argument("a", help="a run log")
     parser.add_argument("b", help="another run log")
-    parser.add_argument("--last", type=seconds(), default=600.0, metavar="S", help="metrics window")
+    parser.add_argument("--last", type=seconds, default=600.0, metavar="S", help="metrics window")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_run)
 

@@ -22,10 +22,8 @@ def register(commands: Any) -> None:
     parser = commands.add_parser("events", help="print events as JSON lines")
     parser.add_argument("log", help="an MCAP run log")
     parser.add_argument("--topic", action="append", help="only this topic (repeatable)")
-    parser.add_argument("--since", type=seconds(), metavar="S", help="from this run time, seconds")
-    parser.add_argument(
-        "--until", type=seconds(), metavar="S", help="before this run time, seconds"
-    )
+    parser.add_argument("--since", type=seconds, metavar="S", help="from this run time, seconds")
+    parser.add_argument("--until", type=seconds, metavar="S", help="before this run time, seconds")
     parser.add_argument("--limit", type=int, metavar="N", help="at most N events")
     parser.set_defaults(func=_run)
 

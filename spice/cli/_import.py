@@ -34,7 +34,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--last",
-        type=seconds(),
+        type=seconds,
         metavar="S",
         help="keep the last S seconds before the bag's end (the report analysed 600), with "
         "the state at the window's start; default: the whole bag",

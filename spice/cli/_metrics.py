@@ -37,7 +37,7 @@ def register(commands: Any) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--last",
-        type=seconds(),
+        type=seconds,
         default=600.0,
         metavar="S",
         help="the window: the last S seconds of the run (default 600, the report's "

@@ -26,18 +26,18 @@ def register(commands: Any) -> None:
     parser.add_argument(
         "-o", "--output", required=True, metavar="FILE", help="the figure: .png, .svg or .pdf"
     )
-    parser.add_argument("--at", type=seconds(), metavar="T", help="draw the floor at T seconds")
+    parser.add_argument("--at", type=seconds, metavar="T", help="draw the floor at T seconds")
     parser.add_argument(
         "--from",
         dest="from_s",
-        type=seconds(),
+        type=seconds,
         metavar="S",
         help="traces from S seconds (default: the start)",
     )
     parser.add_argument(
         "--until",
         dest="until_s",
-        type=seconds(),
+        type=seconds,
         metavar="S",
         help="traces up to S seconds (default: the end)",
     )

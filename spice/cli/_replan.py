@@ -27,7 +27,7 @@ def register(commands: Any) -> None:
     parser.add_argument(
         "--from",
         dest="from_s",
-        type=seconds(),
+        type=seconds,
         metavar="T",
         help="fork at run time T (seconds): keep the history before it",
     )

@@ -39,7 +39,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--last",
-        type=seconds(),
+        type=seconds,
         default=600.0,
         metavar="S",
         help="the metrics window: the last S seconds of each run (default 600, the report's "

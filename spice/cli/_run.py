@@ -43,7 +43,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--duration",
-        type=seconds(),
+        type=seconds,
         default=600.0,
         metavar="S",
         help="seconds of run time after the last carrier was switched on (default 600)",

@@ -34,7 +34,7 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--timeout",
-        type=seconds(),
+        type=seconds,
         default=60.0,
         metavar="S",
         help="stop the query after S seconds (default 60)",

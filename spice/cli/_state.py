@@ -18,9 +18,7 @@ def register(commands: Any) -> None:
     """Add the `state` subcommand."""
     parser = commands.add_parser("state", help="the system state at a time of a run")
     parser.add_argument("log", help="an MCAP run log")
-    parser.add_argument(
-        "--at", type=seconds(), required=True, metavar="T", help="run time, seconds"
-    )
+    parser.add_argument("--at", type=seconds, required=True, metavar="T", help="run time, seconds")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_run)
 

@@ -5,7 +5,7 @@ production, traffic, sim, faults, ros); each names its MCAP topic and derives it
 JSON Schema. Importing this package registers every type in `CATALOG`.
 """
 
-from spice.events._base import CATALOG, Event, EventType, NonNegInt, event_type
+from spice.events._base import CATALOG, MAX_SECONDS, Event, EventType, NonNegInt, event_type
 from spice.events.faults import FaultInjected
 from spice.events.fleet import (
     AgentLost,
@@ -49,6 +49,7 @@ from spice.events.traffic import (
 
 __all__ = [
     "CATALOG",
+    "MAX_SECONDS",
     "AgentLost",
     "CarrierArrived",
     "CarrierCalled",

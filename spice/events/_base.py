@@ -7,10 +7,13 @@ from typing import Annotated, Any, ClassVar
 
 import msgspec
 
-__all__ = ["CATALOG", "Event", "EventType", "NonNegInt", "event_type"]
+__all__ = ["CATALOG", "MAX_SECONDS", "Event", "EventType", "NonNegInt", "event_type"]
 
 #: Integer nanoseconds of the run clock; MCAP log times are unsigned.
 NonNegInt = Annotated[int, msgspec.Meta(ge=0)]
+#: The longest time, s, that a run, an option or a scenario may name: about 31 years, so
+#: that every time is an integer count of nanoseconds well inside 64 bits.
+MAX_SECONDS = 1e9
 
 _TOPIC = re.compile(r"^/(?P<area>[a-z][a-z0-9_]*)/[a-z][a-z0-9_/]*$")
 

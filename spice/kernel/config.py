@@ -11,15 +11,12 @@ import json
 from dataclasses import dataclass
 
 from spice.errors import ConfigError, LogError, UsageError
+from spice.events import MAX_SECONDS
 from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
 from spice.kernel.strategies import strategy, strategy_names
 from spice.profiles import Profile, load_profile, profile_of
 
-__all__ = ["MAX_SECONDS", "RunConfig"]
-
-#: The longest time a run or an option may name, s: about 31 years, so that every time
-#: is an integer count of nanoseconds well inside 64 bits.
-MAX_SECONDS = 1e9
+__all__ = ["RunConfig"]
 
 
 @dataclass(frozen=True)

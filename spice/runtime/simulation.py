@@ -35,9 +35,9 @@ INPUT_SOURCES = ("operator", "faults")
 
 def run_id(config: RunConfig, scenario: Scenario, carriers: int) -> str:
     """A run's id: scenario, strategy, carriers and seed, then each setting that differs
-    from its default (`-a` allocator, `-p` priority, `-d` duration, `-t` period, the
-    profile's name), so runs that differ in anything but their log's name never share one
-    (`spice ingest` keeps one run per id)."""
+    from its default (`-q` queues, `-a` allocator, `-p` priority, `-d` duration, `-t`
+    period, the profile's name), so runs that differ in anything but their log's name
+    never share one (`spice ingest` keeps one run per id)."""
     default = RunConfig(strategy=config.strategy)
     parts = [f"{scenario.name}-{config.strategy}-{carriers}-s{config.seed}"]
     if config.queues != default.queues:

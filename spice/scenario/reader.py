@@ -12,6 +12,7 @@ from types import MappingProxyType
 from typing import Any
 
 from spice.errors import ConfigError
+from spice.events import MAX_SECONDS
 from spice.floor import OccupancyMap, Pose2D, layout_problems, load_map
 from spice.profiles import load_profile
 from spice.scenario.model import (
@@ -40,8 +41,6 @@ _TOP = {
     "original_layout",
     "profile",
 }
-#: The longest time a scenario may name, s (as `spice.kernel.config.MAX_SECONDS`).
-MAX_SECONDS = 1e9
 _OPTIONAL = {"processing", "params", "faults", "original_layout", "profile"}
 
 
