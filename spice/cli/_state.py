@@ -38,13 +38,18 @@ def _run(args: argparse.Namespace) -> int:
         print(json.dumps(state, indent=2))
         return 0
     step = "" if state["stap_step"] is None else f" (STAP step {state['stap_step']})"
-    print(f"{state['run_id']} at {state['t_s']:.1f} s{step}")
+    real = " (as recorded)" if state.get("origin") == "real" else ""
+    print(f"{state['run_id']} at {state['t_s']:.1f} s{step}{real}")
     for cid, c in state["carriers"].items():
         pose = c["pose"]
         where = (
             "off" if pose is None else f"({pose['x']:.2f}, {pose['y']:.2f}, {pose['theta']:+.2f})"
         )
-        task = "-" if c["task"] is None else f"{c['task']['variant']} done {c['task']['done']}"
+        task = (
+            "-"
+            if c["task"] is None
+            else f"task {c['task']['id']} {c['task']['variant']} done {c['task']['done']}"
+        )
         plan = "" if c["plan"] is None else f", plan of {len(c['plan']['waypoints'])} cells"
         print(f"  {cid}  {c['state']:<18} {where:<22} {task}{plan}")
     for ws, s in state["workstations"].items():

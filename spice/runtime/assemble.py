@@ -24,7 +24,7 @@ import numpy as np
 
 from spice.errors import ConfigError
 from spice.events import Event
-from spice.fleets.obstacles import World
+from spice.fleets.obstacles import Obstacles, World
 from spice.fleets.operator import Operator
 from spice.fleets.simulator import Simulator
 from spice.floor import FREE, WorkstationGeometry, disc_hits_polygon
@@ -41,7 +41,7 @@ from spice.swarm.allocators import Station
 from spice.traffic.stap import stap_layout
 from spice.traffic.stap.strategy import layout_of
 
-__all__ = ["System", "assemble", "layout_turned", "scenario_of", "site_of"]
+__all__ = ["System", "assemble", "layout_turned", "obstacles_of", "scenario_of", "site_of"]
 
 _S = 1_000_000_000
 
@@ -239,6 +239,11 @@ def _check_faults(scenario: Scenario, carriers: Sequence[str], duration_s: float
                 f"{where}: faults[{i}].at_s: {fault.at_s:g} s is not before the run's end, "
                 f"{duration_s:g} s after the protocol's start."
             )
+
+
+def obstacles_of(config: RunConfig, site: Site) -> Obstacles:
+    """The walls and gantries as the simulator of a run of `config` on `site` meets them."""
+    return _simulator(config, site, ()).obstacles
 
 
 def _simulator(config: RunConfig, site: Site, carriers: Sequence[str]) -> Simulator:

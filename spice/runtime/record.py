@@ -4,6 +4,13 @@
 events (a loop whose sink is the log, or an import's stream), writes any
 further metadata records the run produced, then the wall time it took
 (`spice.run.end`, the one thing in a log that depends on the machine).
+
+A run in virtual time is written to a hidden file beside the output and
+renamed onto it once closed: a run that fails (a bad state, an error, an
+interrupt) leaves nothing at the output path, and a file that is there is
+always a whole log. A live run writes the output itself, so a crash keeps
+what was written (at most the last 0.1 s is lost), as does an output that is
+no regular file (a device, a pipe: it is written to, never replaced).
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from spice.errors import LogError
 from spice.log import RUN_END, LogWriter, RunMetadata
 
 __all__ = ["RunResult", "record"]
@@ -53,18 +61,32 @@ def record(
     name; `timed` adds the wall time.
     """
     started = time.perf_counter()
-    with LogWriter(
-        out,
-        overwrite=overwrite,
-        metadata=metadata,
-        flush_wall_s=0.1 if live else None,
-        flush_run_ns=_S if live else chunk_s * _S,
-    ) as log:
-        end_ns = run(log)
-        for name, extra in (records() if records is not None else {}).items():
-            log.add_metadata(name, extra)
-        wall = time.perf_counter() - started
-        if timed:
-            log.add_metadata(RUN_END, {"wall_s": f"{wall:012.3f}"})  # fixed width
-        count = log.message_count
-    return RunResult(Path(out), count, end_ns, wall)
+    final = Path(out)
+    if live or (final.exists() and not final.is_file()):
+        path = final  # a device or a pipe is written as it is, never replaced
+    else:
+        if final.exists() and not overwrite:
+            raise LogError(f"{final}: file exists; choose another name, or replace it (--force)")
+        path = final.with_name(f".{final.name}.{os.getpid()}.partial")
+    try:
+        with LogWriter(
+            path,
+            overwrite=overwrite or not live,
+            metadata=metadata,
+            flush_wall_s=0.1 if live else None,
+            flush_run_ns=_S if live else chunk_s * _S,
+        ) as log:
+            end_ns = run(log)
+            for name, extra in (records() if records is not None else {}).items():
+                log.add_metadata(name, extra)
+            wall = time.perf_counter() - started
+            if timed:
+                log.add_metadata(RUN_END, {"wall_s": f"{wall:012.3f}"})  # fixed width
+            count = log.message_count
+    except BaseException:
+        if path != final:
+            path.unlink(missing_ok=True)
+        raise
+    if path != final:
+        os.replace(path, final)
+    return RunResult(final, count, end_ns, wall)

@@ -105,9 +105,4 @@ def replan_log(
         origin = log.run_metadata().run_origin(path)
     if origin == "sim":
         return replan(load_recording(path), out, swap=swap, from_s=from_s, overwrite=overwrite)
-    if from_s is not None:
-        raise UsageError(
-            f"--from {from_s:g}: {path} is an imported recording, with no simulator state "
-            "to fork from; replan it from the start (without --from)"
-        )
-    return replan_imported(path, out, swap=swap, overwrite=overwrite)
+    return replan_imported(path, out, swap=swap, from_s=from_s, overwrite=overwrite)

@@ -15,6 +15,7 @@ what was swapped.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -31,6 +32,7 @@ from spice.errors import LogError, UsageError
 from spice.events import (
     CarrierJoined,
     Event,
+    FaultInjected,
     Pose,
     RecordedTransition,
     Registered,
@@ -44,9 +46,19 @@ from spice.kernel.config import RunConfig
 from spice.kernel.loop import Loop
 from spice.kernel.strategies import strategy_names
 from spice.log import LogReader, LogWriter
-from spice.runtime.assemble import assemble
+from spice.runtime.assemble import System, assemble, obstacles_of
 from spice.runtime.counterfactual import check_swap, child_id, with_parent
+from spice.runtime.real_fork import (
+    MOVED,
+    Seed,
+    first_calls,
+    fork_index,
+    fork_loop,
+    prepare_fork,
+)
+from spice.runtime.real_poses import PoseFitter
 from spice.runtime.record import RunResult, record
+from spice.runtime.recorded_world import world_at
 from spice.runtime.simulation import run_header, run_metadata
 from spice.scenario import Carriers, Scenario, load_scenario
 
@@ -70,6 +82,8 @@ class Join:
     pose: tuple[float, float, float]
     pose_from: str
     """`recorded` (its pose at the join, on the floor) or `start` (the scenario's start pose)."""
+    moved: str = ""
+    """Why and where the pose was moved to fit the strategy (`spice.runtime.real_poses`)."""
 
 
 def derive_joins(
@@ -145,8 +159,13 @@ class RecordedJoins(Operator):
         x, y, theta = due.pose
         if any(math.hypot(x - ox, y - oy) < CLEAR_DISTANCE for ox, oy in self.xy.values()):
             return ()
-        return (CarrierJoined(t_ns=t_ns, source=self.name, carrier=due.carrier, x=x, y=y,
-                              theta=theta),)  # fmt: skip
+        joined = CarrierJoined(t_ns=t_ns, source=self.name, carrier=due.carrier, x=x, y=y,
+                               theta=theta)  # fmt: skip
+        if not due.moved:
+            return (joined,)
+        moved = FaultInjected(t_ns=t_ns, source=self.name, target=due.carrier, kind=MOVED,
+                              detail=due.moved)  # fmt: skip
+        return (moved, joined)
 
     def notes(self) -> dict[str, str]:
         """How late each carrier joined against its recording (s), and who never did."""
@@ -161,10 +180,13 @@ def replan_imported(
     out: str | os.PathLike[str],
     *,
     swap: dict[str, str],
+    from_s: float | None = None,
+    seed: int | None = None,
     overwrite: bool = False,
 ) -> RunResult:
     """Re-run an imported recording in the simulator with the `swap`ped settings (a strategy
-    is required: the recording has none to keep); see the module docstring."""
+    is required: the recording has none to keep), from its start or forked at `from_s`
+    (`spice.runtime.real_fork`), with the simulator's `seed`; see the module docstring."""
     if "strategy" not in swap:
         raise UsageError(
             f"{path} is an imported recording: it has no simulator strategy to keep; "
@@ -175,16 +197,46 @@ def replan_imported(
         events = tuple(log.events())
         meta = log.run_metadata()
     scenario = load_scenario(FLOOR)
-    joins, config, end_ns = _derive(path, events, scenario, swap)
+    joins, config, end_ns = _derive(path, events, scenario, swap, seed)
+    fork_ns = None if from_s is None else round(from_s * 1e9)
+    if fork_ns is not None and not 0 < fork_ns < end_ns:
+        raise UsageError(
+            f"--from {from_s:g}: expected a time after 0 and before the recording's end, "
+            f"{end_ns / 1e9:.1f} s"
+        )
     parent_id = meta.run_id or next(
         (e.run_id for e in events if isinstance(e, RunStarted)), Path(path).stem
     )
     header = run_header(config, scenario, len(joins))
-    header = msgspec.structs.replace(header, run_id=child_id(parent_id, swap, None))
-    derived = {
+    header = msgspec.structs.replace(header, run_id=child_id(parent_id, swap, from_s))
+    system = assemble(config, scenario)
+    joins = fit_joins(joins, system)
+    built = system.operator
+    assert isinstance(built, Operator)
+    history: list[Event] = []
+    fork: Seed | None = None
+    if fork_ns is not None:
+        k = fork_index(events, fork_ns)
+        history = [header, *events[1:k]]
+        on = {c for c, w in world_at(events[:k], fork_ns - 1).carriers.items() if w.pose}
+        renamed = {j.recorded: j.carrier for j in joins}
+        joins = tuple(j for j in joins if j.recorded not in on)
+        operator = RecordedJoins(joins, built)
+        system.replace(built, operator)
+        calls = first_calls(events, fork_ns)
+        fork = prepare_fork(system, events[1:k], fork_ns, calls, renamed, f"{path}: ")
+    else:
+        operator = RecordedJoins(joins, built)
+        system.replace(built, operator)
+    derived: dict[str, Any] = {
         "floor": FLOOR,
         "joins": {
-            j.carrier: {"recorded_as": j.recorded, "t_s": j.t_ns / 1e9, "pose": j.pose_from}
+            j.carrier: {
+                "recorded_as": j.recorded,
+                "t_s": j.t_ns / 1e9,
+                "pose": j.pose_from,
+                "moved": j.moved or None,
+            }
             for j in joins
         },
         "end_s": end_ns / 1e9,
@@ -192,6 +244,10 @@ def replan_imported(
         "orders": "the simulator's (variant k mod 4): TaskData names no product variant",
         "faults": "none: the testers' interventions are not in the recording",
     }
+    if fork is not None:
+        derived["fork"] = fork.notes
+        derived["calls_after_fork"] = {c: list(call) for c, call in calls.items()}
+        derived["renamed"] = {r: c for r, c in sorted(renamed.items()) if r != c}
     with open(path, "rb") as f:
         digest = hashlib.file_digest(f, "sha256").hexdigest()
     metadata = with_parent(
@@ -203,15 +259,19 @@ def replan_imported(
         origin="real",
         derived=json.dumps(derived, sort_keys=True),
     )
-    system = assemble(config, scenario)
-    built = system.operator
-    assert isinstance(built, Operator)
-    operator = RecordedJoins(joins, built)
-    system.replace(built, operator)
+    if fork_ns is not None:
+        metadata = msgspec.structs.replace(
+            metadata, fork_ns=fork_ns, parent_config=meta.config or _config_of(events[0])
+        )
 
     def run(log: LogWriter) -> int:
-        loop = Loop(system.components, log.write, period_ns=config.period_ms * 1_000_000)
-        loop.emit([header])
+        period_ns = config.period_ms * 1_000_000
+        if fork is None:
+            loop = Loop(system.components, log.write, period_ns=period_ns)
+            loop.emit([header])
+        else:
+            log.write_all(history)
+            loop = fork_loop(system, fork, log.write)
         loop.run(lambda: end_ns)
         loop.emit(
             [RunEnded(t_ns=loop.now_ns, source="runtime", reason="completed", detail="replan")]
@@ -228,11 +288,26 @@ def replan_imported(
     )
 
 
+def fit_joins(joins: Sequence[Join], system: System) -> tuple[Join, ...]:
+    """Each join's pose made to fit the system's strategy, alone on the floor (a join waits
+    until the others are clear of it: `RecordedJoins`)."""
+    out = []
+    for j in joins:
+        fitter = PoseFitter(system.site, obstacles_of(system.config, system.site),
+                            system.strategy.stepped)  # fmt: skip
+        fitted = fitter.fit(j.carrier, j.pose, context=f"the join of {j.recorded}: ")
+        if fitted.moved:
+            j = dataclasses.replace(j, pose=(fitted.x, fitted.y, fitted.theta), moved=fitted.moved)
+        out.append(j)
+    return tuple(out)
+
+
 def _derive(
     path: str | os.PathLike[str],
     events: Sequence[Event],
     scenario: Scenario,
     swap: dict[str, str],
+    seed: int | None = None,
 ) -> tuple[tuple[Join, ...], RunConfig, int]:
     """The joins, the simulator config and the end of an imported run's counterfactual."""
     if not events:
@@ -247,6 +322,8 @@ def _derive(
     if end_ns <= last_join:
         raise LogError(f"{path}: the recording ends at the last carrier's join; nothing to re-run")
     fields: dict[str, Any] = {**swap, "scenario": FLOOR, "carriers": space}
+    if seed is not None:
+        fields["seed"] = seed
     config = RunConfig(**fields, duration_s=(end_ns - last_join) / 1e9)
     config.check()
     return joins, config, end_ns
@@ -275,3 +352,7 @@ def _pose_at(events: Sequence[Event], carrier: str, t_ns: int) -> tuple[float, f
             if e.t_ns > t_ns:
                 break
     return found
+
+
+def _config_of(header: Event) -> str:
+    return header.config if isinstance(header, RunStarted) else "{}"

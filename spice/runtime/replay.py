@@ -23,6 +23,7 @@ is reported at the same event either way.
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,6 +35,7 @@ from spice.kernel.config import RunConfig
 from spice.kernel.loop import Loop
 from spice.log import LogReader
 from spice.runtime.checking import Checker, Divergence, End, ReplayResult, fed_events
+from spice.runtime.real_fork import fork_index, fork_loop, prepare_fork
 from spice.runtime.recording import Recording, load_recording
 from spice.runtime.resume import later, replay_system, resume
 from spice.runtime.segments import Segmenter, can_fork, check_in_segments
@@ -77,6 +79,8 @@ def _in_segments(path: Path, segmenter: Segmenter) -> ReplayResult | None:
 
 
 def _in_sequence(recording: Recording, scope: ReplayScope) -> ReplayResult:
+    if recording.run.fork_ns is not None and recording.run.parent_origin == "real":
+        return _real_fork(recording, scope)
     fork_ns, parent = recording.fork()
     events = recording.events
     check = Checker(events)
@@ -96,6 +100,42 @@ def _in_sequence(recording: Recording, scope: ReplayScope) -> ReplayResult:
                 None if plant is None else later(plant, after),
             )
             loop = resume(system, history, check.check)
+        loop.run(lambda: end)
+        if ended is not None:
+            loop.emit([ended])
+    except End:
+        pass
+    if check.index < len(events):
+        raise Divergence(check.index, events[check.index], None)
+    return ReplayResult(
+        check.index,
+        recording.decisions,
+        recording.digest,
+        ended is not None,
+        scope,
+        1,
+        recording.end_reason,
+    )
+
+
+def _real_fork(recording: Recording, scope: ReplayScope) -> ReplayResult:
+    """A real run's counterfactual forked at T: its history is the recording, taken as it
+    is; the seeded system (`spice.runtime.real_fork`) must re-derive every event after it."""
+    events = recording.events
+    fork_ns = recording.run.fork_ns
+    assert fork_ns is not None
+    k = fork_index(events, fork_ns)
+    derived = json.loads(recording.run.derived or "{}")
+    calls = {c: (int(t), ws) for c, (t, ws) in derived.get("calls_after_fork", {}).items()}
+    inputs, plant = fed_events(events[k:], recording.inputs, scope == "control")
+    system = replay_system(recording.config, inputs, plant)
+    seed = prepare_fork(system, events[1:k], fork_ns, calls, derived.get("renamed", {}),
+                        f"{recording.path}: ")  # fmt: skip
+    check = Checker(events, index=k)
+    ended = next((e for e in reversed(events) if isinstance(e, RunEnded)), None)
+    end = events[-1].t_ns + 1 if ended is None else ended.t_ns
+    try:
+        loop = fork_loop(system, seed, check.check)
         loop.run(lambda: end)
         if ended is not None:
             loop.emit([ended])

@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any, TypeVar
 
 from spice.kernel.roles import Plant
+from spice.log import LogReader, read_events
 from spice.production.carrier import Carriers
 from spice.production.workstation import Workstations
-from spice.runtime.assemble import System
+from spice.runtime.assemble import System, assemble
+from spice.runtime.real_fork import fork_index, fork_loop, prepare_fork
+from spice.runtime.recorded_world import calls_of, world_at
 from spice.runtime.recording import Recording, load_recording
 from spice.runtime.resume import fold
 from spice.runtime.snapshots import fold_from_snapshots, snapshots_of
 
-__all__ = ["describe", "state_at", "system_state"]
+__all__ = ["describe", "real_fork_state", "state_at", "system_state"]
 
 _T = TypeVar("_T")
 
@@ -23,7 +27,17 @@ def state_at(log: Path, at_ns: int) -> dict[str, Any]:
 
     The first seek in a log takes its snapshots (a fold to its end), later ones
     fold only from the snapshot before `at_ns` (see `spice.runtime.snapshots`).
+    An imported recording is folded as the real run it is
+    (`spice.runtime.recorded_world`); a counterfactual forked from one, as that
+    before its fork and as its seeded system after (`real_fork_state`).
     """
+    with LogReader(log) as reader:
+        run = reader.run_metadata()
+    if run.run_origin(log) == "real":
+        events = read_events(log)
+        return world_at(events, at_ns).describe(run.run_id, at_ns)
+    if run.fork_ns is not None and run.parent_origin == "real":
+        return real_fork_state(load_recording(log), at_ns)
     header = load_recording(log, until_ns=1)  # the RunStarted alone: config and run id
     snapshots = snapshots_of(log, lambda: load_recording(log))
     system = None
@@ -38,6 +52,31 @@ def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
     """Carriers (pose, state, task, plan), workstations (state, queue points) at `at_ns`."""
     system, _ = fold(recording, at_ns + 1)
     return describe(system, recording.header.run_id, at_ns)
+
+
+def real_fork_state(recording: Recording, at_ns: int) -> dict[str, Any]:
+    """The state of a real run's counterfactual at `at_ns`: the recording's before the fork,
+    the seeded system's fold after it."""
+    events = recording.events
+    fork_ns = recording.run.fork_ns
+    assert fork_ns is not None
+    k = fork_index(events, fork_ns)
+    derived = json.loads(recording.run.derived or "{}")
+    calls = {c: (int(t), ws) for c, (t, ws) in derived.get("calls_after_fork", {}).items()}
+    renamed = derived.get("renamed", {})
+    run_id = recording.header.run_id
+    if at_ns < fork_ns:
+        history = list(events[1:k])
+        merged = calls_of(history)
+        for carrier, call in calls.items():
+            merged.setdefault(carrier, []).append(call)
+        world = world_at(history, at_ns, merged).renamed(renamed)
+        return world.describe(run_id, at_ns)
+    system = assemble(recording.config)
+    seed = prepare_fork(system, events[1:k], fork_ns, calls, renamed, f"{recording.path}: ")
+    loop = fork_loop(system, seed, lambda e: None)
+    loop.projection.fold(e for e in events[k:] if e.t_ns <= at_ns)
+    return describe(system, run_id, at_ns)
 
 
 def describe(system: System, run_id: str, at_ns: int) -> dict[str, Any]:

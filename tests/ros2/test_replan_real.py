@@ -213,11 +213,9 @@ def test_ids_the_floor_cannot_name_are_renamed_and_off_floor_poses_start_at_star
     assert derived["polybot01"]["pose"] == "recorded"
 
 
-def test_an_imported_run_needs_a_strategy_and_cannot_be_forked(
-    imported: Path, tmp_path: Path
-) -> None:
+def test_an_imported_run_needs_a_strategy(imported: Path, tmp_path: Path) -> None:
     with pytest.raises(UsageError, match="give --strategy"):
         replan_log(imported, tmp_path / "a.mcap", swap={"allocator": "shortest-wait"})
-    with pytest.raises(UsageError, match="no simulator state to fork from"):
-        replan_log(imported, tmp_path / "b.mcap", swap={"strategy": "stap"}, from_s=30.0)
+    with pytest.raises(UsageError, match="before the recording's end"):
+        replan_log(imported, tmp_path / "b.mcap", swap={"strategy": "stap"}, from_s=1e6)
     assert not list(tmp_path.iterdir())
