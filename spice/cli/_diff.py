@@ -37,9 +37,16 @@ def register(commands: Any) -> None:
 
 
 def first_divergence(a: Recording, b: Recording) -> tuple[int, Any, Any] | None:
-    """The index and events where two runs' decisions first differ, or None."""
-    da = [e for e in a.events if not a.is_input(e)]
-    db = [e for e in b.events if not b.is_input(e)]
+    """The index and events where two runs' decisions first differ, or None.
+
+    Against a real run (an imported recording, or a counterfactual forked from one) every
+    event but the header counts: a recording has no decisions of its own to set apart
+    from its inputs, and a fork keeps its history verbatim."""
+    if _real(a) or _real(b):
+        da, db = list(a.events[1:]), list(b.events[1:])
+    else:
+        da = [e for e in a.events if not a.is_input(e)]
+        db = [e for e in b.events if not b.is_input(e)]
     for i, (x, y) in enumerate(zip(da, db, strict=False)):
         if x != y:
             return i, x, y
@@ -57,13 +64,14 @@ def _run(args: argparse.Namespace) -> int:
     ma, mb = (metrics_of_log(p, last_s=last).to_json() for p in (args.a, args.b))
     ra, rb = load_recording(args.a), load_recording(args.b)
     divergence = first_divergence(ra, rb)
-    fork = rb.run.fork_ns or ra.run.fork_ns
+    fork = rb.run.fork_ns if rb.run.fork_ns is not None else ra.run.fork_ns
     rows = [{"metric": k, "a": ma[k], "b": mb[k], "delta": _delta(ma[k], mb[k])} for k in _KEYS]
     result: dict[str, Any] = {
         "a": str(args.a),
         "b": str(args.b),
         "metrics": rows,
         "fork_s": None if fork is None else fork / 1e9,
+        "moved": {"a": _moves(ra), "b": _moves(rb)},
         "first_divergence": None
         if divergence is None
         else {
@@ -83,6 +91,9 @@ def _run(args: argparse.Namespace) -> int:
         )
     if result["fork_s"] is not None:
         print(f"forked at {result['fork_s']:.1f} s")
+    for side in ("a", "b"):
+        for m in result["moved"][side]:
+            print(f"{side.upper()} moved {m['carrier']} at {m['t_s']:.1f} s to fit: {m['detail']}")
     d = result["first_divergence"]
     if d is None:
         print("decisions: identical")
@@ -91,6 +102,22 @@ def _run(args: argparse.Namespace) -> int:
         print(f"  A: {json.dumps(d['a'])}")
         print(f"  B: {json.dumps(d['b'])}")
     return 0
+
+
+def _real(r: Recording) -> bool:
+    return r.run.run_origin(r.path) == "real" or r.run.parent_origin == "real"
+
+
+def _moves(r: Recording) -> list[dict[str, Any]]:
+    """The poses `r` moved to fit its strategy (at a fork or a join): carrier, time, why."""
+    from spice.events import FaultInjected
+    from spice.runtime.real_fork import MOVED
+
+    return [
+        {"carrier": e.target, "t_s": e.t_ns / 1e9, "detail": e.detail}
+        for e in r.events
+        if isinstance(e, FaultInjected) and e.kind == MOVED
+    ]
 
 
 def _delta(a: Any, b: Any) -> Any:

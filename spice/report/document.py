@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from spice import __version__
+from spice.report.document_counterfactuals import counterfactuals
 from spice.report.document_data import Dataset, ReportError, load_dataset, open_source
 from spice.report.document_errors import categories, error_tables, fold_errors
 from spice.report.document_html import render_html
@@ -193,6 +194,11 @@ def make_report(
         data = load_dataset(con, str(Path(source).resolve()), kind, metrics, last_s)
         data = with_setups(data, read_setups(con))
         report = build_report(data, progress=progress, reference=reference)
+        found = counterfactuals(con, data.metrics)
+        if found:
+            runs = report.pop("runs")  # the per-run list stays last
+            report["counterfactuals"] = found
+            report["runs"] = runs
     finally:
         con.close()
     return report, write_report(report, out_dir)

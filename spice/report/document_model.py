@@ -18,6 +18,7 @@ from spice.report.document_blocks import (
     fmt_num,
     fmt_p,
 )
+from spice.report.document_counterfactuals import counterfactual_blocks
 from spice.report.document_figures import boxplot_png
 from spice.report.document_model_protocol import protocol_blocks
 from spice.report.document_model_replication import replication_blocks
@@ -52,6 +53,7 @@ def blocks(report: dict[str, Any]) -> list[Block]:
         out.extend(_metric(i, metric, factors))
     out.extend(_errors(report))
     out.extend(replication_blocks(report))
+    out.extend(counterfactual_blocks(report))
     out.extend(_appendix(report))
     return out
 

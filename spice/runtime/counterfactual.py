@@ -30,10 +30,14 @@ def check_swap(swap: dict[str, str]) -> None:
         )
 
 
-def child_id(parent: str, swap: dict[str, str], from_s: float | None) -> str:
-    """The run id of a counterfactual: its parent's, the swap and the fork."""
+def child_id(
+    parent: str, swap: dict[str, str], from_s: float | None, seed: int | None = None
+) -> str:
+    """The run id of a counterfactual: its parent's, the swap, the fork and the simulator's
+    seed where one was chosen (a real run's counterfactuals, one per seed)."""
     what = "-".join(f"{k}={v}" for k, v in sorted(swap.items())) or "same"
-    return f"{parent}+{what}" + ("" if from_s is None else f"@{from_s:g}s")
+    fork = "" if from_s is None else f"@{from_s:g}s"
+    return f"{parent}+{what}{fork}" + ("" if seed is None else f"-s{seed}")
 
 
 def with_parent(

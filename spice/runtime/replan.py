@@ -98,11 +98,20 @@ def replan_log(
     *,
     swap: dict[str, str],
     from_s: float | None = None,
+    seed: int | None = None,
     overwrite: bool = False,
 ) -> RunResult:
-    """`spice replan`: the counterfactual of the log at `path`, a simulated or an imported run."""
+    """`spice replan`: the counterfactual of the log at `path`, a simulated or an imported run.
+
+    `seed` is the simulator's seed of a real run's counterfactual; a simulated run's keeps
+    the seed it was recorded with (its noise and order stream are its inputs)."""
     with LogReader(path) as log:
         origin = log.run_metadata().run_origin(path)
     if origin == "sim":
+        if seed is not None:
+            raise UsageError(
+                f"--seed {seed}: {path} is a simulated run; its counterfactual keeps the seed it "
+                "was recorded with"
+            )
         return replan(load_recording(path), out, swap=swap, from_s=from_s, overwrite=overwrite)
-    return replan_imported(path, out, swap=swap, from_s=from_s, overwrite=overwrite)
+    return replan_imported(path, out, swap=swap, from_s=from_s, seed=seed, overwrite=overwrite)

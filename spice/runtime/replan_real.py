@@ -208,7 +208,7 @@ def replan_imported(
         (e.run_id for e in events if isinstance(e, RunStarted)), Path(path).stem
     )
     header = run_header(config, scenario, len(joins))
-    header = msgspec.structs.replace(header, run_id=child_id(parent_id, swap, from_s))
+    header = msgspec.structs.replace(header, run_id=child_id(parent_id, swap, from_s, seed))
     system = assemble(config, scenario)
     joins = fit_joins(joins, system)
     built = system.operator
