@@ -30,7 +30,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import duckdb
-from tqdm import tqdm
 
 from spice.analysis._runfile import read_run
 from spice.analysis._write import Pending, write_runs
@@ -41,6 +40,7 @@ from spice.analysis.database import (
     duckdb_message,
 )
 from spice.errors import LogError
+from spice.progress import progress as progress_bar
 
 __all__ = ["IngestReport", "collect_logs", "file_digest", "ingest_into", "ingest_runs"]
 
@@ -124,7 +124,7 @@ def ingest_into(
     known = _Known(con)
     report = IngestReport()
     batch: list[Pending] = []
-    bar: Iterator[Path] = tqdm(
+    bar: Iterator[Path] = progress_bar(
         files, desc="ingest", unit="file", file=sys.stderr, disable=not progress, leave=False
     )
     for path in bar:

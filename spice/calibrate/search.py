@@ -34,13 +34,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import differential_evolution
-from tqdm import tqdm
 
 from spice.calibrate.loss import Groups, Loss, groups_of, loss_against_reference, loss_against_runs
 from spice.calibrate.spec import Calibration
 from spice.campaign.plan import Plan, plan_runs
 from spice.campaign.runner import run_campaign
 from spice.errors import SpiceError, UsageError
+from spice.progress import progress as progress_bar
 
 if TYPE_CHECKING:
     from spice.report.reference import Reference
@@ -114,7 +114,7 @@ def calibrate(
     known = _history(out / HISTORY)
     evaluations: list[Evaluation] = []
     simulated = 0
-    bar = tqdm(
+    bar = progress_bar(
         total=cal.evaluations + 1,
         desc=cal.name,
         unit="candidate",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from concurrent.futures import FIRST_EXCEPTION, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from spice.campaign._work import die_with_parent, failure, simulate_into
@@ -36,7 +36,8 @@ def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done) -> None:
         pending = set(futures)
         try:
             while pending:
-                finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
+                # Each run as it finishes, so the progress bar moves with the campaign.
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
                     run = futures[future]
                     error = future.exception()

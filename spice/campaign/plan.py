@@ -40,7 +40,18 @@ from spice.errors import ConfigError, SpiceError, UsageError
 from spice.kernel.config import RunConfig
 from spice.kernel.strategies import registered
 
-__all__ = ["FACTORS", "Campaign", "Plan", "PlannedRun", "load_plan", "plan_runs", "run_seed"]
+__all__ = [
+    "FACTORS",
+    "SHIPPED",
+    "Campaign",
+    "Plan",
+    "PlannedRun",
+    "campaign_file",
+    "load_plan",
+    "plan_runs",
+    "run_seed",
+    "shipped_campaigns",
+]
 
 Level = str | int | float
 
@@ -125,16 +136,39 @@ def load_plan(
         if not duration_s > 0:
             raise UsageError(f"--duration {duration_s}: expected a positive number of seconds")
         campaign = dataclasses.replace(campaign, duration_s=float(duration_s))
-    return Plan(campaign, plan_runs(campaign, source=str(path)))
+    return Plan(campaign, plan_runs(campaign, source=str(campaign_file(path))))
+
+
+#: The campaigns that ship with SPICE (`spice campaign paper`), by name.
+SHIPPED = Path(__file__).resolve().parent.parent / "data" / "pipelines"
+
+
+def campaign_file(path: str | Path) -> Path:
+    """`path`, or the shipped campaign of that name (`paper`, `demo`) when no such file
+    exists: after `pip install` the repository's `pipelines/` folder is not there."""
+    given = Path(path)
+    if not given.exists() and given.name == str(path) and given.suffix == "":
+        shipped = SHIPPED / f"{given.name}.toml"
+        if shipped.is_file():
+            return shipped
+    return given
+
+
+def shipped_campaigns() -> list[str]:
+    """The names of the campaigns that ship with SPICE."""
+    return sorted(p.stem for p in SHIPPED.glob("*.toml"))
 
 
 def load_campaign(path: str | Path) -> Campaign:
-    """Parse and check a campaign TOML file; ConfigError naming the file and key if invalid."""
+    """Parse and check a campaign TOML file, or a shipped one by name (`campaign_file`);
+    ConfigError naming the file and key if invalid."""
+    path = campaign_file(path)
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such campaign file") from None
+        names = ", ".join(shipped_campaigns())
+        raise ConfigError(f"{path}: no such campaign file (or a shipped one: {names})") from None
     except OSError as err:
         raise ConfigError(f"{path}: cannot read: {err.strerror}") from err
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:

@@ -22,14 +22,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tqdm import tqdm
-
 from spice.campaign._local import run_local
 from spice.campaign._work import partials_of
 from spice.campaign.plan import Plan, PlannedRun
 from spice.errors import LogError, UsageError
 from spice.kernel.config import RunConfig
 from spice.log.reader import LogReader
+from spice.progress import progress as progress_bar
 
 if TYPE_CHECKING:
     from spice.analysis.ingest import IngestReport
@@ -120,7 +119,7 @@ def run_campaign(
 
         assert scheduler is not None
         client = connect(scheduler, out, timeout_s=connect_timeout_s)
-    bar = tqdm(
+    bar = progress_bar(
         total=len(plan.runs),
         initial=len(result.skipped),
         desc=plan.campaign.name,

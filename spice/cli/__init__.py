@@ -67,6 +67,17 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"spice {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_parser = commands.add_parser
+
+    def described(name: str, **kwargs: Any) -> argparse.ArgumentParser:
+        # `spice CMD --help` opens with what the command does, as `spice --help` lists it.
+        if "description" not in kwargs and "help" in kwargs:
+            help_text = kwargs["help"]
+            kwargs["description"] = help_text[:1].upper() + help_text[1:] + "."
+        parser: argparse.ArgumentParser = add_parser(name, **kwargs)
+        return parser
+
+    commands.add_parser = described  # type: ignore[method-assign,assignment]
     for module in (
         _run,
         _metrics,

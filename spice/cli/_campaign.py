@@ -21,7 +21,11 @@ def register(commands: Any) -> None:
         "DIR/runs.duckdb. Rerunning continues where a killed campaign stopped. "
         "--executor dask --scheduler ADDRESS runs them on a dask cluster instead.",
     )
-    parser.add_argument("file", metavar="FILE", help="the campaign TOML (pipelines/paper.toml)")
+    parser.add_argument(
+        "file",
+        metavar="FILE",
+        help="the campaign TOML (pipelines/paper.toml), or a shipped one by name: paper, demo",
+    )
     parser.add_argument("--reps", type=int, metavar="N", help="repetitions instead of the file's")
     parser.add_argument(
         "--duration", type=seconds, metavar="S", help="seconds per run instead of the file's"

@@ -48,7 +48,7 @@ def _run(args: argparse.Namespace) -> int:
     report = export_parquet(
         args.runs, args.parquet, overwrite=args.force, progress=not args.no_progress
     )
-    report_failures(report.ingest)
+    report_failures(report.ingest, "exported")
     rows = sum(report.tables.values())
     print(
         f"wrote {len(report.tables)} tables ({rows} rows) of {report.ingest.ok} runs "

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from spice.log import LogReader
+from spice.log import RUN_END, LogReader
 
 __all__ = ["log_info", "register"]
 
@@ -82,8 +82,19 @@ def _run(args: argparse.Namespace) -> int:
         print(f"metadata   {name}")
         width = max((len(k) for k in values), default=0)
         for key, value in values.items():
-            print(f"  {key:<{width}}  {value}")
+            print(f"  {key:<{width}}  {_shown(name, key, value)}")
     return 0
+
+
+def _shown(record: str, key: str, value: str) -> str:
+    """A metadata value as a person reads it: the run's wall time is stored zero-padded to a
+    fixed width (so a log's layout does not depend on how long it took), shown plain."""
+    if record == RUN_END and key == "wall_s":
+        try:
+            return f"{float(value):.3f} s"
+        except ValueError:
+            return value
+    return value
 
 
 def _size(n: int) -> str:

@@ -31,17 +31,18 @@ def register(commands: Any) -> None:
     parser.set_defaults(func=_run)
 
 
-def report_failures(report: IngestReport) -> None:
-    """One line on stderr per file that could not be read, and an error if none could."""
+def report_failures(report: IngestReport, done: str = "ingested") -> None:
+    """One line on stderr per file that could not be read when others could; when none
+    could, one error line naming them (`done`: what would have been done, for the message)."""
+    if not report.ok:
+        if not report.failed:
+            raise UsageError(f"nothing was {done}: no .mcap files were given")
+        shown = "; ".join(f"{path}: {why}" for path, why in report.failed[:3])
+        more = len(report.failed) - 3
+        rest = f"; and {more} more" if more > 0 else ""
+        raise UsageError(f"nothing was {done}: {shown}{rest}")
     for path, why in report.failed:
         print(f"spice: skipped {path}: {why}", file=sys.stderr)
-    if not report.ok:
-        if report.failed:
-            raise UsageError(
-                f"nothing was ingested: none of the {len(report.failed)} files or folders "
-                "given could be read"
-            )
-        raise UsageError("nothing was ingested: no .mcap files were given")
 
 
 def _run(args: argparse.Namespace) -> int:

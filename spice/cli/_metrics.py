@@ -21,7 +21,9 @@ _ROWS = (
     ("mean occupancy", "mean_occupancy_pct", "{:.2f} %"),
     ("mean enqueued time", "mean_enqueued_time_s", "{:.3f} s"),
     ("contacts", "contacts", "{}"),
-    ("errors", "errors", "{}"),
+    # Only the carriers' ERROR state: the report's error categories (deadlocks, collisions,
+    # rescues) are counted below it, apart.
+    ("ERROR states", "errors", "{}"),
 )
 
 
@@ -63,7 +65,7 @@ def _run(args: argparse.Namespace) -> int:
         _print_table(metrics)
         if taxonomy is not None:
             width = max(len(c) for c in taxonomy)
-            print("errors by category (report 5.2.2)")
+            print("errors by category (report 5.2.2; apart from the ERROR states above)")
             for category, count in taxonomy.items():
                 print(f"  {category:<{width}}  {count}")
     if not report.clean:

@@ -21,11 +21,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
 from spice.analysis.ingest import file_digest
 from spice.analysis.taxonomy import CATEGORIES, Gantries, NoFloor, applies, errors_of, stepped
 from spice.errors import SpiceError
+from spice.progress import progress as progress_bar
 from spice.report.document_data import Dataset, Level, Run, level_key
 
 __all__ = ["categories", "error_tables", "fold_errors"]
@@ -40,7 +39,7 @@ def fold_errors(
     floors: dict[tuple[str, bool], Gantries | NoFloor] = {}
     counts: dict[str, dict[str, int] | None] = {}
     why: dict[str, list[str]] = {}
-    bar: Iterator[Run] = tqdm(
+    bar: Iterator[Run] = progress_bar(
         data.runs,
         desc="error categories",
         unit="run",

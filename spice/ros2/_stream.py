@@ -17,8 +17,6 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from tqdm import tqdm
-
 from spice.events import (
     CarrierJoined,
     Event,
@@ -30,6 +28,7 @@ from spice.events import (
     Registered,
 )
 from spice.log import LogWriter
+from spice.progress import progress as progress_bar
 from spice.ros2.bag import Bag
 from spice.ros2.markers import Marker, decode_markers
 from spice.ros2.markers import from_message as markers_from_message
@@ -88,7 +87,7 @@ class Stream:
         self._next_t = control[0].t_ns if control else _NEVER
         roles, counts, t0 = self.roles, self.counts, self.t0
         wanted = [i for i, r in enumerate(roles) if r not in ("state", "task", "tf_static")]
-        bar = tqdm(
+        bar = progress_bar(
             total=self.bag.message_count(),
             desc="import",
             unit="msg",

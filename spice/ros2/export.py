@@ -34,11 +34,11 @@ from typing import Any, Literal
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime as _T
 from rosbags.rosbag2 import StoragePlugin, Writer
-from tqdm import tqdm
 
 from spice.errors import ConfigError, UsageError
 from spice.events import Event, RunEnded, RunStarted
 from spice.log import RUN, LogReader
+from spice.progress import progress as progress_bar
 from spice.ros2 import export_messages as m
 from spice.ros2.export_events import Message, Translator
 from spice.ros2.types import typestore
@@ -152,7 +152,7 @@ def _write(log: LogReader, bag: Path, report: ExportReport, progress: bool) -> N
     meta = log.metadata().get(RUN, {})  # as recorded: copied into the bag verbatim
     base = _start_ns(meta.get("created_at", ""))
     total = sum(log.topics().values())
-    events: Iterator[Event] = tqdm(
+    events: Iterator[Event] = progress_bar(
         log.events(), total=total, desc="export", unit="event", file=sys.stderr,
         disable=not progress, leave=False,
     )  # fmt: skip

@@ -130,6 +130,13 @@ def site_of(config: RunConfig, scenario: Scenario | None = None) -> Site:
     else:  # the original layout, which is not on STAP's cells: its spots clear of it
         layout = stap_layout(dataclasses.replace(given, carriers=scenario.carriers))
         site.parking = _clear_of(tuple(layout.centre(c) for c in layout.parking), geometry)
+    room = layout.token_grid.free_count
+    if scenario.carriers.count > room:
+        where = scenario.source.name if scenario.source else scenario.name
+        raise ConfigError(
+            f"--carriers {scenario.carriers.count}: the {where} floor holds at most {room} "
+            f"carriers (one per free 0.5 m cell); expected 1 to {room}"
+        )
     return site
 
 

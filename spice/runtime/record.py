@@ -10,14 +10,18 @@ renamed onto it once closed: a run that fails (a bad state, an error, an
 interrupt) leaves nothing at the output path, and a file that is there is
 always a whole log. A live run writes the output itself, so a crash keeps
 what was written (at most the last 0.1 s is lost), as does an output that is
-no regular file (a device, a pipe: it is written to, never replaced).
+no regular file (a device, a pipe: it is written to, never replaced). While
+a process writes a path it holds a claim on it (`.NAME.lock`): a second
+`spice` writing the same path at the same time is refused in one line,
+instead of two writers leaving one file whose index points at no chunk.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,12 +66,30 @@ def record(
     """
     started = time.perf_counter()
     final = Path(out)
-    if live or (final.exists() and not final.is_file()):
-        path = final  # a device or a pipe is written as it is, never replaced
-    else:
+    if final.exists() and not final.is_file():
+        # A device or a pipe is written as it is, never replaced.
+        return _write(final, final, metadata, run, overwrite, live, chunk_s, records, timed,
+                      started)  # fmt: skip
+    with _claim(final):
         if final.exists() and not overwrite:
             raise LogError(f"{final}: file exists; choose another name, or replace it (--force)")
-        path = final.with_name(f".{final.name}.{os.getpid()}.partial")
+        path = final if live else final.with_name(f".{final.name}.{os.getpid()}.partial")
+        return _write(final, path, metadata, run, overwrite, live, chunk_s, records, timed,
+                      started)  # fmt: skip
+
+
+def _write(
+    final: Path,
+    path: Path,
+    metadata: RunMetadata,
+    run: Callable[[LogWriter], int],
+    overwrite: bool,
+    live: bool,
+    chunk_s: int,
+    records: Callable[[], dict[str, dict[str, str]]] | None,
+    timed: bool,
+    started: float,
+) -> RunResult:
     try:
         with LogWriter(
             path,
@@ -90,3 +112,54 @@ def record(
     if path != final:
         os.replace(path, final)
     return RunResult(final, count, end_ns, wall)
+
+
+@contextlib.contextmanager
+def _claim(final: Path) -> Iterator[None]:
+    """Hold `final` for this process while it writes it: a second writer of the same path
+    is refused (LogError naming the first's pid) instead of both finishing one file.
+
+    The claim is a lock file beside it (`.NAME.lock`, holding the writer's pid), made
+    exclusively; one whose process is gone (a killed run) is taken over.
+    """
+    lock = final.with_name(f".{final.name}.lock")
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            holder = _holder(lock)
+            if holder is not None and holder != os.getpid() and _alive(holder):
+                raise LogError(
+                    f"{final}: another spice process (pid {holder}) is writing it; wait for it "
+                    "to finish, or choose another name"
+                ) from None
+            lock.unlink(missing_ok=True)  # its writer is gone
+            continue
+        except OSError:
+            yield  # no lock where the folder is missing or read-only: the writer says why
+            return
+        with os.fdopen(fd, "w") as f:
+            f.write(str(os.getpid()))
+        try:
+            yield
+        finally:
+            lock.unlink(missing_ok=True)
+        return
+    raise LogError(f"{final}: cannot claim it for writing ({lock} keeps coming back)")
+
+
+def _holder(lock: Path) -> int | None:
+    try:
+        return int(lock.read_text(encoding="ascii").strip())
+    except (OSError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's live process
+    return True

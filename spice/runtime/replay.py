@@ -28,7 +28,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from spice.errors import SpiceError
+from spice.errors import SpiceError, UsageError
 from spice.events import Event, RunEnded
 from spice.kernel.choices import SCOPES, ReplayScope
 from spice.kernel.config import RunConfig
@@ -54,6 +54,13 @@ def replay(
     if scope not in SCOPES:
         raise SpiceError(f"replay scope {scope!r}: expected one of {', '.join(SCOPES)}")
     path = log.path if isinstance(log, Recording) else Path(log)
+    with LogReader(path) as reader:
+        if reader.run_metadata().run_origin(path) == "real":
+            raise UsageError(
+                f"{path} is a real recording (spice import): there are no simulator decisions "
+                "in it to re-derive; re-run it in the simulator with spice replan --strategy S "
+                "[--from T], see its state with spice state --at T"
+            )
     if scope == "control" and segmenter is not None and can_fork():
         result = _in_segments(path, segmenter)
         if result is not None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import pty
 import shutil
 from pathlib import Path
 from typing import Any
@@ -9,6 +11,7 @@ from typing import Any
 import duckdb
 import msgspec
 import pytest
+from tqdm import tqdm
 
 from spice.analysis import _write
 from spice.analysis.ingest import ingest_runs
@@ -16,6 +19,7 @@ from spice.analysis.schema import _table, event_tables, table_name
 from spice.events import CATALOG, PlanEmitted, RunStarted
 from spice.kernel.config import RunConfig
 from spice.log import LogReader, read_events
+from spice.progress import progress
 from spice.runtime.simulation import simulate
 from tests.analysis.conftest import Fixtures, spice
 
@@ -242,8 +246,18 @@ def test_nothing_ingestable_exits_2(tmp_path: Path) -> None:
 
 def test_the_progress_bar_goes_to_stderr(tmp_path: Path) -> None:
     run = short_run(tmp_path / "a.mcap")
+    # On a terminal, tqdm's bar (drawn on the terminal's stderr, never stdout).
+    master, slave = pty.openpty()
+    try:
+        with os.fdopen(os.dup(slave), "w") as terminal:
+            assert isinstance(progress([1, 2], desc="ingest", file=terminal), tqdm)
+    finally:
+        os.close(slave)
+        os.close(master)
+    # In a log (not a terminal): no carriage-return redraws, the summary alone on stdout.
     result = spice("ingest", str(run), "--db", str(tmp_path / "runs.duckdb"))
-    assert result.returncode == 0 and "ingest" in result.stderr and "file" in result.stderr
+    assert result.returncode == 0 and "\r" not in result.stderr
+    assert result.stdout.count("\n") == 1 and "1 runs added" in result.stdout
     quiet = spice("ingest", str(run), "--db", str(tmp_path / "runs.duckdb"), "--no-progress")
     assert quiet.stderr == "" and "1 unchanged" in quiet.stdout
 
