@@ -257,13 +257,18 @@ def metrics_of_reader(log: LogReader, last_s: float | None = 600.0) -> Metrics:
     _check_last(last_s)
     state = MetricsState()
     apply = state.apply
+    last_read = -1
     for event in log.events(list(TOPICS)):
         apply(event)
+        last_read = event.t_ns
     # The first and last message of any topic bound the run, Poses included.
     span = log.time_range()
     if span is None:
         return state.finish(0, 0)
-    return state.finish(*_window(span[0], span[1], state.ended_ns, last_s))
+    first, last = span
+    if log.report.corrupt_at is not None and last_read >= 0:
+        last = min(last, last_read)  # the summary's range runs past the readable prefix
+    return state.finish(*_window(first, last, state.ended_ns, last_s))
 
 
 def metrics_of_log(path: str | os.PathLike[str], last_s: float | None = 600.0) -> Metrics:

@@ -20,6 +20,8 @@ from spice.errors import LogError
 from spice.log._records import MESSAGE_HEADER, RECORD_HEADER, Opcode
 
 __all__ = [
+    "INFLATE_FLOOR",
+    "MAX_INFLATION",
     "ChunkHeader",
     "MessageBatch",
     "decompress",
@@ -95,12 +97,25 @@ def parse_chunk_header(body: bytes, where: str, *, whole: bool = True) -> ChunkH
     return ChunkHeader(start, end, size, crc, compression, at, data_length)
 
 
+#: A chunk may inflate to at most this many times its compressed data (and any chunk to
+#: `INFLATE_FLOOR`): SPICE's JSON chunks inflate about 5 to 20 times; a few kilobytes
+#: declaring 60 MiB are a bomb, not a log.
+MAX_INFLATION = 1000
+INFLATE_FLOOR = 1 << 20
+
+
 def _bounded_size(header: ChunkHeader, limit: int, where: str) -> int:
     size = header.uncompressed_size
     if size > limit:
         raise LogError(
             f"{where}: chunk declares {size} bytes uncompressed, more than the limit of "
             f"{limit}; raise max_chunk_bytes only for a file you trust"
+        )
+    if size > INFLATE_FLOOR and size > MAX_INFLATION * header.data_length:
+        raise LogError(
+            f"{where}: a chunk of {header.data_length} compressed bytes declares {size} "
+            f"uncompressed, more than {MAX_INFLATION} times its size: refused as a "
+            "decompression bomb"
         )
     return size
 

@@ -19,7 +19,14 @@ from mcap.records import Channel, ChunkIndex, Footer, MetadataIndex, Schema, Sta
 
 from spice.errors import LogError
 from spice.events import CATALOG
-from spice.log._chunks import MessageBatch, decompress, parse_chunk_header, split_chunk
+from spice.log._chunks import (
+    MAX_INFLATION,
+    ChunkHeader,
+    MessageBatch,
+    decompress,
+    parse_chunk_header,
+    split_chunk,
+)
 from spice.log._decode import BatchDecoder
 from spice.log._guard import guarded
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode, parse_record
@@ -52,6 +59,8 @@ class McapFile:
             raise LogError(f"{self.path}: cannot open: {err.strerror}") from err
         self._max_chunk = max_chunk_bytes
         self._max_record = max_record_bytes
+        self._inflated = 0
+        """Bytes decompressed from this file's chunks so far (`_inflate`)."""
         self.report = ReadReport(self.path, os.fstat(self._file.fileno()).st_size)
         self.channels: dict[int, ChannelInfo] = {}
         self._schemas: dict[int, Schema] = {}
@@ -188,12 +197,26 @@ class McapFile:
         self, body: bytes, offset: int, wanted: set[int] | None, start: int, end: int
     ) -> MessageBatch:
         where = self._where(offset)
-        header = parse_chunk_header(body, where)
-        raw = decompress(body, header, self._max_chunk, where)
+        raw = self._inflate(body, parse_chunk_header(body, where), where)
         batch = split_chunk(raw, wanted, start, end, where)
         for opcode, record_body in batch.records:
             self._on_record(opcode, record_body, offset)
         return batch
+
+    def _inflate(self, body: bytes, header: ChunkHeader, where: str) -> bytes:
+        """A chunk's data decompressed, within the per-chunk bounds of `decompress` and, over
+        the whole read, `MAX_INFLATION` times the file's size (and at least 256 MiB)."""
+        budget = max(256 << 20, MAX_INFLATION * self.report.file_size)
+        size = header.uncompressed_size
+        # A chunk over the per-chunk limit is refused by `decompress`, naming that limit.
+        if size <= self._max_chunk and self._inflated + size > budget:
+            raise LogError(
+                f"{where}: the chunks read so far decompress to more than {budget} bytes, "
+                f"{MAX_INFLATION} times the file's size: refused as a decompression bomb"
+            )
+        raw = decompress(body, header, self._max_chunk, where)
+        self._inflated += len(raw)
+        return raw
 
     def _check_record_size(self, opcode: int, length: int, offset: int) -> None:
         limit = self._max_chunk + (1 << 20) if opcode == Opcode.CHUNK else self._max_record

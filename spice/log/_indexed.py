@@ -14,10 +14,11 @@ from typing import TYPE_CHECKING
 from mcap.records import ChunkIndex
 
 from spice.errors import LogError
-from spice.log._chunks import MessageBatch, decompress, merged, parse_chunk_header, split_chunk
+from spice.log._chunks import MessageBatch, merged, parse_chunk_header, split_chunk
 from spice.log._guard import BAD_BYTES
 from spice.log._index import IndexedChunk, split_indexed
 from spice.log._records import RECORD_HEADER, Opcode
+from spice.log._stream import corrupt_chunk
 
 if TYPE_CHECKING:
     from spice.log._file import McapFile
@@ -48,7 +49,8 @@ def indexed_batches(
     group: list[MessageBatch] = []
     group_end = -1
     batches = _chunk_batches(reader, chosen, wanted, start, end)
-    for index, batch in zip(chosen, batches, strict=True):
+    # Fewer batches than chunks where one cannot be read: the read ends there.
+    for index, batch in zip(chosen, batches, strict=False):
         if group and index.message_start_time < group_end:
             group.append(batch)  # chunks overlap in time: merge them
         else:
@@ -65,12 +67,16 @@ def _chunk_batches(
 
     Chunks are read ahead up to `_AHEAD_BYTES` of data and split together
     through their message indexes. A chunk that cannot be read ends the
-    read-ahead: the chunks before it are yielded first, then it fails just
-    as it does on the sequential path.
+    read-ahead: the chunks before it are yielded first, then it is read on its
+    own, and if it cannot be, reading ends there (`corrupt_chunk`): the events
+    before it are the file's readable prefix.
     """
     if not reader.use_message_index:
         for index in chosen:
-            yield _chunk_batch(reader, index.chunk_start_offset, wanted, start, end)
+            batch = _readable(reader, index.chunk_start_offset, wanted, start, end)
+            if batch is None:
+                return
+            yield batch
         return
     ahead: list[tuple[int, bytes, IndexedChunk | None]] = []
     size = 0
@@ -80,7 +86,10 @@ def _chunk_batches(
         except (LogError, *BAD_BYTES):
             yield from _split_ahead(reader, ahead, wanted, start, end)
             ahead, size = [], 0
-            yield _chunk_batch(reader, index.chunk_start_offset, wanted, start, end)
+            batch = _readable(reader, index.chunk_start_offset, wanted, start, end)
+            if batch is None:
+                return
+            yield batch
             continue
         ahead.append(item)
         size += len(item[1])
@@ -95,7 +104,7 @@ def _unpack(reader: McapFile, index: ChunkIndex) -> tuple[int, bytes, IndexedChu
     offset = index.chunk_start_offset
     body = chunk_body(reader, offset)
     where = reader._where(offset)
-    raw = decompress(body, parse_chunk_header(body, where), reader._max_chunk, where)
+    raw = reader._inflate(body, parse_chunk_header(body, where), where)
     offsets = index.message_index_offsets
     length = index.message_index_length
     if not offsets or length > reader._max_record:
@@ -134,6 +143,17 @@ def chunk_body(reader: McapFile, offset: int) -> bytes:
         raise LogError(f"{reader._where(offset)}: the chunk index points at no chunk")
     reader._check_record_size(opcode, length, offset)
     return reader._read(offset + RECORD_HEADER.size, length)
+
+
+def _readable(
+    reader: McapFile, offset: int, wanted: set[int] | None, start: int, end: int
+) -> MessageBatch | None:
+    """The chunk at `offset` as a batch, or None (the read ends there) if it cannot be read."""
+    try:
+        return _chunk_batch(reader, offset, wanted, start, end)
+    except LogError as err:
+        corrupt_chunk(reader, offset, err)
+        return None
 
 
 def _chunk_batch(

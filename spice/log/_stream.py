@@ -1,7 +1,9 @@
 """Reading a file without a valid summary (a run that crashed): record by record.
 
 Every complete record from the start of the file is read; where and why the
-readable part ends goes into the reader's `report`. These are the reader's
+readable part ends goes into the reader's `report`. A chunk that cannot be
+read (corrupt, or a decompression bomb) ends the readable part too: what
+comes before it is read, the file is reported as not clean. These are the reader's
 own parts, kept apart from its indexed path; they use its low-level reads.
 """
 
@@ -11,13 +13,14 @@ from collections import Counter
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
+from spice.errors import LogError
 from spice.log._chunks import MessageBatch, parse_chunk_header, split_chunk
 from spice.log._records import MAGIC, RECORD_HEADER, Opcode
 
 if TYPE_CHECKING:
     from spice.log._file import McapFile
 
-__all__ = ["records", "scan", "streamed_batches"]
+__all__ = ["corrupt_chunk", "records", "scan", "streamed_batches"]
 
 _NO_END = 1 << 64
 
@@ -55,6 +58,15 @@ def _stop(reader: McapFile, offset: int, reason: str) -> None:
     reader.report.end_reason = reason
 
 
+def corrupt_chunk(reader: McapFile, offset: int, err: LogError) -> None:
+    """Reading ends before the chunk at `offset`, which could not be read: the file's
+    readable prefix is what comes before it, as for a file cut short."""
+    reader.report.clean = False
+    reader.report.corrupt_at = offset
+    why = str(err).removeprefix(f"{reader._where(offset)}: ")
+    _stop(reader, offset, f"the chunk at byte {offset} cannot be read ({why}); read up to it")
+
+
 def streamed_batches(
     reader: McapFile, topics: set[str] | None, start: int, end: int
 ) -> Iterator[MessageBatch]:
@@ -62,10 +74,14 @@ def streamed_batches(
     for offset, opcode, length in records(reader):
         if opcode == Opcode.CHUNK:
             body = reader._read(offset + RECORD_HEADER.size, length)
-            header = parse_chunk_header(body, reader._where(offset))
-            if header.start_ns >= end or header.end_ns < start:
-                continue
-            batch = reader._split(body, offset, None, start, end)
+            try:
+                header = parse_chunk_header(body, reader._where(offset))
+                if header.start_ns >= end or header.end_ns < start:
+                    continue
+                batch = reader._split(body, offset, None, start, end)
+            except LogError as err:
+                corrupt_chunk(reader, offset, err)
+                return
             yield _keep(reader, batch, topics, wanted)
         elif opcode == Opcode.MESSAGE:
             body = reader._read(offset, RECORD_HEADER.size + length)
@@ -110,9 +126,13 @@ def scan(
             reader._on_record(opcode, reader._read(offset + RECORD_HEADER.size, length), offset)
             continue
         if opcode == Opcode.CHUNK:
-            batch = reader._split(
-                reader._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END
-            )
+            try:
+                batch = reader._split(
+                    reader._read(offset + RECORD_HEADER.size, length), offset, None, 0, _NO_END
+                )
+            except LogError as err:
+                corrupt_chunk(reader, offset, err)
+                break
         elif opcode == Opcode.MESSAGE:
             body = reader._read(offset, RECORD_HEADER.size + length)
             batch = split_chunk(body, None, 0, _NO_END, reader._where(offset))

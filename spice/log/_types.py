@@ -29,11 +29,14 @@ class ReadReport:
     path: Path
     file_size: int
     clean: bool = False
-    """The file has a valid footer and summary: it was closed by its writer."""
+    """The file has a valid footer and summary (it was closed by its writer) and every
+    chunk read so far could be read."""
     end_offset: int = 0
     """Bytes of the file that were read as complete records."""
     end_reason: str = ""
     """Why reading stopped before the end of the file, or ''."""
+    corrupt_at: int | None = None
+    """The byte offset of a chunk that could not be read, where reading stopped."""
     unknown: Counter[str] = field(default_factory=Counter)
     """Messages skipped because their topic has no event type here, per topic."""
     unreadable: Counter[str] = field(default_factory=Counter)

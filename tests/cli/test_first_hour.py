@@ -4,6 +4,7 @@ shipped campaigns, a real recording replayed, what `errors` means, the wall time
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -156,3 +157,32 @@ def test_metrics_say_which_errors_they_count_and_wall_time_reads_plainly(
     value = wall.split()[1]
     assert not value.startswith("0") or value.startswith("0.")
     assert wall.endswith(" s")
+
+
+@pytest.mark.parametrize("summary", ["kept", "damaged"])
+def test_one_corrupt_chunk_leaves_the_readable_prefix(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], summary: str
+) -> None:
+    """Issue 17 item 11: `spice info` failed for the whole file; now the prefix is read."""
+    from tests.log.test_index_split import chunk_indexes
+
+    path = tmp_path / "run.mcap"
+    simulate(RunConfig(carriers=3, duration_s=120), path)
+    chunks = chunk_indexes(path)
+    middle = chunks[len(chunks) // 2]
+    data = bytearray(path.read_bytes())
+    data[middle.chunk_start_offset + middle.chunk_length - 3] ^= 0xFF  # in its data
+    if summary == "damaged":
+        data[-40] ^= 0xFF  # the summary's CRC no longer holds: read by streaming
+    path.write_bytes(bytes(data))
+    assert main(["info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    if summary == "damaged":
+        assert not info["closed_cleanly"]
+        assert (
+            f"the chunk at byte {middle.chunk_start_offset} cannot be read" in (info["end_reason"])
+        )
+        assert info["end_s"] * 1e9 < middle.message_start_time
+    assert main(["metrics", str(path), "--json", "--last", "0"]) == 0
+    window = json.loads(capsys.readouterr().out)["window_s"]
+    assert window[1] * 1e9 < middle.message_start_time

@@ -22,7 +22,6 @@ from mcap.writer import CompressionType, IndexType, Writer
 import spice.log._file as file_module
 import spice.log._indexed as indexed_module
 import spice.log._stream as stream_module
-from spice.errors import LogError
 from spice.events import Event, Pose, schema_bytes
 from spice.log import LogReader, LogWriter
 from spice.log._chunks import MessageBatch, split_chunk
@@ -391,7 +390,7 @@ def test_files_of_the_mcap_writer_read_as_before(
             assert len(fallbacks) == 2 * len(chunk_indexes(path))
 
 
-def test_a_damaged_chunk_fails_after_the_events_before_it(tmp_path: Path) -> None:
+def test_a_damaged_chunk_ends_the_read_after_the_events_before_it(tmp_path: Path) -> None:
     path = tmp_path / "run.mcap"
     events = poses(200)
     with LogWriter(path, chunk_bytes=400, flush_wall_s=None) as log:
@@ -404,9 +403,12 @@ def test_a_damaged_chunk_fails_after_the_events_before_it(tmp_path: Path) -> Non
     for use_index in (False, True):
         with LogReader(path) as log:
             log.use_message_index = use_index
-            seen[use_index] = []
-            with pytest.raises(LogError, match=f"at byte {chunk.chunk_start_offset}"):
-                for event in log.events():
-                    seen[use_index].append(event)
+            seen[use_index] = list(log.events())
+            report = log.report
+        # The readable prefix, and where and why it ends, as for a file cut short.
+        assert not report.clean and report.corrupt_at == chunk.chunk_start_offset
+        assert report.end_reason.startswith(
+            f"the chunk at byte {chunk.chunk_start_offset} cannot be read"
+        )
     assert seen[True] == seen[False] == events[: len(seen[False])]
-    assert seen[False]
+    assert 0 < len(seen[False]) < len(events)

@@ -52,6 +52,18 @@ def read_all(path: Path) -> int:
         return n + len(reader.topics()) + len(reader.metadata()) + bool(reader.time_range())
 
 
+def unreadable_chunk(path: Path) -> str:
+    """Read all of a file whose only chunk cannot be read: nothing comes of it, and the
+    reader says where and why its readable part ended (at byte 8, the chunk)."""
+    assert read_all(path) == 0
+    with LogReader(path) as reader:
+        assert list(reader.events()) == []
+        report = reader.report
+    assert not report.clean and report.corrupt_at == 8 and report.end_offset == 8
+    assert report.end_reason.startswith("the chunk at byte 8 cannot be read (")
+    return report.end_reason
+
+
 def with_chunk(tmp_path: Path, chunk: Chunk) -> Path:
     path = tmp_path / "bad.mcap"
     path.write_bytes(MAGIC + encode_record(chunk))
@@ -62,8 +74,7 @@ def test_a_chunk_declaring_a_terabyte_is_refused_at_once(tmp_path: Path) -> None
     chunk = Chunk("zstd", b"\0" * 32, 1, 0, 0, 1 << 40)
     path = with_chunk(tmp_path, chunk)
     started = time.perf_counter()
-    with pytest.raises(LogError, match=r"bad\.mcap: at byte 8: .*limit"):
-        read_all(path)
+    assert "limit" in unreadable_chunk(path)
     assert time.perf_counter() - started < 0.5
 
 
@@ -71,8 +82,7 @@ def test_a_zstd_frame_larger_than_its_chunk_is_refused(tmp_path: Path) -> None:
     bomb = zstandard.ZstdCompressor().compress(b"\0" * (200 << 20))
     chunk = Chunk("zstd", bomb, 1, 0, 0, 1000)
     started = time.perf_counter()
-    with pytest.raises(LogError, match="zstd frame declares"):
-        read_all(with_chunk(tmp_path, chunk))
+    assert "zstd frame declares" in unreadable_chunk(with_chunk(tmp_path, chunk))
     assert time.perf_counter() - started < 0.5
 
 
@@ -80,15 +90,15 @@ def test_a_lying_lz4_chunk_is_refused(tmp_path: Path) -> None:
     import lz4.frame
 
     data = lz4.frame.compress(b"\0" * (50 << 20))
-    with pytest.raises(LogError, match="decompressed to"):
-        read_all(with_chunk(tmp_path, Chunk("lz4", data, 1, 0, 0, 1000)))
+    assert "decompressed to" in unreadable_chunk(
+        with_chunk(tmp_path, Chunk("lz4", data, 1, 0, 0, 1000))
+    )
 
 
 def test_a_corrupt_chunk_crc_is_an_error(tmp_path: Path) -> None:
     raw = b"\x05" + struct.pack("<Q", 22) + b"\0" * 22
     chunk = Chunk("", raw, 0, 0, zlib.crc32(raw) ^ 1, len(raw))
-    with pytest.raises(LogError, match="CRC"):
-        read_all(with_chunk(tmp_path, chunk))
+    assert "CRC" in unreadable_chunk(with_chunk(tmp_path, chunk))
 
 
 def test_a_huge_record_is_refused_without_reading_it(tmp_path: Path) -> None:
@@ -159,3 +169,45 @@ def test_plain_mcap_reader_fails_on_a_crashed_file_where_ours_streams(tmp_path: 
     with LogReader(path) as reader:
         assert list(reader.events()) == events
         assert not reader.clean
+
+
+def _bomb(path: Path, chunks: int, size: int) -> Path:
+    """A valid MCAP file of `chunks` chunks, each one message of `size` bytes of spaces: a
+    few kilobytes on disk that would decompress to chunks x size bytes."""
+    from mcap.writer import CompressionType, Writer
+
+    with path.open("wb") as f:
+        writer = Writer(f, chunk_size=1 << 10, compression=CompressionType.ZSTD)
+        writer.start()
+        schema = writer.register_schema(Pose.schema_name, "jsonschema", schema_bytes(Pose))
+        channel = writer.register_channel(Pose.topic, "json", schema)
+        payload = b" " * size
+        for i in range(chunks):
+            writer.add_message(channel, i, payload, i)
+        writer.finish()
+    return path
+
+
+def test_a_decompression_bomb_is_refused_fast(tmp_path: Path) -> None:
+    """Issue 17 item 8: honest zstd chunks of 60 MiB in a few kilobytes each."""
+    path = _bomb(tmp_path / "bomb.mcap", chunks=4, size=60 << 20)
+    assert path.stat().st_size < 100_000
+    started = time.perf_counter()
+    with LogReader(path) as reader:
+        counts = reader.topics()  # from the summary: nothing is decompressed
+        events = list(reader.events())
+        report = reader.report
+    assert time.perf_counter() - started < 2.0
+    assert counts == {Pose.topic: 4} and events == []
+    assert "more than 1000 times its size: refused as a decompression bomb" in report.end_reason
+    assert report.corrupt_at is not None and not report.clean
+
+
+def test_many_small_chunks_cannot_inflate_the_file_past_its_budget(tmp_path: Path) -> None:
+    """Under the per-chunk floor (1 MiB) any ratio passes; the file as a whole is bounded."""
+    path = _bomb(tmp_path / "many.mcap", chunks=300, size=(1 << 20) - 4096)
+    with LogReader(path) as reader:
+        list(reader.events())
+        report = reader.report
+    assert "the chunks read so far decompress to more than" in report.end_reason
+    assert report.corrupt_at is not None
