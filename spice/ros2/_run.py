@@ -39,7 +39,7 @@ from spice.ros2._run_metadata import (
 )
 from spice.ros2._stream import Stream
 from spice.ros2.bag import Bag
-from spice.ros2.control import Control, ControlMessage, build_control
+from spice.ros2.control import Control, ControlMessage, build_control, has_control_fields
 from spice.ros2.definitions import bag_types
 from spice.ros2.markers import standard_markers
 from spice.ros2.report import ImportReport, TopicCounts
@@ -123,6 +123,9 @@ class ImportRun:
                 body = store.deserialize_cdr(data, topics[i].msgtype)
             except Exception:  # rosbags' SerdeError and whatever the bytes make it raise
                 others.append((t, i, data))
+                continue
+            if not has_control_fields(body, roles[i] == "task"):
+                others.append((t, i, data))  # another definition of the type: kept raw
                 continue
             messages.append(
                 ControlMessage(t, len(topic_of), topics[i].name, body, roles[i] == "task")

@@ -20,14 +20,17 @@ Anything that is no bag at all raises `BagError` naming the path.
 
 from __future__ import annotations
 
+import sqlite3
+import struct
 from collections.abc import Collection, Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import apsw  # rosbags' sqlite3 driver
 from rosbags.interfaces import MessageDefinitionFormat
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 
 from spice.ros2 import salvage
 from spice.ros2.errors import BagError
@@ -84,8 +87,15 @@ class Bag:
             ]
             if not connections:
                 continue
-            for connection, t, data in reader.messages(connections):
-                yield index_of[connection.id], t, data
+            try:
+                for connection, t, data in reader.messages(connections):
+                    yield index_of[connection.id], t, data
+            except (ReaderError, apsw.Error, sqlite3.Error, struct.error, ValueError) as err:
+                # Whole but damaged inside (a cut file is salvaged when it is opened).
+                where = ", ".join(str(f) for f in self.files)
+                raise BagError(
+                    f"{where}: the storage is damaged, its messages cannot be read: {err}"
+                ) from err
 
     def span(self) -> tuple[int, int] | None:
         """(first, last) message timestamp in ns, or None for a bag without messages."""
@@ -230,6 +240,8 @@ def _rosbags(
                     topics[key] = len(bag.topics)
                     fmt = _FORMATS.get(c.msgdef.format, "")
                     count = declared.get(key, c.msgcount)
+                    if not isinstance(count, int):  # a damaged database's column
+                        count = None
                     bag.topics.append(
                         Topic(c.topic, c.msgtype, fmt, c.msgdef.data if fmt else "", count)
                     )

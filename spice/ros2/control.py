@@ -54,7 +54,7 @@ from spice.events import (
 )
 from spice.ros2.states import CARRIER, kind_of, state_name
 
-__all__ = ["TOLERANCE_NS", "Control", "ControlMessage", "build_control"]
+__all__ = ["TOLERANCE_NS", "Control", "ControlMessage", "build_control", "has_control_fields"]
 
 #: How far apart the two sides of one carrier-workstation exchange may be recorded.
 TOLERANCE_NS = 2_000_000_000
@@ -105,6 +105,32 @@ class Control:
     unknown_states: Counter[str] = field(default_factory=Counter)
     """Recorded state names that match none of the stack's, with how often."""
     unknown_milestones: Counter[str] = field(default_factory=Counter)
+
+
+#: The fields of the two control messages the events are made from (a bag may carry
+#: other definitions of these types: a message without them is kept raw, not mapped).
+_FIELDS = {
+    False: ("id.id", "id.robot_type.type", "old_state.internal_state", "old_state.state",
+            "new_state.internal_state", "new_state.state"),
+    True: ("robot_id.id", "robot_id.robot_type.type", "stamp.sec", "stamp.nanosec", "task_id",
+           "task_state", "total_time"),
+}  # fmt: skip
+_TYPES = {"id": str, "internal_state": str, "task_state": str}
+
+
+def has_control_fields(body: object, is_task: bool) -> bool:
+    """Whether a deserialized message has every field of its kind that SPICE reads, with
+    text where text is read and integers elsewhere."""
+    for path in _FIELDS[is_task]:
+        value = body
+        for part in path.split("."):
+            if not hasattr(value, part):
+                return False
+            value = getattr(value, part)
+        wanted = _TYPES.get(path.rsplit(".", 1)[-1], int)
+        if not isinstance(value, wanted) or (isinstance(value, bool) and wanted is int):
+            return False
+    return True
 
 
 def build_control(messages: Iterable[ControlMessage]) -> Control:

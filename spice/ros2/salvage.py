@@ -93,29 +93,32 @@ def salvage_sqlite(path: Path) -> Salvage:
     """The rows of every complete table leaf page of a rosbag2 `.db3` file."""
     data = path.read_bytes()
     out = Salvage()
-    if not data.startswith(_SQLITE_MAGIC):
-        out.why = "the file does not start with the sqlite header"
+    if not data.startswith(_SQLITE_MAGIC) or len(data) < 100:
+        out.why = "the file does not start with a whole sqlite header"
         return out
     page_size = _page_size(data)
     usable = page_size - data[20]
     found: list[tuple[int, int, int, bytes]] = []
+    skipped = 0
     for number in range(1, len(data) // page_size + 1):
         start = (number - 1) * page_size
         at = start + (100 if number == 1 else 0)
         if data[at] != _TABLE_LEAF:
             continue
         (cells,) = struct.unpack_from(">H", data, at + 3)
-        for i in range(cells):
-            (pointer,) = struct.unpack_from(">H", data, at + 8 + 2 * i)
+        for i in range(min(cells, (page_size - (at - start) - 8) // 2)):
             try:
+                (pointer,) = struct.unpack_from(">H", data, at + 8 + 2 * i)
                 rowid, payload = _cell(data, start + pointer, usable, page_size)
+                _row(out, found, rowid, payload)
             except (IndexError, struct.error, ValueError):
-                continue  # a cell cut mid-way or not a row: nothing to keep
-            _row(out, found, rowid, payload)
+                skipped += 1  # a cell cut mid-way, damaged, or not a row: counted, not kept
     pages = len(data) // page_size
     out.why = (
         f"read {pages} complete pages of {page_size} bytes ({len(data) % page_size} left over)"
     )
+    if skipped:
+        out.why += f"; {skipped} cells that are no complete row skipped"
     found.sort()
     out.messages = [(t, topic, blob) for t, _, topic, blob in found]
     return out

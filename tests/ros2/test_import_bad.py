@@ -3,15 +3,19 @@ could be imported."""
 
 from __future__ import annotations
 
+import random
+import shutil
 from pathlib import Path
 from typing import Any
 
 import pytest
 
 from spice.cli import main
+from spice.errors import SpiceError
 from spice.events import Pose
 from spice.log import read_events
 from spice.ros2.importer import import_bag
+from tests.mutations import mutate
 from tests.ros2.bags import Fixture, cut_storage, remove_metadata, write_bag
 
 
@@ -122,3 +126,30 @@ def test_robots_not_in_the_bag_and_bad_options(
     (tmp_path / "o.mcap").write_bytes(b"")
     code, _, err = _run(capsys, str(short_bag.path), "-o", out)
     assert code == 2 and "--force" in err
+
+
+def test_mutated_bags_import_or_give_one_bag_error(tmp_path: Path) -> None:
+    """Regression of the fuzz campaign's bag findings (`bench/fuzz.py`): a damaged sqlite
+    cell (IndexError in the salvage), a whole but damaged storage (rosbags' ReaderError,
+    apsw's CorruptError), a header shorter than sqlite's, a count column of text, a
+    control message under another definition of its type (AttributeError)."""
+    seeds = [
+        write_bag(tmp_path / f"seed-{storage}", storage=storage, duration_s=8.0, seed=3)
+        for storage in ("sqlite3", "mcap")
+    ]
+    rng = random.Random(1)
+    outcomes = {"imported": 0, "refused": 0}
+    for i in range(80):
+        seed = rng.choice(seeds)
+        bag = tmp_path / f"bag-{i}"
+        shutil.copytree(seed.path, bag)
+        victim = bag / ("metadata.yaml" if rng.random() < 0.2 else seed.storage_file.name)
+        victim.write_bytes(mutate(victim.read_bytes(), rng, text=victim.suffix == ".yaml"))
+        try:
+            import_bag(bag, tmp_path / f"out-{i}.mcap")
+            outcomes["imported"] += 1
+        except SpiceError as err:
+            assert "\n" not in str(err)
+            outcomes["refused"] += 1
+        shutil.rmtree(bag)
+    assert outcomes["imported"] > 0 and outcomes["refused"] > 0
