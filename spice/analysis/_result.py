@@ -24,7 +24,8 @@ class CarrierCounts:
 
 @dataclass(frozen=True, slots=True)
 class Metrics:
-    """The five metrics of report 5.2.1, plus contacts and errors, over one window of a run.
+    """The five metrics of report 5.2.1, plus contacts, errors and tasks aborted, over one
+    window of a run.
 
     Times are seconds of the run clock; a mean over nothing is None. The
     exact definitions are in the docstring of `spice.analysis.metrics`.
@@ -43,9 +44,12 @@ class Metrics:
     """Occupancy in percent per workstation id, sorted by id; empty for a window of length 0."""
     per_carrier: dict[str, CarrierCounts]
     """Counts per carrier id, sorted by id."""
+    tasks_aborted: int = 0
+    """Tasks dropped in the window: by a carrier's ERROR or restart, or written off with a
+    carrier the swarm manager lost."""
 
     def to_json(self) -> dict[str, Any]:
-        """The JSON object of `spice metrics --json`: the seven metrics first, in this order.
+        """The JSON object of `spice metrics --json`: the eight metrics first, in this order.
 
         Then `window_s` and `per_workstation`; `per_carrier` stays in Python
         for now, so the JSON keeps the contract shared with the SQL version.
@@ -58,6 +62,7 @@ class Metrics:
             "mean_enqueued_time_s": self.mean_enqueued_time_s,
             "contacts": self.contacts,
             "errors": self.errors,
+            "tasks_aborted": self.tasks_aborted,
             "window_s": list(self.window_s),
             "per_workstation": dict(self.per_workstation),
         }

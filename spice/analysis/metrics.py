@@ -40,6 +40,9 @@ mean in log order: by `t_ns`, ties in the order the events were written.
 - **contacts**: `Contact` events in the window.
 - **errors**: `StateChanged` events in the window with `new == "ERROR"` and
   `old != "ERROR"` (ERROR is a carrier state only).
+- **tasks_aborted**: `TaskAborted` events in the window: a carrier's ERROR or
+  restart dropped its task, or the task allocator wrote off the task of a
+  carrier the swarm manager lost.
 
 `Metrics.per_carrier` (Python only) counts the same things per carrier, for the
 agents registered with kind "carrier" and the carriers of every completion,
@@ -65,6 +68,7 @@ from spice.events import (
     Registered,
     RunEnded,
     StateChanged,
+    TaskAborted,
     TaskAssigned,
     TaskCompleted,
 )
@@ -88,6 +92,7 @@ class MetricsState:
     """
 
     __slots__ = (
+        "_aborted",
         "_assigned",
         "_called",
         "_carriers",
@@ -113,6 +118,7 @@ class MetricsState:
         self._cycles: list[tuple[int, str, int]] = []  # (exit t, carrier, called t)
         self._enqueued: list[tuple[int, str, int]] = []  # (end t, carrier, start t)
         self._errors: list[tuple[int, str]] = []
+        self._aborted: list[int] = []
         self._contacts: list[tuple[int, str, str]] = []
         self._workstations: set[str] = set()
         self._carriers: set[str] = set()
@@ -160,6 +166,7 @@ class MetricsState:
             mean_enqueued_time_s=_mean_s([d for _, d in enqueued]),
             contacts=len(contacts),
             errors=len(errors),
+            tasks_aborted=sum(inside(t) for t in self._aborted),
             window_s=(start_ns / _NS, end_ns / _NS),
             per_workstation=occupancy,
             per_carrier=per_carrier,
@@ -213,6 +220,9 @@ class MetricsState:
     def _on_contact(self, e: Contact) -> None:
         self._contacts.append((e.t_ns, e.a, e.b))
 
+    def _on_task_aborted(self, e: TaskAborted) -> None:
+        self._aborted.append(e.t_ns)
+
 
 _HANDLERS: dict[type[Event], Callable[[MetricsState, Any], None]] = {
     RunEnded: MetricsState._on_run_ended,
@@ -223,6 +233,7 @@ _HANDLERS: dict[type[Event], Callable[[MetricsState, Any], None]] = {
     CarrierCalled: MetricsState._on_carrier_called,
     CarrierArrived: MetricsState._on_carrier_arrived,
     Contact: MetricsState._on_contact,
+    TaskAborted: MetricsState._on_task_aborted,
 }
 
 #: The topics the metrics read; every other topic can be skipped unread.

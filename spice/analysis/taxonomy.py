@@ -27,8 +27,9 @@ is a rule over the events of the metrics window (see `spice.analysis.metrics`):
   later (6 of 13 carrier contacts of six 5-carrier FPSP runs). The flags
   stay in the log, and in the `contacts` SQL view, for who wants them.
 - **system error**: a carrier entering ERROR (a goal not reached in time,
-  dropped by its workstation), or a restart of its state manager
-  (`FaultInjected` kind `reconnect`).
+  dropped by its workstation), or lost to the swarm manager (`AgentLost`:
+  no heartbeat for 10 s; its task is written off). A link that drops and
+  comes back within the timeouts is no error.
 - The operator's rescues (`FaultInjected` kind `moved_clear`, what the
   testers did by hand) are classified by where the carrier was when it was
   lifted, its last pose before the lift:
@@ -74,6 +75,7 @@ import numpy as np
 
 from spice.errors import SpiceError
 from spice.events import (
+    AgentLost,
     CarrierArrived,
     CarrierCalled,
     Contact,
@@ -120,6 +122,7 @@ TOPICS = tuple(
     cls.topic
     for cls in (
         RunStarted,
+        AgentLost,
         Pose,
         Contact,
         FaultInjected,
@@ -362,11 +365,16 @@ def classify_errors(
                 straight[e.carrier] = e.planner == "straight"
         elif isinstance(e, StateChanged) and e.new == "ERROR" and e.old != "ERROR" and inside:
             counts["system error"] += 1
-        elif isinstance(e, FaultInjected) and inside:
-            if e.kind == "reconnect":
-                counts["system error"] += 1
-            elif e.kind == "moved_clear" and e.target in xy and not encounters.rescue(e.target):
-                counts[_rescue(e.target, xy, called, waiting, gantries)] += 1
+        elif isinstance(e, AgentLost) and inside and e.agent in xy:
+            counts["system error"] += 1  # a carrier lost to the swarm (and its task with it)
+        elif (
+            isinstance(e, FaultInjected)
+            and inside
+            and e.kind == "moved_clear"
+            and e.target in xy
+            and not encounters.rescue(e.target)
+        ):
+            counts[_rescue(e.target, xy, called, waiting, gantries)] += 1
     encounters.finish(end)
     return dict(counts)
 

@@ -23,6 +23,7 @@ _KEYS = (
     "mean_enqueued_time_s",
     "contacts",
     "errors",
+    "tasks_aborted",
 )
 
 

@@ -24,6 +24,7 @@ _ROWS = (
     # Only the carriers' ERROR state: the report's error categories (deadlocks, collisions,
     # rescues) are counted below it, apart.
     ("ERROR states", "errors", "{}"),
+    ("tasks aborted", "tasks_aborted", "{}"),
 )
 
 

@@ -119,6 +119,8 @@ class Operator(Component):
         self.states: dict[str, CarrierStateName] = {}
         self.xy: dict[str, tuple[float, float]] = {}
         self.all_joined_ns: int | None = None
+        self.offline: set[str] = set()
+        """Carriers whose link is down: they do not move, and are not stuck."""
 
     @property
     def end_ns(self) -> int:
@@ -154,6 +156,11 @@ class Operator(Component):
 
     @applies
     def _fault(self, event: FaultInjected) -> None:
+        if event.kind == "disconnect":
+            self.offline.add(event.target)  # not stuck: switched off, no one lifts it
+        elif event.kind == "reconnect":
+            self.offline.discard(event.target)
+            self.still_since.pop(event.target, None)
         if event.kind == "moved_clear":
             self.still_since.pop(event.target, None)  # its clock starts again where it lands
         elif event.source == FAULTS:
@@ -178,6 +185,8 @@ class Operator(Component):
     def _act(self, t_ns: int) -> Emitted:
         if self.rescue:
             for cid in sorted(self.still_since):
+                if cid in self.offline:
+                    continue
                 since = self.still_since[cid][0]
                 if self.goal.get(cid) and t_ns - since >= self.stuck_ns + self.rescue_delay_ns:
                     return self._lift(t_ns, cid)

@@ -15,6 +15,11 @@ Choices the report leaves open, made here:
 - A goal not reached within `NAVIGATION_TIMEOUT_NS` sends the carrier to
   ERROR, as does the workstation dropping it (its heartbeat was lost).
 - A rejected registration is retried after the swarm manager's 10 s timeout.
+- A carrier whose link drops and comes back within the swarm manager's 10 s
+  carries on with its task (a blip); if its workstation dropped it meanwhile
+  (5 s without a heartbeat), that is an error. One away longer is unknown to
+  the swarm manager, which writes its task off (`TaskAborted` from the task
+  allocator); back, it starts over and registers anew (report 4.4.1).
 """
 
 from __future__ import annotations
@@ -179,10 +184,16 @@ class Carriers(CarrierFolds):
 
     @reacts
     def _restart(self, event: FaultInjected) -> Emitted:
+        """Back online. Within the swarm manager's timeout (a link blip) it carries on, unless
+        its workstation dropped it meanwhile (an error, report 3.3.1); after it (the swarm
+        manager lost it, report 4.4.1) its state manager starts over and registers anew."""
         c = self.carriers.get(event.target)
         if c is None or event.kind != "reconnect":
             return ()
-        # A restarted state manager starts over: its task is gone.
+        if c.registered:
+            if c.dropped:
+                return self._error(event.t_ns, event.target, "dropped by its workstation")
+            return ()
         out: list[Event] = []
         if c.task_id is not None and c.product is not None:
             out.append(self._aborted(event.t_ns, event.target, "restarted"))

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from spice.events import (
+    AgentLost,
     CarrierJoined,
     CarrierReady,
     FaultInjected,
@@ -20,9 +21,11 @@ from spice.events import (
     Pose,
     ProcessingDone,
     QueueAssigned,
+    QueueReleased,
     Registered,
     RegistrationRejected,
     StateChanged,
+    TaskAborted,
     TaskAssigned,
     WorkstationAssigned,
     WorkstationRequested,
@@ -81,6 +84,8 @@ class CarrierState:
     goal: GoalPurpose | None = None
     goal_since_ns: int = 0
     parked: bool = False
+    dropped: bool = False
+    """Its workstation freed its queue point while it was offline (heartbeat lost)."""
 
 
 class CarrierFolds(Component):
@@ -135,6 +140,8 @@ class CarrierFolds(Component):
         if event.new in ("READY_FOR_TASK", "ERROR"):
             c.workstation = c.step = c.queue = None
             c.ready_sent = False
+        if event.new in ("READY_FOR_TASK", "ERROR", "STARTUP"):
+            c.dropped = False
         if event.new == "READY_FOR_TASK":
             c.task_id = c.product = None
 
@@ -208,5 +215,27 @@ class CarrierFolds(Component):
         c = self.carriers.get(event.target)
         if c is not None and event.kind in ("disconnect", "reconnect"):
             c.online = event.kind == "reconnect"
-            if c.online:
-                c.registered = False
+
+    @applies
+    def _lost(self, event: AgentLost) -> None:
+        # The swarm manager forgot it (10 s without a heartbeat): back, it must register again.
+        self._due_ns = 0
+        c = self.carriers.get(event.agent)
+        if c is not None:
+            c.registered = False
+
+    @applies
+    def _released(self, event: QueueReleased) -> None:
+        self._due_ns = 0
+        c = self.carriers.get(event.carrier)
+        if c is not None and not c.online and event.reason == "heartbeat lost":
+            c.dropped = True
+
+    @applies
+    def _task_lost(self, event: TaskAborted) -> None:
+        # The task allocator wrote off the task of a carrier it lost: the product is gone.
+        self._due_ns = 0
+        c = self.carriers.get(event.carrier)
+        if c is not None and event.source == "task_allocator":
+            c.task_id = c.product = None
+            c.workstation = c.step = c.queue = None

@@ -89,8 +89,11 @@ class Bag:
                 continue
             try:
                 for connection, t, data in reader.messages(connections):
-                    yield index_of[connection.id], t, data
-            except (ReaderError, apsw.Error, sqlite3.Error, struct.error, ValueError) as err:
+                    yield index_of[connection.id], t, _blob(data)
+            except (
+                ReaderError, apsw.Error, sqlite3.Error, struct.error, ValueError, OverflowError,
+                MemoryError,
+            ) as err:  # fmt: skip
                 # Whole but damaged inside (a cut file is salvaged when it is opened).
                 where = ", ".join(str(f) for f in self.files)
                 raise BagError(
@@ -130,6 +133,18 @@ class Bag:
 
     def __exit__(self, *_: object) -> None:
         self.close()
+
+
+def _blob(data: object) -> bytes:
+    """A message's data as bytes; a damaged database may hold text or a number in the data
+    column, kept so (the importer counts it as undecodable, never drops it)."""
+    if isinstance(data, bytes):
+        return data
+    if isinstance(data, bytearray | memoryview):
+        return bytes(data)
+    if isinstance(data, str):
+        return data.encode("utf-8", "surrogateescape")
+    return b"" if data is None else str(data).encode()
 
 
 def open_bag(path: str | Path) -> Bag:

@@ -31,7 +31,9 @@ from spice.events import (
     QueueReleased,
     Registered,
     StateChanged,
+    TaskAborted,
     TaskAssigned,
+    TaskCompleted,
     WorkstationAssigned,
     WorkstationRequested,
     WorkstationUnavailable,
@@ -58,6 +60,8 @@ class TaskAllocator(Component):
         self.states: dict[str, str] = {}
         self.carriers: set[str] = set()
         self.next_task = 0
+        self.tasks: dict[str, tuple[int, str]] = {}
+        """Carrier -> (task id, variant) of the task it is making."""
 
     @applies
     def _registered(self, event: Registered) -> None:
@@ -77,6 +81,24 @@ class TaskAllocator(Component):
         self.next_task = max(self.next_task, event.task_id + 1)
         # Until the carrier's own state change arrives it is no longer ready.
         self.states[event.carrier] = "TASK_ASSIGNED"
+        self.tasks[event.carrier] = (event.task_id, event.variant)
+
+    @applies
+    def _ended(self, event: TaskCompleted | TaskAborted) -> None:
+        self.tasks.pop(event.carrier, None)
+
+    @reacts
+    def _write_off(self, event: AgentLost) -> Emitted:
+        """A carrier the swarm manager lost takes its product with it: the task is aborted
+        (report 4.4.1), not left assigned to a carrier that may never come back."""
+        task = self.tasks.get(event.agent)
+        if task is None:
+            return ()
+        silent = event.silent_ns / 1e9
+        return (
+            TaskAborted(t_ns=event.t_ns, source=self.name, carrier=event.agent, task_id=task[0],
+                        variant=task[1], reason=f"carrier lost: no heartbeat for {silent:.1f} s"),
+        )  # fmt: skip
 
     def tick(self, t_ns: int) -> Emitted:
         """On the 10 s timer, one task per ready carrier."""

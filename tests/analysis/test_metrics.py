@@ -29,6 +29,7 @@ from spice.events import (
     RunEnded,
     RunStarted,
     StateChanged,
+    TaskAborted,
     TaskAssigned,
     TaskCompleted,
 )
@@ -141,7 +142,13 @@ CARRIERS = [
     state(300, "c3", "ERROR", "STARTUP"), state(310, "c3", "STARTUP", "ERROR"),
 ]  # fmt: skip
 CONTACTS = [contact(30, "c1", "c2"), contact(300, "c1", "wall"), contact(699, "c2", "ws_a")]
-RICH = run(*TASKS, *CYCLES, *WORKSTATIONS, *CARRIERS, *CONTACTS)
+ABORTS = [  # one outside the window, two in it (c3's ERROR, a carrier written off)
+    TaskAborted(t_ns=ns(95), source="c3", carrier="c3", task_id=3, variant="v", reason="e"),
+    TaskAborted(t_ns=ns(310), source="c3", carrier="c3", task_id=4, variant="v", reason="e"),
+    TaskAborted(t_ns=ns(400), source="task_allocator", carrier="c2", task_id=5, variant="v",
+                reason="carrier lost: no heartbeat for 10.0 s"),
+]  # fmt: skip
+RICH = run(*TASKS, *CYCLES, *WORKSTATIONS, *CARRIERS, *CONTACTS, *ABORTS)
 
 
 def test_the_last_600_s_of_a_run() -> None:
@@ -153,7 +160,7 @@ def test_the_last_600_s_of_a_run() -> None:
     assert m.per_workstation == pytest.approx({"ws_a": 250 / 6, "ws_b": 0.0, "ws_c": 10.0})
     assert m.mean_occupancy_pct == pytest.approx((250 / 6 + 0 + 10) / 3)
     assert m.mean_enqueued_time_s == pytest.approx((20 + 30) / 2)
-    assert (m.contacts, m.errors) == (2, 1)
+    assert (m.contacts, m.errors, m.tasks_aborted) == (2, 1, 2)
     assert m.per_carrier == {
         "c1": CarrierCounts(tasks_completed=1, cycles=1, enqueued=1, contacts=1),
         "c2": CarrierCounts(tasks_completed=2, cycles=1, enqueued=1, contacts=1),
@@ -170,7 +177,7 @@ def test_the_whole_run(last_s: float | None) -> None:
     assert m.mean_cycle_time_s == pytest.approx((30 + 50 + 40) / 3)
     assert m.per_workstation == pytest.approx({"ws_a": 300 / 7, "ws_b": 0.0, "ws_c": 60 / 7})
     assert m.mean_enqueued_time_s == pytest.approx((30 + 20 + 30) / 3)
-    assert (m.contacts, m.errors) == (3, 2)
+    assert (m.contacts, m.errors, m.tasks_aborted) == (3, 2, 3)
 
 
 def test_an_interval_crossing_the_window_start_counts_only_its_part_inside() -> None:
@@ -286,11 +293,11 @@ def test_metrics_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert main(["metrics", str(path), "--json"]) == 0
     out, err = capsys.readouterr()
     got = json.loads(out)
-    assert list(got)[:7] == [
+    assert list(got)[:8] == [
         "tasks_completed", "mean_task_time_s", "mean_cycle_time_s", "mean_occupancy_pct",
-        "mean_enqueued_time_s", "contacts", "errors",
+        "mean_enqueued_time_s", "contacts", "errors", "tasks_aborted",
     ]  # fmt: skip
-    assert list(got)[7:] == ["window_s", "per_workstation"]
+    assert list(got)[8:] == ["window_s", "per_workstation"]
     assert got == json_of(compute_metrics(RICH)) and err == ""
     assert (got["tasks_completed"], got["mean_task_time_s"]) == (3, 70.0)
     assert main(["metrics", str(path), "--json", "--last", "0"]) == 0

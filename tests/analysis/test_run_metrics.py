@@ -22,6 +22,7 @@ METRICS = (
     "mean_enqueued_time_s",
     "contacts",
     "errors",
+    "tasks_aborted",
 )
 
 

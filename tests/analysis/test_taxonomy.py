@@ -19,6 +19,7 @@ from spice.analysis.taxonomy import (
 )
 from spice.cli import main
 from spice.events import (
+    AgentLost,
     CarrierArrived,
     CarrierCalled,
     Contact,
@@ -207,6 +208,18 @@ def test_errors_outside_the_window_do_not_count() -> None:
     assert count(events, (6 * _S, 10 * _S)) == {}
 
 
+def test_a_carrier_lost_is_a_system_error_and_a_link_blip_is_none() -> None:
+    """Issue 17 item 10: a carrier the swarm manager lost (and its task with it) counts; a
+    link that came back within the timeouts does not (it once counted every reconnect)."""
+    down = FaultInjected(t_ns=3 * _S, source="faults", target="c", kind="disconnect")
+    up = FaultInjected(t_ns=6 * _S, source="faults", target="c", kind="reconnect")
+    lost = AgentLost(t_ns=20 * _S, source="swarm_manager", agent="c", silent_ns=10 * _S)
+    station = AgentLost(t_ns=21 * _S, source="swarm_manager", agent="lid_cell", silent_ns=1)
+    blip: list[Event] = [header(), pose(1, "c", 1.0, 1.0), down, up]
+    assert count(blip) == {}
+    assert count([*blip, lost, station]) == {"system error": 1}
+
+
 def test_spice_metrics_reports_the_categories(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -215,7 +228,7 @@ def test_spice_metrics_reports_the_categories(
     assert main(["metrics", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["errors_by_category"]) == set(CATEGORIES)
-    assert list(out)[:7] == [
+    assert list(out)[:8] == [
         "tasks_completed",
         "mean_task_time_s",
         "mean_cycle_time_s",
@@ -223,6 +236,7 @@ def test_spice_metrics_reports_the_categories(
         "mean_enqueued_time_s",
         "contacts",
         "errors",
+        "tasks_aborted",
     ]
 
 

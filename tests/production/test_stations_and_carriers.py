@@ -65,12 +65,41 @@ def test_a_carrier_whose_heartbeat_stops_is_dropped_and_its_queue_point_freed() 
     assert released and released[0].reason == "heartbeat lost"  # type: ignore[attr-defined]
     lost = [e for e in h.of(AgentLost) if e.agent == victim]  # type: ignore[attr-defined]
     assert lost, "the swarm manager declares it unknown after 10 s"
-    assert not [e for e in h.of(TaskAborted) if e.carrier == victim]  # type: ignore[attr-defined]
-    # Back online, its state manager restarts: the task is dropped and it registers anew.
-    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="reconnect"))
+    # Its task goes with it: written off by the task allocator, not left assigned.
     aborted = [e for e in h.of(TaskAborted) if e.carrier == victim]  # type: ignore[attr-defined]
-    assert aborted and aborted[0].reason == "restarted"  # type: ignore[attr-defined]
+    assert [(e.source, e.t_ns) for e in aborted] == [("task_allocator", lost[0].t_ns)]
+    assert aborted[0].reason.startswith("carrier lost")  # type: ignore[attr-defined]
+    # Back online, its state manager restarts and registers anew; no second abort.
+    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="reconnect"))
+    assert len([e for e in h.of(TaskAborted) if e.carrier == victim]) == 1  # type: ignore[attr-defined]
     h.loop.run(lambda: 60 * _S)
     states = [e.new for e in h.of(StateChanged) if e.source == victim]  # type: ignore[attr-defined]
     assert "READY_FOR_TASK" in states[states.index("STARTUP") :]
     assert operator.end_ns > 40 * _S
+
+
+def test_a_link_blip_is_no_restart_and_a_long_one_is_no_rescue() -> None:
+    """Issue 17 item 10: a 3 s blip made the carrier abort its task and its re-registration
+    was rejected for 10 s; a carrier away for good was "rescued" every 20 s."""
+    system = assemble(RunConfig(strategy="fpsp-sq", carriers=2, duration_s=200),
+                      load_scenario("lab"))  # fmt: skip
+    h = Harness(system.components)
+    h.loop.run(lambda: 15 * _S)
+    queued = [e for e in h.log if type(e).__name__ == "QueueAssigned"]
+    victim = queued[0].carrier  # type: ignore[attr-defined]
+    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="disconnect"))
+    h.loop.run(lambda: 18 * _S)
+    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="reconnect"))
+    h.loop.run(lambda: 40 * _S)
+    mine = [e for e in h.log if getattr(e, "carrier", getattr(e, "agent", None)) == victim]
+    kinds = {type(e).__name__ for e in mine}
+    assert not kinds & {"TaskAborted", "RegistrationRejected", "AgentLost"}
+    assert not [e for e in mine if getattr(e, "reason", "") == "heartbeat lost"]
+    assert "STARTUP" not in [e.new for e in h.of(StateChanged) if e.source == victim]  # type: ignore[attr-defined]
+    # Now away for good: written off once, never lifted by the operator.
+    h.emit(FaultInjected(t_ns=h.loop.now_ns, source="faults", target=victim, kind="disconnect"))
+    h.loop.run(lambda: 200 * _S)
+    lifts = [e for e in h.of(FaultInjected) if e.kind == "moved_clear" and e.target == victim]  # type: ignore[attr-defined]
+    assert lifts == []
+    aborted = [e for e in h.of(TaskAborted) if e.carrier == victim]  # type: ignore[attr-defined]
+    assert len(aborted) <= 1 and all(e.source == "task_allocator" for e in aborted)

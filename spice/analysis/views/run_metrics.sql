@@ -3,7 +3,7 @@
 -- agree with `spice metrics --json` (tests/analysis/test_run_metrics.py).
 --
 --   run_window(last_s)       one row per run: [start_ns, end_ns] of its last `last_s` seconds
---   run_metrics_over(last_s) one row per run: the seven metrics over run_window(last_s)
+--   run_metrics_over(last_s) one row per run: the eight metrics over run_window(last_s)
 --   run_metrics              run_metrics_over(600), the report's last 10 minutes
 --
 -- last_s is seconds; NULL or 0 means the whole run (as `spice metrics --last 0`). For
@@ -80,6 +80,12 @@ err AS (
     FROM errors AS e JOIN w USING (run_id)
     WHERE e.t_ns BETWEEN w.start_ns AND w.end_ns
     GROUP BY e.run_id
+),
+ab AS (
+    SELECT a.run_id, count(*) AS n
+    FROM production_task_aborted AS a JOIN w USING (run_id)
+    WHERE a.t_ns BETWEEN w.start_ns AND w.end_ns
+    GROUP BY a.run_id
 )
 SELECT
     w.run_id,
@@ -90,7 +96,8 @@ SELECT
     occ.pct AS mean_occupancy_pct,
     enq.ns / (enq.n * 1e9) AS mean_enqueued_time_s,
     coalesce(con.n, 0) AS contacts,
-    coalesce(err.n, 0) AS errors
+    coalesce(err.n, 0) AS errors,
+    coalesce(ab.n, 0) AS tasks_aborted
 FROM w
 LEFT JOIN tasks USING (run_id)
 LEFT JOIN cyc USING (run_id)
@@ -98,6 +105,7 @@ LEFT JOIN occ USING (run_id)
 LEFT JOIN enq USING (run_id)
 LEFT JOIN con USING (run_id)
 LEFT JOIN err USING (run_id)
+LEFT JOIN ab USING (run_id)
 ORDER BY w.run_id;
 
 CREATE OR REPLACE VIEW run_metrics AS SELECT * FROM run_metrics_over(600);
