@@ -65,6 +65,7 @@ does not apply is still a count: a report shows it, it never drops it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections import Counter
@@ -94,6 +95,7 @@ from spice.kernel.strategies import strategy, strategy_names
 from spice.log import LogReader
 from spice.runtime.assemble import layout_turned
 from spice.scenario import Scenario, load_scenario
+from spice.scenario.embedded import scenario_path
 
 __all__ = [
     "CATEGORIES",
@@ -258,7 +260,10 @@ def errors_of(
     if not isinstance(named, dict) or "scenario" not in named:
         raise NoFloor("its RunStarted.config names no scenario")
     try:
+        meta = log.metadata()
         config = RunConfig.from_json(header.config).pinned(log.run_metadata().profile_params)
+        # The copy of its scenario a scenario file's log carries.
+        config = dataclasses.replace(config, scenario=scenario_path(config.scenario, meta))
     except SpiceError:
         raise NoFloor("its RunStarted.config is not a run configuration") from None
     floors = {} if floors is None else floors
@@ -367,14 +372,10 @@ def classify_errors(
             counts["system error"] += 1
         elif isinstance(e, AgentLost) and inside and e.agent in xy:
             counts["system error"] += 1  # a carrier lost to the swarm (and its task with it)
-        elif (
-            isinstance(e, FaultInjected)
-            and inside
-            and e.kind == "moved_clear"
-            and e.target in xy
-            and not encounters.rescue(e.target)
-        ):
-            counts[_rescue(e.target, xy, called, waiting, gantries)] += 1
+        elif isinstance(e, FaultInjected) and inside and e.kind == "moved_clear":  # noqa: SIM102
+            # A lift during an encounter is part of that collision (`rescue` records it).
+            if e.target in xy and not encounters.rescue(e.target):
+                counts[_rescue(e.target, xy, called, waiting, gantries)] += 1
     encounters.finish(end)
     return dict(counts)
 

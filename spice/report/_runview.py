@@ -29,6 +29,7 @@ from spice.events import (
 from spice.kernel.strategies import plan_kinds
 from spice.log import LogReader
 from spice.scenario import Carriers, Scenario, load_scenario
+from spice.scenario.embedded import scenario_path
 
 __all__ = [
     "CarrierAt",
@@ -114,9 +115,9 @@ def resolve_scenario(log: LogReader, header: RunStarted | None, given: str | Non
             "unknown; give it with --scenario NAME_OR_PATH."
         )
     name = _config_scenario(header)
-    where: str | Path = name
-    path = Path(name)
-    if path.suffix == ".toml" and not path.is_absolute() and not path.exists():
+    where: str | Path = scenario_path(name, log.metadata())  # a copy the log carries
+    path = Path(where)
+    if where == name and path.suffix == ".toml" and not path.is_absolute() and not path.exists():
         beside = log.path.parent / path
         if beside.exists():
             where = beside

@@ -8,6 +8,7 @@ decisions' topics and JSON payloads, in order, as recorded.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
 from collections.abc import Sequence
@@ -19,6 +20,7 @@ from spice.errors import LogError
 from spice.events import Event, RunEnded, RunStarted
 from spice.kernel.config import RunConfig
 from spice.log import LogReader, ReadReport, RunMetadata
+from spice.scenario.embedded import scenario_path
 
 __all__ = [
     "Recording",
@@ -102,6 +104,10 @@ def load_recording(
         raise LogError(f"{path}: the log has no RunStarted header; it is not a simulated run")
     config = RunConfig.from_json(events[0].config, f"{path}: RunStarted.config")
     config = config.pinned(run.profile_params)
+    # A scenario file's run is rebuilt from the copy its log carries, wherever it is read.
+    scenario = scenario_path(config.scenario, metadata)
+    if scenario != config.scenario:
+        config = dataclasses.replace(config, scenario=scenario)
     return Recording(
         Path(path),
         config,

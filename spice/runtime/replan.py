@@ -28,7 +28,7 @@ from spice.runtime.record import RunResult, record
 from spice.runtime.recording import Recording, load_recording
 from spice.runtime.replan_real import replan_imported
 from spice.runtime.resume import counterfactual_system, later, resume
-from spice.runtime.simulation import run_header, run_metadata
+from spice.runtime.simulation import run_header, run_metadata, scenario_records
 from spice.scenario import load_scenario
 
 __all__ = ["replan", "replan_log"]
@@ -89,7 +89,10 @@ def replan(
         )
         return loop.now_ns
 
-    return record(out, metadata, run, overwrite=overwrite, chunk_s=1)
+    return record(
+        out, metadata, run, overwrite=overwrite, chunk_s=1,
+        records=lambda: scenario_records(scenario),
+    )  # fmt: skip
 
 
 def replan_log(

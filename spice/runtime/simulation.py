@@ -25,8 +25,17 @@ from spice.log import LogWriter, RunMetadata
 from spice.runtime.assemble import assemble
 from spice.runtime.record import RunResult, record
 from spice.scenario import Scenario, load_scenario
+from spice.scenario.embedded import RECORD, embed
 
-__all__ = ["INPUT_SOURCES", "RunResult", "run_header", "run_id", "run_metadata", "simulate"]
+__all__ = [
+    "INPUT_SOURCES",
+    "RunResult",
+    "run_header",
+    "run_id",
+    "run_metadata",
+    "scenario_records",
+    "simulate",
+]
 
 _S = 1_000_000_000
 #: Sources whose events are the run's inputs (DESIGN.md: inputs and decisions).
@@ -126,7 +135,16 @@ def simulate(
         loop.emit([ended])
         return loop.now_ns
 
-    return record(out, metadata, run, overwrite=overwrite, live=realtime)
+    return record(
+        out, metadata, run, overwrite=overwrite, live=realtime,
+        records=lambda: scenario_records(scenario),
+    )  # fmt: skip
+
+
+def scenario_records(scenario: Scenario) -> dict[str, dict[str, str]]:
+    """The metadata records that carry a scenario file's run's scenario in its log."""
+    embedded = embed(scenario)
+    return {} if embedded is None else {RECORD: embedded}
 
 
 def _versions() -> tuple[Version, ...]:
