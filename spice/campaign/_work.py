@@ -28,8 +28,12 @@ PART_SUFFIX = ".part"
 
 
 def partials_of(path: Path) -> list[Path]:
-    """The temporary files of earlier attempts at the log `path`, in name order."""
-    return sorted(path.parent.glob(f".{path.name}.*{PART_SUFFIX}"))
+    """The temporary files of earlier attempts at the log `path`, in name order: the
+    attempts' own, and those the writer keeps beside each (its partial file and claim,
+    `spice.runtime.record`), which a killed attempt leaves behind."""
+    parent, name = path.parent, path.name
+    found = {*parent.glob(f".{name}.*{PART_SUFFIX}"), *parent.glob(f"..{name}.*")}
+    return sorted(found)
 
 
 def simulate_into(config: RunConfig, path: str) -> tuple[float, list[str]]:

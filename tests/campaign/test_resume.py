@@ -75,12 +75,13 @@ def test_killed_and_restarted_campaign_makes_the_same_database(tmp_path: Path) -
             time.sleep(0.05)
         assert not [pid for pid in pool if _alive(pid)]
 
-    parts = sorted(killed.glob(".*.part"))
+    # The killed attempts' files: their own, and the writer's partial files and claims.
+    parts = sorted({*killed.glob(".*.part"), *killed.glob("..*")})
     resumed = run_campaign(plan, killed, jobs=2, progress=False)
     assert sorted(resumed.skipped) == finished
     assert len(resumed.ran) == len(plan.runs) - len(finished)
     assert sorted(resumed.removed) == parts
-    assert not list(killed.glob(".*.part"))
+    assert not list(killed.glob(".*.part")) and not list(killed.glob("..*"))
 
     straight = run_campaign(plan, tmp_path / "straight", jobs=2, progress=False)
     assert len(straight.ran) == len(plan.runs)
