@@ -3,6 +3,7 @@
 
     python3 dev.py demo   # the lab test, then a reduced campaign and its report
     python3 dev.py test   # the whole test suite
+    python3 dev.py quick  # the tests but the whole-system ones, for the inner loop
     python3 dev.py lint   # ruff (lint and format), mypy and the import contracts
     python3 dev.py check  # lint, then the tests
 
@@ -76,6 +77,11 @@ def test() -> int:
     return run("python", "-m", "pytest", "-n", "auto", *sys.argv[2:])
 
 
+def quick() -> int:
+    """The inner loop's tests: all but the whole-system modules (`slow`, tests/conftest.py)."""
+    return run("python", "-m", "pytest", "-n", "auto", "-m", "not slow", *sys.argv[2:])
+
+
 def lint() -> int:
     """Ruff's lint and format checks, mypy, and the layering (import-linter)."""
     code = ("spice", "tests", "bench", "dev.py")
@@ -92,7 +98,7 @@ def check() -> int:
     return lint() or test()
 
 
-JOBS = {"demo": demo, "test": test, "lint": lint, "check": check}
+JOBS = {"demo": demo, "test": test, "quick": quick, "lint": lint, "check": check}
 
 
 def main() -> int:

@@ -18,3 +18,46 @@ def _snapshot_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
         os.environ.pop("SPICE_CACHE_DIR", None)
     else:
         os.environ["SPICE_CACHE_DIR"] = before
+
+
+#: Modules of whole-system tests: many 10-minute runs, campaigns, reports, calibrations,
+#: parallel replays. `python3 dev.py quick` leaves them out (`-m "not slow"`) for the inner
+#: loop; the README's test command and CI run everything.
+SLOW_MODULES = frozenset(
+    {
+        "tests/analysis/test_export.py",
+        "tests/calibrate/test_search.py",
+        "tests/campaign/test_campaign.py",
+        "tests/campaign/test_dask.py",
+        "tests/campaign/test_resume.py",
+        "tests/kernel/test_purity.py",
+        "tests/log/test_roundtrip.py",
+        "tests/report/test_report_degenerate.py",
+        "tests/report/test_report_origin.py",
+        "tests/report/test_report_protocol.py",
+        "tests/report/test_report_render.py",
+        "tests/report/test_replication.py",
+        "tests/report/test_report_cli.py",
+        "tests/report/test_report_replication_files.py",
+        "tests/report/test_stats.py",
+        "tests/ros2/test_export.py",
+        "tests/ros2/test_fork_real.py",
+        "tests/ros2/test_replan_real.py",
+        "tests/ros2/test_roundtrip.py",
+        "tests/runtime/test_fpsp_runs.py",
+        "tests/runtime/test_lab_runs.py",
+        "tests/runtime/test_replay.py",
+        "tests/runtime/test_segments.py",
+        "tests/runtime/test_strategy_contract.py",
+        "tests/test_checks.py",
+        "tests/test_profiles.py",
+    }
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark every test of `SLOW_MODULES` `slow`."""
+    root = config.rootpath
+    for item in items:
+        if item.path.relative_to(root).as_posix() in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)

@@ -6,7 +6,7 @@ machine or in another folder, and the file may have changed since. So the
 log carries the scenario itself, in a metadata record `spice.scenario`: the
 TOML, its floor map's YAML and image, and how they lie relative to each
 other. Reading a log, `scenario_path` gives the scenario to rebuild the run
-from: the record's files, written once under the user's cache (by their
+from: the record's files, written once under SPICE's cache folder (by their
 SHA-256), or the name the config gives where there is no record.
 """
 
@@ -16,6 +16,7 @@ import base64
 import hashlib
 import json
 import os
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path, PurePosixPath
 
@@ -91,5 +92,13 @@ def _materialise(record: Mapping[str, str]) -> Path:
 
 
 def _cache() -> Path:
+    """SPICE's cache folder, as the snapshots' (`SPICE_CACHE_DIR`, else
+    `$XDG_CACHE_HOME/spice` or `~/.cache/spice`); with caching off (`SPICE_CACHE_DIR`
+    empty) the system's temporary folder, since the files must exist to be read."""
+    chosen = os.environ.get("SPICE_CACHE_DIR")
+    if chosen:
+        return Path(chosen) / "scenarios"
+    if chosen is not None:
+        return Path(tempfile.gettempdir()) / "spice-scenarios"
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "spice" / "scenarios"

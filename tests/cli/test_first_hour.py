@@ -51,6 +51,7 @@ def test_a_path_another_writer_holds_is_refused_and_a_dead_ones_taken_over(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
 
 
+@pytest.mark.slow
 def test_two_writers_of_one_path_at_once_leave_one_whole_log(tmp_path: Path) -> None:
     out = tmp_path / "run.mcap"
     argv = [sys.executable, "-m", "spice", "run", "--carriers", "5", "--duration", "120"]
@@ -89,6 +90,7 @@ def test_ingest_and_export_that_read_nothing_say_so_in_one_line(
     assert "ingested" not in err
 
 
+@pytest.mark.slow
 def test_progress_in_a_log_file_is_lines_not_carriage_returns(tmp_path: Path) -> None:
     campaign = tmp_path / "c.toml"
     campaign.write_text(

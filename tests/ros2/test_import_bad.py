@@ -128,6 +128,7 @@ def test_robots_not_in_the_bag_and_bad_options(
     assert code == 2 and "--force" in err
 
 
+@pytest.mark.slow
 def test_mutated_bags_import_or_give_one_bag_error(tmp_path: Path) -> None:
     """Regression of the fuzz campaign's bag findings (`bench/fuzz.py`): a damaged sqlite
     cell (IndexError in the salvage), a whole but damaged storage (rosbags' ReaderError,

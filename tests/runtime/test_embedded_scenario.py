@@ -20,7 +20,7 @@ _DATA = Path(__file__).resolve().parents[2] / "spice" / "data"
 def test_a_scenario_files_run_replays_and_plots_where_the_file_is_not(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("SPICE_CACHE_DIR", str(tmp_path / "cache"))
     mine = tmp_path / "mine"
     (mine / "scenarios").mkdir(parents=True)
     shutil.copytree(_DATA / "maps", mine / "maps")
@@ -47,6 +47,7 @@ def test_a_scenario_files_run_replays_and_plots_where_the_file_is_not(
     assert main(["replay", str(cf)]) == 0  # and the counterfactual carries it on
     with LogReader(cf) as reader:
         assert reader.metadata()[RECORD]["sha256"] == record["sha256"]
+    assert (tmp_path / "cache" / "scenarios" / record["sha256"] / "d0" / "floor.toml").is_file()
     capsys.readouterr()
 
 
