@@ -100,3 +100,19 @@ def test_a_strategy_name_is_tested_only_in_the_registry_and_its_own_package() ->
 )
 def test_the_name_check_sees_what_it_looks_for(source: str) -> None:
     assert _compared_names(ast.parse(source), frozenset(strategy_names()))
+
+
+def test_nothing_points_outside_the_repository() -> None:
+    """A clone has no `../shared`: what users need is in `docs/` (issue 17)."""
+    root = Path(__file__).resolve().parents[1]
+    tracked = subprocess.run(
+        ["git", "ls-files", "README.md", "docs", "spice", "pipelines", "dev.py", "bench"],
+        cwd=root, capture_output=True, text=True, check=True,
+    ).stdout.split()  # fmt: skip
+    pointing = [
+        name
+        for name in tracked
+        if name.endswith((".md", ".py", ".toml"))
+        and "../shared" in (root / name).read_text(encoding="utf-8")
+    ]
+    assert pointing == []
