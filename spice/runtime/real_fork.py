@@ -29,19 +29,36 @@ recording's largest.
 
 from __future__ import annotations
 
+import json
 from bisect import bisect_left
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from operator import attrgetter
+from typing import TYPE_CHECKING
 
 from spice.events import Event
 from spice.kernel.component import Component, Emitted
 from spice.kernel.loop import Loop
 from spice.runtime.assemble import System
 from spice.runtime.real_seed import MOVED, Seed, seed_of
-from spice.runtime.recorded_world import calls_of, world_at
+from spice.runtime.recorded_world import RecordedWorld, calls_of, world_at
 from spice.swarm import TaskAllocator
 
-__all__ = ["MOVED", "ForkStart", "Seed", "first_calls", "fork_index", "fork_loop", "prepare_fork"]
+if TYPE_CHECKING:
+    from spice.runtime.recording import Recording
+
+__all__ = [
+    "MOVED",
+    "ForkStart",
+    "LoggedFork",
+    "Seed",
+    "first_calls",
+    "fork_index",
+    "fork_loop",
+    "logged_fork",
+    "prepare_fork",
+    "world_before",
+]
 
 _T_NS = attrgetter("t_ns")
 
@@ -81,13 +98,53 @@ def prepare_fork(
     `context` prefixes an error's message."""
     period_ns = system.config.period_ms * 1_000_000
     at_ns = -(-fork_ns // period_ns) * period_ns
-    calls = calls_of(history)
-    for carrier, call in calls_after.items():
-        calls.setdefault(carrier, []).append(call)
-    world = world_at(history, fork_ns - 1, calls).renamed(renamed or {})
+    world = world_before(history, fork_ns - 1, calls_after, renamed or {})
     seed = seed_of(world, system, at_ns, history, context)
     system.components.insert(0, ForkStart(at_ns, seed.live))
     return seed
+
+
+def world_before(
+    history: Sequence[Event],
+    at_ns: int,
+    calls_after: Mapping[str, tuple[int, str]],
+    renamed: Mapping[str, str],
+) -> RecordedWorld:
+    """The recorded world of a fork's `history` at `at_ns`, knowing where the carriers queued
+    at the fork were called in later (`calls_after`), its carriers `renamed`."""
+    calls = calls_of(history)
+    for carrier, call in calls_after.items():
+        calls.setdefault(carrier, []).append(call)
+    return world_at(history, at_ns, calls).renamed(renamed)
+
+
+@dataclass(frozen=True)
+class LoggedFork:
+    """What a real run's counterfactual log says of its fork (metadata `fork_ns`, `derived`)."""
+
+    fork_ns: int
+    index: int
+    """How many of the log's events come before the fork, its header included."""
+    calls_after: dict[str, tuple[int, str]]
+    renamed: dict[str, str]
+
+    def seed(self, system: System, recording: Recording) -> Seed:
+        """`prepare_fork` of `system` with this fork's history from `recording`."""
+        return prepare_fork(
+            system, recording.events[1 : self.index], self.fork_ns, self.calls_after,
+            self.renamed, f"{recording.path}: ",
+        )  # fmt: skip
+
+
+def logged_fork(recording: Recording) -> LoggedFork:
+    """The fork of a real run's counterfactual, as its log records it."""
+    fork_ns = recording.run.fork_ns
+    assert fork_ns is not None
+    derived = json.loads(recording.run.derived or "{}")
+    calls = {c: (int(t), ws) for c, (t, ws) in derived.get("calls_after_fork", {}).items()}
+    return LoggedFork(
+        fork_ns, fork_index(recording.events, fork_ns), calls, derived.get("renamed", {})
+    )
 
 
 def first_calls(events: Sequence[Event], fork_ns: int) -> dict[str, tuple[int, str]]:

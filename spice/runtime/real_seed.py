@@ -105,14 +105,16 @@ class _Seeder:
         for ws in sorted(self.stations):
             self._station(ws)
         roles = self.roles = self._roles()
+        products: dict[str, tuple[Product | None, str]] = {}
         for cid, (role, station, _) in sorted(roles.items()):
-            product, why = self._product(cid, role, station)
+            product, why = products[cid] = self._product(cid, role, station)
             if product is None and role not in ("STARTUP", "READY_FOR_TASK"):
                 roles[cid] = ("READY_FOR_TASK", None, why)
+                products[cid] = (None, "")
         # Inside a workstation first: those places are fixed; then the queues, then the rest.
         order = sorted(roles, key=lambda c: (_RANK[roles[c][0]], c))
         for cid in order:
-            self._carrier(cid, *roles[cid])
+            self._carrier(cid, *roles[cid], *products[cid])
         out.fold += self.late
         return out
 
@@ -176,10 +178,12 @@ class _Seeder:
                     roles[cid] = ("FIND_WORKSTATION", None, f"the queue of {ws} is full")
         return roles
 
-    def _carrier(self, cid: str, role: str, ws: str | None, why: str) -> None:
+    def _carrier(
+        self, cid: str, role: str, ws: str | None, why: str, product: Product | None, choice: str
+    ) -> None:
+        """Seed one carrier in its `role`, with its `product` (its variant chosen as `choice`)."""
         c = self.world.carriers[cid]
         assert c.pose is not None
-        product, choice = self._product(cid, role, ws)
         where = _INSIDE.get(role, "floor") if ws is not None else "floor"
         fitted = self.fitter.fit(cid, c.pose, where, ws, f"{self.context}at the fork: ")
         x, y, theta = fitted.x, fitted.y, fitted.theta

@@ -23,7 +23,6 @@ is reported at the same event either way.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -35,7 +34,7 @@ from spice.kernel.config import RunConfig
 from spice.kernel.loop import Loop
 from spice.log import LogReader
 from spice.runtime.checking import Checker, Divergence, End, ReplayResult, fed_events
-from spice.runtime.real_fork import fork_index, fork_loop, prepare_fork
+from spice.runtime.real_fork import fork_loop, logged_fork
 from spice.runtime.recording import Recording, load_recording
 from spice.runtime.resume import later, replay_system, resume
 from spice.runtime.segments import Segmenter, can_fork, check_in_segments
@@ -112,33 +111,17 @@ def _in_sequence(recording: Recording, scope: ReplayScope) -> ReplayResult:
             loop.emit([ended])
     except End:
         pass
-    if check.index < len(events):
-        raise Divergence(check.index, events[check.index], None)
-    return ReplayResult(
-        check.index,
-        recording.decisions,
-        recording.digest,
-        ended is not None,
-        scope,
-        1,
-        recording.end_reason,
-    )
+    return _result(recording, check, ended, scope)
 
 
 def _real_fork(recording: Recording, scope: ReplayScope) -> ReplayResult:
     """A real run's counterfactual forked at T: its history is the recording, taken as it
     is; the seeded system (`spice.runtime.real_fork`) must re-derive every event after it."""
-    events = recording.events
-    fork_ns = recording.run.fork_ns
-    assert fork_ns is not None
-    k = fork_index(events, fork_ns)
-    derived = json.loads(recording.run.derived or "{}")
-    calls = {c: (int(t), ws) for c, (t, ws) in derived.get("calls_after_fork", {}).items()}
-    inputs, plant = fed_events(events[k:], recording.inputs, scope == "control")
+    events, fork = recording.events, logged_fork(recording)
+    inputs, plant = fed_events(events[fork.index :], recording.inputs, scope == "control")
     system = replay_system(recording.config, inputs, plant)
-    seed = prepare_fork(system, events[1:k], fork_ns, calls, derived.get("renamed", {}),
-                        f"{recording.path}: ")  # fmt: skip
-    check = Checker(events, index=k)
+    seed = fork.seed(system, recording)
+    check = Checker(events, index=fork.index)
     ended = next((e for e in reversed(events) if isinstance(e, RunEnded)), None)
     end = events[-1].t_ns + 1 if ended is None else ended.t_ns
     try:
@@ -148,6 +131,14 @@ def _real_fork(recording: Recording, scope: ReplayScope) -> ReplayResult:
             loop.emit([ended])
     except End:
         pass
+    return _result(recording, check, ended, scope)
+
+
+def _result(
+    recording: Recording, check: Checker, ended: RunEnded | None, scope: ReplayScope
+) -> ReplayResult:
+    """What a replay checked; Divergence if it stopped short of the log's last event."""
+    events = recording.events
     if check.index < len(events):
         raise Divergence(check.index, events[check.index], None)
     return ReplayResult(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -11,8 +10,8 @@ from spice.log import LogReader, read_events
 from spice.production.carrier import Carriers
 from spice.production.workstation import Workstations
 from spice.runtime.assemble import System, assemble
-from spice.runtime.real_fork import fork_index, fork_loop, prepare_fork
-from spice.runtime.recorded_world import calls_of, world_at
+from spice.runtime.real_fork import fork_loop, logged_fork, world_before
+from spice.runtime.recorded_world import world_at
 from spice.runtime.recording import Recording, load_recording
 from spice.runtime.resume import fold
 from spice.runtime.snapshots import fold_from_snapshots, snapshots_of
@@ -57,25 +56,15 @@ def system_state(recording: Recording, at_ns: int) -> dict[str, Any]:
 def real_fork_state(recording: Recording, at_ns: int) -> dict[str, Any]:
     """The state of a real run's counterfactual at `at_ns`: the recording's before the fork,
     the seeded system's fold after it."""
-    events = recording.events
-    fork_ns = recording.run.fork_ns
-    assert fork_ns is not None
-    k = fork_index(events, fork_ns)
-    derived = json.loads(recording.run.derived or "{}")
-    calls = {c: (int(t), ws) for c, (t, ws) in derived.get("calls_after_fork", {}).items()}
-    renamed = derived.get("renamed", {})
+    events, fork = recording.events, logged_fork(recording)
     run_id = recording.header.run_id
-    if at_ns < fork_ns:
-        history = list(events[1:k])
-        merged = calls_of(history)
-        for carrier, call in calls.items():
-            merged.setdefault(carrier, []).append(call)
-        world = world_at(history, at_ns, merged).renamed(renamed)
+    if at_ns < fork.fork_ns:
+        history = events[1 : fork.index]
+        world = world_before(history, at_ns, fork.calls_after, fork.renamed)
         return world.describe(run_id, at_ns)
     system = assemble(recording.config)
-    seed = prepare_fork(system, events[1:k], fork_ns, calls, renamed, f"{recording.path}: ")
-    loop = fork_loop(system, seed, lambda e: None)
-    loop.projection.fold(e for e in events[k:] if e.t_ns <= at_ns)
+    loop = fork_loop(system, fork.seed(system, recording), lambda e: None)
+    loop.projection.fold(e for e in events[fork.index :] if e.t_ns <= at_ns)
     return describe(system, run_id, at_ns)
 
 
