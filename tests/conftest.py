@@ -1,4 +1,5 @@
-"""Test-wide settings: SPICE's local caches go to a temporary folder, not the user's."""
+"""Test-wide settings: SPICE's local caches go to a temporary folder, not the user's;
+hypothesis keeps no deadline."""
 
 from __future__ import annotations
 
@@ -6,6 +7,13 @@ import os
 from collections.abc import Iterator
 
 import pytest
+from hypothesis import settings
+
+# Speed is measured in bench/, not in tests; and the first call of a compiled kernel
+# (numba, FPSP and the queue points) loads or compiles it, a second or more on a clean
+# clone, which a per-example deadline would report as a failure.
+settings.register_profile("spice", deadline=None)
+settings.load_profile("spice")
 
 
 @pytest.fixture(autouse=True, scope="session")

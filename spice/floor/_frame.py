@@ -56,6 +56,23 @@ class RasterFrame:
         u, v = self.world_to_raster(x, y)
         return np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
 
+    def cell_of(self, x: float, y: float) -> tuple[int, int]:
+        """`world_to_cell` of one point, in plain floats (the same operations, no arrays)."""
+        ox, oy, yaw = self.origin
+        dx, dy = float(x) - ox, float(y) - oy
+        c, s = math.cos(yaw), math.sin(yaw)
+        return (
+            math.floor((c * dx + s * dy) / self.resolution),
+            math.floor((-s * dx + c * dy) / self.resolution),
+        )
+
+    def centre_of(self, ix: int, iy: int) -> tuple[float, float]:
+        """`cell_to_world` of one cell, in plain floats (the same operations, no arrays)."""
+        ox, oy, yaw = self.origin
+        a, b = (float(ix) + 0.5) * self.resolution, (float(iy) + 0.5) * self.resolution
+        c, s = math.cos(yaw), math.sin(yaw)
+        return ox + c * a - s * b, oy + s * a + c * b
+
     def cell_to_world(self, ix: npt.ArrayLike, iy: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """The world point at the centre of cell (ix, iy)."""
         u = np.asarray(ix, dtype=np.float64) + 0.5

@@ -23,6 +23,7 @@ from spice.traffic.queues.lab_field import (
     ring_cost,
 )
 from tests.harness import Harness
+from tests.traffic import lab_queue_numpy
 
 _S = 1_000_000_000
 
@@ -131,3 +132,35 @@ def test_the_lab_profile_moves_fpsp_dq_points_every_1_2_s_and_ideal_at_3_hz() ->
         LAB_SLOPES["attraction"] == 0.048
         and np.isfinite(lab.floor.stations["lid_cell"].static).all()
     )
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), carriers=st.integers(0, 7), paths=st.integers(0, 5))
+def test_the_compiled_search_moves_points_where_the_numpy_one_did(
+    seed: int, carriers: int, paths: int
+) -> None:
+    lab = floor()
+    rng = np.random.default_rng(seed)
+    homes = lab.initial_points()
+    points = {
+        ws: tuple(Pose2D(p.x + rng.normal(0, 0.4), p.y + rng.normal(0, 0.4)) for p in pts)
+        for ws, pts in homes.items()
+    }
+    spots = [p for pts in points.values() for p in pts]
+    names = [f"c{k}" for k in range(carriers)]
+    where = {
+        c: (spots[k % len(spots)].x + rng.normal(0, 0.6), spots[k % len(spots)].y)
+        for k, c in enumerate(names)
+    }
+    lanes = {
+        f"c{k}": np.array([(p.x, p.y) for p in rng.choice(spots, int(rng.integers(1, 6)))])
+        for k in range(paths)
+    }
+    queued = {
+        (ws, slot): names[int(rng.integers(0, carriers))]
+        for ws, pts in points.items()
+        for slot in range(len(pts))
+        if carriers and rng.random() < 0.4
+    }
+    compiled = lab.step(points, PERIOD_NS / 1e9, where, lanes, queued=queued)
+    assert compiled == lab_queue_numpy.step(lab, points, where, lanes, queued)

@@ -13,6 +13,10 @@ follow theirs.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
 
 from spice.events import (
     CarrierArrived,
@@ -30,6 +34,7 @@ from spice.kernel.positions import TracksPositions
 from spice.sim.localisation import Localiser
 from spice.traffic.queues.dynamic import QueueFloor
 from spice.traffic.queues.lab_field import LabQueueFloor
+from spice.traffic.queues.traffic import PathPieces, path_pieces
 
 __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
 
@@ -39,10 +44,27 @@ UPDATE_PERIOD_NS = 300_000_000
 _MOVED = 0.02
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """Where each point of the floor's order is: `slots[n]` is (workstation, slot) of point
+    n, `group[n]` its workstation's index; events go out by workstation id, then slot."""
+
+    slots: tuple[tuple[str, int], ...]
+    group: npt.NDArray[np.int64]
+    emit_order: tuple[int, ...]
+
+    @classmethod
+    def of(cls, points: Mapping[str, list[Pose2D]]) -> _Layout:
+        slots = tuple((ws, slot) for ws, pts in points.items() for slot in range(len(pts)))
+        group = np.array([g for g, pts in enumerate(points.values()) for _ in pts], dtype=np.int64)
+        return cls(slots, group, tuple(sorted(range(len(slots)), key=lambda n: slots[n])))
+
+
 class DynamicQueues(TracksPositions):
     """The queue position managers of all workstations; source id `queues`."""
 
     name = "queues"
+    memos = ("_pieces", "_layout")
 
     def __init__(self, floor: QueueFloor | LabQueueFloor, seen: Localiser | None = None) -> None:
         """`floor`: the report's fields (`QueueFloor`, stepped at 3 Hz) or the lab's code
@@ -58,6 +80,14 @@ class DynamicQueues(TracksPositions):
         self.paths: dict[str, tuple[tuple[float, float], ...]] = {}
         self.headed: dict[str, str] = {}
         self._announced = False
+        self._pieces: dict[str, tuple[tuple[tuple[float, float], ...], PathPieces]] = {}
+        """carrier -> (path, its segments): cut once per plan, not once per update."""
+        self._layout: _Layout | None = None
+
+    def forget(self) -> None:
+        """Drop the paths cut into segments so far, and the points' layout."""
+        self._pieces = {}
+        self._layout = None
 
     @applies
     def _plan(self, event: PlanEmitted) -> None:
@@ -101,26 +131,42 @@ class DynamicQueues(TracksPositions):
             return ()
         if not self._announced:
             return self._all(t_ns, self.points)
-        import numpy as np
-
-        paths = {c: np.asarray(p) for c, p in sorted(self.paths.items()) if len(p) > 1}
         xy = dict(sorted(self.xy.items()))
+        dt = self.period_ns / 1e9
         if isinstance(self.floor, LabQueueFloor):
+            paths = {c: np.asarray(p) for c, p in sorted(self.paths.items()) if len(p) > 1}
             moved = self.floor.step(
-                self.points,
-                self.period_ns / 1e9,
-                xy,
-                paths,
-                queued=dict(sorted(self.queued.items())),
+                self.points, dt, xy, paths, queued=dict(sorted(self.queued.items()))
             )
-        else:
-            moved = self.floor.step(self.points, self.period_ns / 1e9, xy, paths, self.headed)
-        out: list[Event] = []
-        for ws in sorted(moved):
-            for slot, (old, new) in enumerate(zip(self.points[ws], moved[ws], strict=True)):
-                if abs(new.x - old.x) + abs(new.y - old.y) >= _MOVED:
-                    out.append(self._event(t_ns, ws, slot, new))
+            out: list[Event] = []
+            for ws in sorted(moved):
+                for slot, (old, new) in enumerate(zip(self.points[ws], moved[ws], strict=True)):
+                    if abs(new.x - old.x) + abs(new.y - old.y) >= _MOVED:
+                        out.append(self._event(t_ns, ws, slot, new))
+            return out
+        pieces = {c: self._cut(c, p) for c, p in sorted(self.paths.items()) if len(p) > 1}
+        traffic = self.floor.traffic(xy, pieces, self.headed)
+        before = np.array(
+            [(p.x, p.y) for points in self.points.values() for p in points], dtype=np.float64
+        )
+        layout = self._layout or _Layout.of(self.points)
+        self._layout = layout
+        after = self.floor.advance(before, layout.group, dt, traffic)
+        step = np.abs(after - before).sum(axis=1).tolist()
+        out = []
+        for n in layout.emit_order:
+            if step[n] >= _MOVED:
+                ws, slot = layout.slots[n]
+                pose = self.floor.fields[ws].facing(float(after[n, 0]), float(after[n, 1]))
+                out.append(self._event(t_ns, ws, slot, pose))
         return out
+
+    def _cut(self, carrier: str, path: tuple[tuple[float, float], ...]) -> PathPieces:
+        cached = self._pieces.get(carrier)
+        if cached is None or cached[0] is not path:
+            cached = (path, path_pieces(path))
+            self._pieces[carrier] = cached
+        return cached[1]
 
     def _all(self, t_ns: int, points: Mapping[str, list[Pose2D]]) -> list[Event]:
         """Where every point starts, so the log holds the whole field's output."""

@@ -48,7 +48,14 @@ from spice.traffic.queues.params import QueueFieldParams
 from spice.traffic.queues.potentials import attractive
 from spice.traffic.queues.static import static_repulsion
 from spice.traffic.queues.step import advance
-from spice.traffic.queues.traffic import Points, Traffic, as_points, peer_repulsion
+from spice.traffic.queues.traffic import (
+    PathPieces,
+    Points,
+    Traffic,
+    as_points,
+    path_pieces,
+    peer_repulsion,
+)
 
 __all__ = ["QueueField", "QueueFloor", "queue_fields", "scenario_queue_floor"]
 
@@ -243,31 +250,14 @@ class QueueFloor:
         """
         _check_dt(dt)
         names = list(self.fields)
-        index = {name: g for g, name in enumerate(names)}
-        paths, headed = paths or {}, headed or {}
-        ids = sorted(carriers)  # the order of the sums must not follow the caller's dicts
-        lanes = sorted(paths)
-        traffic = Traffic.of(
-            [carriers[c] for c in ids],
-            [paths[c] for c in lanes],
-            [index.get(headed.get(c, ""), -1) for c in ids],
-            [index.get(headed.get(c, ""), -1) for c in lanes],
+        paths = paths or {}
+        traffic = self.traffic(
+            carriers, {c: path_pieces(paths[c]) for c in paths if len(as_points(paths[c]))}, headed
         )
         queue = [points[name] for name in names]
         xy = np.array([(p.x, p.y) for pts in queue for p in pts], dtype=np.float64)
         group = np.repeat(np.arange(len(names)), [len(pts) for pts in queue])
-        first = self.fields[names[0]]
-        reach = first.params.max_speed * dt
-        moved = advance(
-            self.statics,
-            first,
-            first.params,
-            xy.reshape(-1, 2),
-            group,
-            np.empty((0, 2)),
-            traffic,
-            reach,
-        )
+        moved = self.advance(xy.reshape(-1, 2), group, dt, traffic)
         out, start = {}, 0
         for name, pts in zip(names, queue, strict=True):
             field = self.fields[name]
@@ -276,6 +266,36 @@ class QueueFloor:
             )
             start += len(pts)
         return out
+
+    def traffic(
+        self,
+        carriers: Mapping[str, tuple[float, float]],
+        paths: Mapping[str, PathPieces],
+        headed: Mapping[str, str] | None = None,
+    ) -> Traffic:
+        """The repulsors of one update: carriers and their cut paths by id (see `step`)."""
+        index = {name: g for g, name in enumerate(self.fields)}
+        headed = headed or {}
+        ids = sorted(carriers)  # the order of the sums must not follow the caller's dicts
+        lanes = sorted(paths)
+        return Traffic.of_pieces(
+            [carriers[c] for c in ids],
+            [paths[c] for c in lanes],
+            [index.get(headed.get(c, ""), -1) for c in ids],
+            [index.get(headed.get(c, ""), -1) for c in lanes],
+        )
+
+    def advance(
+        self, xy: FloatArray, group: npt.NDArray[np.int64], dt: float, traffic: Traffic
+    ) -> FloatArray:
+        """`step` on arrays: the points (N, 2) in the mapping's order, `group[n]` the index
+        of point n's workstation; their new positions."""
+        _check_dt(dt)
+        first = next(iter(self.fields.values()))
+        reach = first.params.max_speed * dt
+        return advance(
+            self.statics, first, first.params, xy, group, np.empty((0, 2)), traffic, reach
+        )
 
 
 def scenario_queue_floor(scenario: Scenario) -> QueueFloor:

@@ -40,8 +40,10 @@ points (5.3). Pure: same inputs, same points.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 import numpy.typing as npt
@@ -74,6 +76,7 @@ PERIOD_NS = 1_200_000_000
 """How often the points move: the first timer tick at which the range exceeds 10 cells."""
 _RANGE = round(MAX_SPEED * PERIOD_NS / 1e9 / 0.05)
 _MAX_RING = 250  # the lab's recursion stops after 250 rings
+_LANES_KEPT = 32  # plans whose repulsion stays cached: more than a fleet has at once
 
 IntArray = npt.NDArray[np.int64]
 
@@ -90,6 +93,19 @@ def ring_cost(k: npt.ArrayLike, slope: float) -> IntArray:
     cost = np.minimum(cost, 255.0)
     live = (ring >= 1) & (ring <= _MAX_RING) & (cost >= 5)
     return np.where(live, cost, 0.0).astype(np.int64)
+
+
+@cache
+def _ring_table(slope: float) -> IntArray:
+    """`ring_cost` of every distance 0.._MAX_RING + 1 (all beyond cost 0): a lookup table."""
+    table = ring_cost(np.arange(_MAX_RING + 2), slope)
+    table.flags.writeable = False
+    return table
+
+
+def _rings(k: IntArray, slope: float) -> IntArray:
+    """`ring_cost(k, slope)` of chessboard distances `k` (>= 0), by table."""
+    return _ring_table(slope)[np.minimum(k, _MAX_RING + 1)]
 
 
 def attraction(d_cells: npt.ArrayLike, slope: float) -> IntArray:
@@ -125,6 +141,10 @@ class LabQueueFloor:
         self.frame = omap
         outline = _polygon_of(omap) if polygon is None else polygon
         ix, iy = np.meshgrid(np.arange(omap.width), np.arange(omap.height))
+        self._ix, self._iy = ix, iy
+        # A plan's repulsion covers the grid; it is made once per plan (by its cells'
+        # bytes), not once per update: `_plan_cost` is a pure function of them.
+        self._lanes: OrderedDict[bytes, npt.NDArray[np.uint8]] = OrderedDict()
         cx, cy = omap.cell_to_world(ix, iy)
         self.viable = point_in_polygon(cx, cy, outline)
         costmap = build_costmap(omap, stations.values())
@@ -148,6 +168,8 @@ class LabQueueFloor:
             static = np.where(self.viable, np.where((total > 254) | (total < 0), 254, total), base)
             static.flags.writeable = False
             self.stations[ws] = _Station((int(ex), int(ey)), g.entry, static, g.queue_points)
+        self._index = {ws: k for k, ws in enumerate(self.stations)}
+        self._statics = np.stack([st.static for st in self.stations.values()])
 
     def initial_points(self) -> dict[str, tuple[Pose2D, ...]]:
         """Each workstation's static queue points, at their cells' centres, facing the entry."""
@@ -173,82 +195,76 @@ class LabQueueFloor:
         points were pushed by every other carrier, headed their way or not.
         """
         del dt, headed  # the lab's range is fixed by its period; see module docstring
+        from spice.traffic.queues.lab_kernel import lab_cheapest_cells  # numba: only if used
+
         paths, queued = paths or {}, queued or {}
-        robots = {c: self._cell(x, y) for c, (x, y) in sorted(carriers.items())}
-        lanes = {c: self._plan_cost(p) for c, p in sorted(paths.items())}
+        names = sorted(set(carriers) | set(paths))
+        ids = {c: k for k, c in enumerate(names)}
+        robots = sorted(carriers)
+        lanes = sorted(paths)
+        order = sorted(points)
+        at = [self._cell(p.x, p.y) for ws in order for p in points[ws]]
+        station = [self._index[ws] for ws in order for _ in points[ws]]
+        own = [
+            ids.get(queued.get((ws, slot), ""), -1)
+            for ws in order
+            for slot in range(len(points[ws]))
+        ]
+        height, width = self.viable.shape
+        cells = lab_cheapest_cells(
+            self._statics,
+            self.viable,
+            np.array(at, dtype=np.int64).reshape(-1, 2),
+            np.array(station, dtype=np.int64),
+            np.array(own, dtype=np.int64),
+            np.array([self._cell(*carriers[c]) for c in robots], dtype=np.int64).reshape(-1, 2),
+            np.array([ids[c] for c in robots], dtype=np.int64),
+            np.stack([self._plan_cost(paths[c]) for c in lanes])
+            if lanes
+            else np.zeros((0, height, width), dtype=np.uint8),
+            np.array([ids[c] for c in lanes], dtype=np.int64),
+            _ring_table(LAB_SLOPES["carrier"]),
+            _ring_table(LAB_SLOPES["queue"]),
+            _RANGE,
+        ).tolist()
         out: dict[str, tuple[Pose2D, ...]] = {}
-        for ws in sorted(points):
+        start = 0
+        for ws in order:
             st = self.stations[ws]
-            placed: list[tuple[int, int]] = []
-            moved = []
-            for slot, p in enumerate(points[ws]):
-                own = queued.get((ws, slot))
-                cell = self._cheapest(st, self._cell(p.x, p.y), robots, lanes, own, placed)
-                placed.append(cell)
-                moved.append(self._pose(st, cell))
-            out[ws] = tuple(moved)
+            count = len(points[ws])
+            out[ws] = tuple(self._pose(st, (x, y)) for x, y in cells[start : start + count])
+            start += count
         return out
 
-    def _plan_cost(self, path: npt.ArrayLike) -> IntArray:
+    def _plan_cost(self, path: npt.ArrayLike) -> npt.NDArray[np.uint8]:
         """The lab's plan repulsion over the whole grid: rings around the plan's cells."""
         xy = np.asarray(path, dtype=np.float64).reshape(-1, 2)
         ix, iy = self.frame.world_to_cell(xy[:, 0], xy[:, 1])
         height, width = self.viable.shape
         on = (ix >= 0) & (ix < width) & (iy >= 0) & (iy < height)
+        key = np.stack([ix[on], iy[on]]).tobytes()
+        cost = self._lanes.get(key)
+        if cost is not None:
+            self._lanes.move_to_end(key)
+            return cost
         if not on.any():
-            return np.zeros(self.viable.shape, dtype=np.int64)
-        cells = np.zeros(self.viable.shape, dtype=bool)
-        cells[iy[on], ix[on]] = True
-        rings = ndimage.distance_transform_cdt(~cells, metric="chessboard")
-        return ring_cost(rings, LAB_SLOPES["plan"])
-
-    def _cheapest(
-        self,
-        st: _Station,
-        at: tuple[int, int],
-        robots: Mapping[str, tuple[int, int]],
-        lanes: Mapping[str, IntArray],
-        own: str | None,
-        placed: Sequence[tuple[int, int]],
-    ) -> tuple[int, int]:
-        height, width = st.static.shape
-        x0, y0 = at
-        # The lab's window: x and y from -range to range - 1, inside the map but for its
-        # first row and column (the lab's bounds test was `> 0`).
-        xa, xb = max(x0 - _RANGE, 1), min(x0 + _RANGE, width)
-        ya, yb = max(y0 - _RANGE, 1), min(y0 + _RANGE, height)
-        if xa >= xb or ya >= yb:
-            return at
-        gy, gx = np.mgrid[ya:yb, xa:xb]
-        cost = st.static[ya:yb, xa:xb].copy()
-        for c, (rx, ry) in robots.items():
-            if c != own:
-                k = np.maximum(np.abs(gx - rx), np.abs(gy - ry))
-                np.maximum(cost, ring_cost(k, LAB_SLOPES["carrier"]), out=cost)
-        for c, lane in lanes.items():
-            if c != own:
-                np.maximum(cost, lane[ya:yb, xa:xb], out=cost)
-        for qx, qy in placed:
-            k = np.maximum(np.abs(gx - qx), np.abs(gy - qy))
-            np.maximum(cost, ring_cost(k, LAB_SLOPES["queue"]), out=cost)
-        np.minimum(cost, 255, out=cost)
-        ok = self.viable[ya:yb, xa:xb]
-        if not ok.any():
-            return at
-        # The lab scanned x outer, y inner and kept the last of equal costs (`>=`).
-        order_cost = np.where(ok, cost, 256).T  # (x, y): row-major is the lab's scan
-        flat = order_cost.ravel()
-        best = int(np.flatnonzero(flat == flat.min())[-1])
-        bx, by = divmod(best, yb - ya)
-        return xa + bx, ya + by
+            cost = np.zeros(self.viable.shape, dtype=np.uint8)
+        else:
+            cells = np.zeros(self.viable.shape, dtype=bool)
+            cells[iy[on], ix[on]] = True
+            rings = ndimage.distance_transform_cdt(~cells, metric="chessboard")
+            cost = _rings(rings, LAB_SLOPES["plan"]).astype(np.uint8)  # ring costs are <= 255
+        cost.flags.writeable = False
+        self._lanes[key] = cost
+        if len(self._lanes) > _LANES_KEPT:
+            self._lanes.popitem(last=False)
+        return cost
 
     def _cell(self, x: float, y: float) -> tuple[int, int]:
-        (ix,), (iy,) = self.frame.world_to_cell([x], [y])
-        return int(ix), int(iy)
+        return self.frame.cell_of(x, y)
 
     def _pose(self, st: _Station, cell: tuple[int, int]) -> Pose2D:
-        (x,), (y,) = self.frame.cell_to_world([cell[0]], [cell[1]])
-        x, y = float(x), float(y)
+        x, y = self.frame.centre_of(cell[0], cell[1])
         dx, dy = st.entry.x - x, st.entry.y - y
         theta = math.atan2(dy, dx) if (dx or dy) else st.entry.theta
         return Pose2D(x, y, theta)

@@ -1,4 +1,4 @@
-"""One update of queue points on their fields: the search of report 4.5.2, vectorised.
+"""One update of queue points on their fields: the search of report 4.5.2.
 
 `advance` moves a batch of points, each on the field of its group (its
 workstation), in the order given. A point may go to any valid cell centre
@@ -7,28 +7,26 @@ column, the first minimum in row-major order). What it costs there is the
 static potential of its field, the repulsion of carriers and paths not
 headed to its group, and the repulsion of every other queue point where that
 point is now: fixed points, points still to move, or the cell a point has
-just moved to. The search costs the same few numpy calls however many
-points move at once; only the final choice runs point by point.
+just moved to. The search itself runs compiled (`kernel.advance_points`);
+this module turns the fields, params and traffic into its arrays.
 """
 
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import numpy as np
 import numpy.typing as npt
 
 from spice.floor import RasterFrame
 from spice.traffic.queues.params import QueueFieldParams
-from spice.traffic.queues.potentials import point_distances, repulsive
+from spice.traffic.queues.potentials import CONTACT
 from spice.traffic.queues.traffic import Traffic
 
 __all__ = ["advance"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-BoolArray = npt.NDArray[np.bool_]
 
 
 def advance(
@@ -49,108 +47,51 @@ def advance(
     tags each carrier and path with the group it is headed to (-1: none). A
     point that reaches no allowed cell stays.
     """
-    cells, costs, bounds, here, point = _candidates(statics, frame, xy, group, reach)
-    # Carriers and paths stay put during the update: one evaluation for all candidates.
-    costs = costs + traffic.repulsion(cells, point, params, xy, group, reach)
-    moved = xy.copy()
-    starts = np.flatnonzero(np.diff(group, prepend=-1))
-    for a, b in zip(starts.tolist(), [*starts[1:].tolist(), len(xy)], strict=True):
-        # The other groups' points where they are now: already moved, or still to move.
-        others = np.concatenate([fixed, moved[:a], moved[b:]])
-        rows = slice(int(bounds[a]), int(bounds[b]))
-        moved[a:b] = _settle(
-            cells[rows],
-            costs[rows],
-            bounds[a : b + 1] - bounds[a],
-            here[a:b],
-            xy[a:b],
-            others,
-            params,
-        )
-    return moved
-
-
-def _settle(
-    cells: FloatArray,
-    costs: FloatArray,
-    bounds: IntArray,
-    here: list[int],
-    xy: FloatArray,
-    others: FloatArray,
-    params: QueueFieldParams,
-) -> FloatArray:
-    """One group's points moved one by one, each seeing the others where they are now.
-
-    Column j of `push` and `near` says how point j bears on every candidate:
-    first from where it was, then, once it has moved, from where it went (for
-    the candidates of the points after it, the only ones still to choose).
-    """
-    distance = point_distances(cells, np.concatenate([others, xy]))
-    body = 2 * params.carrier_radius  # a queue point holds a carrier, or will
-    push = repulsive(distance - body, params.queue_repulsion, params.queue_influence)
-    near: BoolArray = np.asarray(distance < params.min_gap)
-    f, n = len(others), len(xy)
-    costs = costs + push[:, :f].sum(axis=1)
-    crowded: BoolArray = np.asarray(near[:, :f].any(axis=1))
-    push, near = push[:, f:], near[:, f:]
-    moved = xy.copy()
-    for i in range(n):
-        mine = slice(int(bounds[i]), int(bounds[i + 1]))
-        seen = [j for j in range(n) if j != i]
-        cost = costs[mine] + push[mine][:, seen].sum(axis=1)
-        blocked = crowded[mine] | near[mine][:, seen].any(axis=1)
-        if here[i] >= 0:
-            blocked[here[i]] = False  # staying put cannot bring two points closer
-        cost[blocked] = np.inf
-        best = int(np.argmin(cost)) if len(cost) else -1  # the first minimum in row-major order
-        if best >= 0 and math.isfinite(cost[best]) and best != here[i]:
-            moved[i] = cells[mine][best]
-            later = slice(int(bounds[i + 1]), None)
-            gap = point_distances(cells[later], moved[i : i + 1])[:, 0]
-            push[later, i] = repulsive(gap - body, params.queue_repulsion, params.queue_influence)
-            near[later, i] = gap < params.min_gap
-    return moved
-
-
-def _candidates(
-    statics: FloatArray, frame: RasterFrame, xy: FloatArray, group: IntArray, reach: float
-) -> tuple[FloatArray, FloatArray, IntArray, list[int], IntArray]:
-    """The valid cell centres within `reach` of each point (row of `xy`).
-
-    Returns all candidates' centres (M, 2) point by point, each point's in
-    row, column order; their static potentials; the bounds of each point's
-    run (N + 1); the index within its run of each point's own cell (-1 if
-    that is none, e.g. when the point is not at a cell centre); and the point
-    each candidate belongs to.
-    """
     height, width = statics.shape[1:]
     # A cell centre within R cells of a point lies less than R + 1/2 columns (rows) from
     # the point's own cell, wherever in that cell the point is; and no farther than the
     # grid is wide, so a long dt does not build a huge stencil.
     k = math.ceil(reach / frame.resolution + 0.5) - 1
-    dy, dx, centre = _stencil(min(max(k, 0), max(height, width)))
-    u, v = frame.world_to_raster(xy[:, 0], xy[:, 1])
-    ix, iy = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
-    cols, rows = ix[:, None] + dx, iy[:, None] + dy  # (N, C)
-    du, dv = cols + 0.5 - u[:, None], rows + 0.5 - v[:, None]
-    ok = du * du + dv * dv <= (reach / frame.resolution) ** 2 + 1e-9
-    ok &= (cols >= 0) & (cols < width) & (rows >= 0) & (rows < height)
-    point, slot = np.nonzero(ok)
-    col, row = cols[ok], rows[ok]
-    static = statics[group[point], row, col]
-    valid = np.isfinite(static)
-    point, slot, static, col, row = point[valid], slot[valid], static[valid], col[valid], row[valid]
-    cx, cy = frame.cell_to_world(col, row)
-    bounds = np.searchsorted(point, np.arange(len(xy) + 1))
-    here = [-1] * len(xy)
-    for at in np.flatnonzero(slot == centre).tolist():
-        here[int(point[at])] = at - int(bounds[point[at]])
-    return np.column_stack([cx, cy]), static, bounds, here, point
+    k = min(max(k, 0), max(height, width))
+    from spice.traffic.queues.kernel import advance_points  # numba loads only when used
+
+    ox, oy, yaw = frame.origin
+    placement = np.array([ox, oy, math.cos(yaw), math.sin(yaw), frame.resolution])
+    return np.asarray(
+        advance_points(
+            np.ascontiguousarray(statics, dtype=np.float64),
+            placement,
+            np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2),
+            np.ascontiguousarray(group, dtype=np.int64),
+            np.ascontiguousarray(fixed, dtype=np.float64).reshape(-1, 2),
+            np.ascontiguousarray(traffic.carriers, dtype=np.float64).reshape(-1, 2),
+            np.ascontiguousarray(traffic.carrier_group, dtype=np.int64),
+            np.ascontiguousarray(traffic.segments, dtype=np.float64),
+            np.ascontiguousarray(traffic.owner, dtype=np.int64),
+            np.ascontiguousarray(traffic.segment_group, dtype=np.int64),
+            np.ascontiguousarray(traffic.box, dtype=np.float64),
+            _potential(params, reach, frame.resolution),
+            k,
+        )
+    )
 
 
-@cache
-def _stencil(k: int) -> tuple[IntArray, IntArray, int]:
-    """Row and column offsets of the (2k + 1)^2 square, row-major, and its centre's index."""
-    dy, dx = (offset.ravel() for offset in np.mgrid[-k : k + 1, -k : k + 1])
-    dy.flags.writeable = dx.flags.writeable = False
-    return dy, dx, len(dx) // 2
+def _potential(params: QueueFieldParams, reach: float, resolution: float) -> FloatArray:
+    """The kernel's constants, each worked out as `potentials` and `traffic` work it out."""
+    body = 2 * params.carrier_radius
+    terms = [
+        (reach / resolution) ** 2 + 1e-9,
+        body,
+        reach + params.path_influence + 2 * params.carrier_radius,
+        params.min_gap,
+        CONTACT,
+    ]
+    for eta, q_star, switch in (
+        (params.carrier_repulsion, params.carrier_influence, True),
+        (params.path_repulsion, params.path_influence, True),
+        (params.queue_repulsion, params.queue_influence, False),
+    ):
+        terms += [0.5 * eta, 1.0 / q_star, eta * (1.0 / CONTACT - 1.0 / q_star) / CONTACT**2]
+        if switch:
+            terms.append(1.0 if eta else 0.0)
+    return np.array(terms, dtype=np.float64)

@@ -24,7 +24,7 @@ from spice.traffic.queues.potentials import (
     segment_distances,
 )
 
-__all__ = ["Points", "Traffic", "as_points", "peer_repulsion"]
+__all__ = ["PathPieces", "Points", "Traffic", "as_points", "path_pieces", "peer_repulsion"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -70,27 +70,32 @@ class Traffic:
         the distance to the polyline stays the same, to rounding, and the
         repulsion costs a fraction.
         """
-        xy = as_points(carriers)
-        groups = np.asarray(carrier_group, dtype=np.int64) if len(carrier_group) else None
-        tags = np.full(len(xy), -1, dtype=np.int64) if groups is None else groups
         lines = [as_points(path) for path in paths]
         labels = list(path_group) if len(path_group) else [-1] * len(lines)
         kept = [(line, label) for line, label in zip(lines, labels, strict=True) if len(line)]
-        if not kept:
+        pieces = [path_pieces(line) for line, _ in kept]
+        return cls.of_pieces(carriers, pieces, carrier_group, [label for _, label in kept])
+
+    @classmethod
+    def of_pieces(
+        cls,
+        carriers: Points,
+        pieces: Sequence[PathPieces],
+        carrier_group: Sequence[int] = (),
+        path_group: Sequence[int] = (),
+    ) -> Traffic:
+        """`of`, from paths already cut into segments (`path_pieces`, kept while a plan lasts)."""
+        xy = as_points(carriers)
+        groups = np.asarray(carrier_group, dtype=np.int64) if len(carrier_group) else None
+        tags = np.full(len(xy), -1, dtype=np.int64) if groups is None else groups
+        if not pieces:
             none = np.empty(0, dtype=np.int64)
             return cls(xy, tags, np.empty((5, 0)), none, none, np.empty((4, 0)))
-        # A lone pose is a path too: a zero-length segment from itself to itself.
-        lines = [line if len(line) > 1 else np.concatenate([line, line]) for line, _ in kept]
-        vertices = np.concatenate(lines)
-        path = np.repeat(np.arange(len(lines)), [len(line) for line in lines])
-        keep = ~_straight_through(vertices, path)
-        vertices, path = vertices[keep], path[keep]
-        link = path[1:] == path[:-1]  # segment v, from vertex v to v + 1 of the same path
-        starts, ends, owner = vertices[:-1][link], vertices[1:][link], path[:-1][link]
-        box = np.concatenate([np.minimum(starts, ends).T, np.maximum(starts, ends).T])
-        ux, uy = (ends - starts).T
-        segments = np.stack([starts[:, 0], starts[:, 1], ux, uy, inverse_length2(ux, uy)])
-        segment_group = np.array([label for _, label in kept], dtype=np.int64)[owner]
+        labels = list(path_group) if len(path_group) else [-1] * len(pieces)
+        segments = np.concatenate([piece.segments for piece in pieces], axis=1)
+        box = np.concatenate([piece.box for piece in pieces], axis=1)
+        owner = np.repeat(np.arange(len(pieces)), [piece.segments.shape[1] for piece in pieces])
+        segment_group = np.array(labels, dtype=np.int64)[owner]
         return cls(xy, tags, segments, owner, segment_group, box)
 
     def repulsion(
@@ -161,6 +166,32 @@ class Traffic:
         width = felt_of[block]
         cell = first_cell[block] + k // width
         return cell, felt[first_felt[block] + k % width]
+
+
+@dataclass(frozen=True, eq=False)
+class PathPieces:
+    """One path cut into segments: `Traffic.segments` and `Traffic.box` of it alone."""
+
+    segments: FloatArray
+    box: FloatArray
+
+
+def path_pieces(path: Points) -> PathPieces:
+    """The segments of one polyline of at least one pose, straight runs merged.
+
+    A lone pose is a path too: a zero-length segment from itself to itself.
+    Cutting paths one by one gives what cutting them together does: a vertex
+    only merges with its own path's neighbours.
+    """
+    line = as_points(path)
+    if len(line) == 1:
+        line = np.concatenate([line, line])
+    vertices = line[~_straight_through(line, np.zeros(len(line), dtype=np.int64))]
+    starts, ends = vertices[:-1], vertices[1:]
+    box = np.concatenate([np.minimum(starts, ends).T, np.maximum(starts, ends).T])
+    ux, uy = (ends - starts).T
+    segments = np.stack([starts[:, 0], starts[:, 1], ux, uy, inverse_length2(ux, uy)])
+    return PathPieces(segments, box)
 
 
 def _straight_through(vertices: FloatArray, path: IntArray) -> npt.NDArray[np.bool_]:
