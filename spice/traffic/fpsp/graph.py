@@ -75,6 +75,7 @@ class CostGraph:
         "_rows",
         "cell_of",
         "cost",
+        "csr",
         "height",
         "indptr",
         "neighbours",
@@ -104,6 +105,12 @@ class CostGraph:
         self.passable = _frozen(open_cells.ravel()[self.cell_of])
         self._matrix = _adjacency(grid.astype(np.float64), self.resolution, node_of)
         self._rows = np.repeat(np.arange(self.size, dtype=np.intp), np.diff(self._matrix.indptr))
+        self.csr = (
+            _frozen(self._matrix.indptr.astype(np.int64)),
+            _frozen(self._matrix.indices.astype(np.int64)),
+            _frozen(self._matrix.data.astype(np.float64)),
+        )
+        """The adjacency as CSR arrays (row pointers, neighbours, weights) for the kernels."""
         # Python lists for the per-step loops (`path_cost`, static paths from a lethal start).
         self.indptr: list[int] = self._matrix.indptr.tolist()
         self.neighbours: list[int] = self._matrix.indices.tolist()

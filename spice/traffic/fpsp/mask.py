@@ -110,18 +110,11 @@ def _stamp(
     """Mark in `mask` the disk of `radius` metres around the cell of every point."""
     if len(points) == 0:
         return
+    from spice.traffic.fpsp.kernel import stamp_disks  # numba loads only when FPSP plans
+
     ix, iy = frame.world_to_cell(points[:, 0], points[:, 1])
-    height, width = mask.shape
-    # A disk reaches `radius` beyond the map: keep centres just off it, drop the rest.
-    reach = math.ceil(radius / frame.resolution)
-    near = (ix >= -reach) & (ix < width + reach) & (iy >= -reach) & (iy < height + reach)
-    codes = np.unique((iy[near] + reach) * (width + 2 * reach) + (ix[near] + reach))
-    cy, cx = np.divmod(codes, width + 2 * reach)
     dx, dy = disk_stencil(round(radius / frame.resolution, 9))
-    xs = (cx - reach)[:, None] + dx[None, :]
-    ys = (cy - reach)[:, None] + dy[None, :]
-    on = (xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)
-    mask[ys[on], xs[on]] = True
+    stamp_disks(mask, ix, iy, dx, dy)
 
 
 def straight_line(a_xy: Point, b_xy: Point, spacing: float = 0.05) -> Path:

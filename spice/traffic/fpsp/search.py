@@ -33,9 +33,12 @@ from scipy.sparse.csgraph import dijkstra
 
 from spice.traffic.fpsp.graph import CostGraph, Field
 
-__all__ = ["cheapest_path", "connected", "dijkstra_path", "static_path"]
+__all__ = ["cheapest_path", "connected", "dijkstra_path", "scipy_dijkstra_path", "static_path"]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
+#: How far above the cheapest cost A* keeps settling, relative: far above the rounding of
+#: a few hundred sums (about 1e-14), far below any two paths' real difference.
+_SLACK = 1e-9
 
 
 def cheapest_path(
@@ -93,7 +96,23 @@ def connected(graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.boo
 def dijkstra_path(
     graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]
 ) -> list[int] | None:
-    """The cheapest path by scipy's Dijkstra from `start` over the `open_` nodes (a benchmark)."""
+    """scipy's cheapest path from `start` over the `open_` nodes, found by A* and Dijkstra
+    on the nodes near a cheapest path (`kernel`)."""
+    from spice.traffic.fpsp.kernel import dijkstra_to, near_optimal  # numba: only if planned
+
+    indptr, indices, weights = graph.csr
+    heuristic = graph.field(goal).distance
+    region = near_optimal(indptr, indices, weights, open_, heuristic, start, goal, _SLACK)
+    if not region[goal]:
+        return None
+    path = dijkstra_to(indptr, indices, weights, region, start, goal)
+    return path.tolist() if len(path) else None
+
+
+def scipy_dijkstra_path(
+    graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]
+) -> list[int] | None:
+    """`dijkstra_path` by scipy's Dijkstra, which settles every reachable node (a reference)."""
     _, predecessors = dijkstra(graph.masked(open_), indices=start, return_predecessors=True)
     if goal != start and predecessors[goal] < 0:
         return None

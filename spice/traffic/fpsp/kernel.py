@@ -1,0 +1,236 @@
+"""FPSP's search around closed cells as compiled loops: scipy's paths at A*'s cost.
+
+scipy's Dijkstra has no early stop: it settles every reachable node, 10,000 on
+the lab, about 1.4 ms a plan (bench/RESULTS.md, issue 21). Two compiled
+searches give the same path for a fraction of that:
+
+1. `near_optimal`: A* from the start with the goal's static distance field as
+   heuristic (exact where nothing is closed, and consistent: the mask only
+   closes cells) finds the cost D of the cheapest path and settles every node
+   v with d(v) + h(v) <= D (plus a slack far above rounding). Those are the
+   only nodes a cheapest path, or a rival way into one of its nodes, can use:
+   for a node u next to v, d(u) + h(u) <= d(u) + w(u, v) + h(v).
+2. `dijkstra_to`: Dijkstra over just those nodes, stopping at the goal. It
+   relaxes with the same sums as scipy (the settled node's distance plus the
+   step's weight, kept only when strictly smaller) and its heap gives nodes
+   of equal distance in node order, so on that region it settles the
+   relevant nodes in the order a whole-graph run does and leaves them the
+   same predecessors.
+
+The paths are scipy's but where two nodes of exactly equal distance both offer
+the same cost into a path's node: scipy's Fibonacci heap orders those its own
+way. On the 613 searches of two 5-carrier runs that never changed a path, and
+`tests/traffic/test_fpsp_kernel.py` compares the two on random floors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["dijkstra_to", "near_optimal", "settle", "stamp_disks"]
+
+
+@njit(cache=True)
+def _before(key_a: float, node_a: int, key_b: float, node_b: int) -> bool:
+    return key_a < key_b or (key_a == key_b and node_a < node_b)
+
+
+@njit(cache=True)
+def settle(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    weights: np.ndarray,
+    open_: np.ndarray,
+    source: int,
+    target: int,
+    limit: float,
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """Dijkstra from `source` over the `open_` nodes of a CSR graph: (distance, predecessor).
+
+    Stops once `target` is settled (-1: never) or every node within `limit` is;
+    the nodes not settled by then keep distance inf and predecessor -1.
+    """
+    size = indptr.shape[0] - 1
+    distance = np.full(size, np.inf)
+    predecessor = np.full(size, -1, dtype=np.int64)
+    settled = np.zeros(size, dtype=np.bool_)
+    capacity = 64
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, dtype=np.int64)
+    count = 1
+    keys[0], nodes[0] = 0.0, source
+    reached = np.full(size, np.inf)
+    reached[source] = 0.0
+    while count:
+        key, node = keys[0], nodes[0]
+        if key > limit:
+            break
+        count -= 1
+        if count:  # the last entry to the root, sifted down
+            last_key, last_node = keys[count], nodes[count]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= count:
+                    break
+                if child + 1 < count and _before(
+                    keys[child + 1], nodes[child + 1], keys[child], nodes[child]
+                ):
+                    child += 1
+                if not _before(keys[child], nodes[child], last_key, last_node):
+                    break
+                keys[i], nodes[i] = keys[child], nodes[child]
+                i = child
+            keys[i], nodes[i] = last_key, last_node
+        if settled[node]:
+            continue  # an entry left behind by a later, shorter way there
+        settled[node] = True
+        distance[node] = key
+        if node == target:
+            break
+        for k in range(indptr[node], indptr[node + 1]):
+            other = indices[k]
+            if settled[other] or not open_[other]:
+                continue
+            way = key + weights[k]
+            if way < reached[other]:
+                reached[other] = way
+                predecessor[other] = node
+                if count == capacity:
+                    capacity *= 2
+                    keys = np.concatenate((keys, np.empty(capacity - count)))
+                    nodes = np.concatenate((nodes, np.empty(capacity - count, dtype=np.int64)))
+                i = count
+                count += 1
+                while i:  # sifted up
+                    parent = (i - 1) // 2
+                    if not _before(way, other, keys[parent], nodes[parent]):
+                        break
+                    keys[i], nodes[i] = keys[parent], nodes[parent]
+                    i = parent
+                keys[i], nodes[i] = way, other
+    for node in range(size):
+        if not settled[node]:
+            predecessor[node] = -1
+    return distance, predecessor
+
+
+@njit(cache=True)
+def dijkstra_to(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    weights: np.ndarray,
+    open_: np.ndarray,
+    start: int,
+    goal: int,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """The nodes of a cheapest path from `start` to `goal` through `open_` nodes; empty
+    if there is none. The graph is CSR (`indptr`, `indices`, `weights`)."""
+    distance, predecessor = settle(indptr, indices, weights, open_, start, goal, np.inf)
+    if not np.isfinite(distance[goal]):
+        return np.empty(0, dtype=np.int64)
+    length = 1
+    node = goal
+    while node != start:
+        node = predecessor[node]
+        length += 1
+    path = np.empty(length, dtype=np.int64)
+    node = goal
+    for i in range(length - 1, -1, -1):
+        path[i] = node
+        node = predecessor[node]
+    return path
+
+
+@njit(cache=True)
+def near_optimal(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    weights: np.ndarray,
+    open_: np.ndarray,
+    heuristic: np.ndarray,
+    start: int,
+    goal: int,
+    slack: float,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """The `open_` nodes v with d(v) + h(v) <= D (1 + slack), D the cheapest path's cost
+    from `start` to `goal`, by A*; all False if the goal cannot be reached. `heuristic` is
+    the goal's static distance (inf where none); an exempt start without one counts 0."""
+    size = indptr.shape[0] - 1
+    reached = np.full(size, np.inf)
+    settled = np.zeros(size, dtype=np.bool_)
+    inside = np.zeros(size, dtype=np.bool_)
+    capacity = 64
+    keys = np.empty(capacity)
+    nodes = np.empty(capacity, dtype=np.int64)
+    count = 1
+    start_h = heuristic[start] if np.isfinite(heuristic[start]) else 0.0
+    keys[0], nodes[0] = start_h, start
+    reached[start] = 0.0
+    bound = np.inf
+    while count:
+        key, node = keys[0], nodes[0]
+        if key > bound:
+            break
+        count -= 1
+        if count:
+            last_key, last_node = keys[count], nodes[count]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= count:
+                    break
+                if child + 1 < count and _before(
+                    keys[child + 1], nodes[child + 1], keys[child], nodes[child]
+                ):
+                    child += 1
+                if not _before(keys[child], nodes[child], last_key, last_node):
+                    break
+                keys[i], nodes[i] = keys[child], nodes[child]
+                i = child
+            keys[i], nodes[i] = last_key, last_node
+        if settled[node]:
+            continue
+        settled[node] = True
+        inside[node] = True
+        here = reached[node]
+        if node == goal:
+            bound = here * (1.0 + slack) + slack
+        for k in range(indptr[node], indptr[node + 1]):
+            other = indices[k]
+            if settled[other] or not open_[other] or not np.isfinite(heuristic[other]):
+                continue
+            way = here + weights[k]
+            if way < reached[other]:
+                reached[other] = way
+                estimate = way + heuristic[other]
+                if count == capacity:
+                    capacity *= 2
+                    keys = np.concatenate((keys, np.empty(capacity - count)))
+                    nodes = np.concatenate((nodes, np.empty(capacity - count, dtype=np.int64)))
+                i = count
+                count += 1
+                while i:
+                    parent = (i - 1) // 2
+                    if not _before(estimate, other, keys[parent], nodes[parent]):
+                        break
+                    keys[i], nodes[i] = keys[parent], nodes[parent]
+                    i = parent
+                keys[i], nodes[i] = estimate, other
+    if not settled[goal]:
+        inside[:] = False
+    return inside
+
+
+@njit(cache=True)
+def stamp_disks(
+    mask: np.ndarray, ix: np.ndarray, iy: np.ndarray, dx: np.ndarray, dy: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """Set `mask[iy + dy, ix + dx]` for every cell (ix, iy) and stencil offset on the grid."""
+    height, width = mask.shape
+    for p in range(ix.shape[0]):
+        for k in range(dx.shape[0]):
+            x, y = ix[p] + dx[k], iy[p] + dy[k]
+            if 0 <= x < width and 0 <= y < height:
+                mask[y, x] = True

@@ -1,0 +1,96 @@
+"""FPSP's compiled search and stamps give scipy's paths and numpy's masks."""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from spice.floor import Costmap, build_costmap
+from spice.scenario import load_scenario
+from spice.traffic.fpsp import prioritised_mask
+from spice.traffic.fpsp.graph import CostGraph
+from spice.traffic.fpsp.search import dijkstra_path, scipy_dijkstra_path, static_path
+
+
+@cache
+def lab() -> tuple[Costmap, CostGraph]:
+    scenario = load_scenario("lab")
+    costmap = build_costmap(scenario.floor_map(), [w.geometry() for w in scenario.workstations])
+    return costmap, CostGraph(costmap.cost, costmap.resolution)
+
+
+def _problem(seed: int) -> tuple[int, int, np.ndarray]:
+    """A start, a goal and the open nodes around 1-4 robots and 0-2 higher plans."""
+    costmap, graph = lab()
+    rng = np.random.default_rng(seed)
+    cells = np.flatnonzero(graph.passable)
+    start, goal = (int(n) for n in rng.choice(cells, 2, replace=False))
+
+    def world(node: int) -> tuple[float, float]:
+        iy, ix = divmod(int(graph.cell_of[node]), graph.width)
+        x, y = costmap.cell_to_world(ix, iy)
+        return float(x), float(y)
+
+    robots = [world(int(n)) for n in rng.choice(cells, int(rng.integers(1, 5)))]
+    plans = []
+    for _ in range(int(rng.integers(0, 3))):
+        a, b = (int(n) for n in rng.choice(cells, 2))
+        line = static_path(graph, graph.field(b), a)
+        if line:
+            plans.append([world(n) for n in line])
+    closed = prioritised_mask(costmap, plans, robots, 0.35, 0.47)
+    open_ = graph.passable & ~closed.ravel()[graph.cell_of]
+    open_[[start, goal]] = True
+    return start, goal, open_
+
+
+def test_the_compiled_search_finds_scipys_paths_on_the_lab() -> None:
+    # 300 seeded problems of the lab's size and kind: every path the same, node for node.
+    _, graph = lab()
+    found = 0
+    for seed in range(300):
+        start, goal, open_ = _problem(seed)
+        path = dijkstra_path(graph, start, goal, open_)
+        assert path == scipy_dijkstra_path(graph, start, goal, open_), seed
+        found += path is not None
+    assert found > 150  # most problems have a way round the others
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_the_compiled_search_is_as_cheap_as_scipys(seed: int) -> None:
+    _, graph = lab()
+    start, goal, open_ = _problem(seed)
+    mine, theirs = (
+        dijkstra_path(graph, start, goal, open_),
+        scipy_dijkstra_path(graph, start, goal, open_),
+    )
+    assert (mine is None) == (theirs is None)
+    if mine is not None and theirs is not None:
+        assert mine[0] == start and mine[-1] == goal
+        assert bool(open_[mine].all())
+        assert abs(graph.path_cost(mine) - graph.path_cost(theirs)) <= 1e-12 * graph.path_cost(
+            theirs
+        )
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-0.5, 3.0), st.floats(-0.5, 2.0)), max_size=12),
+    st.sampled_from([0.0, 0.07, 0.25, 0.35, 0.47]),
+)
+def test_stamps_close_the_cells_within_the_radius_of_each_points_cell(
+    points: list[tuple[float, float]], radius: float
+) -> None:
+    costmap = Costmap(np.zeros((30, 50), dtype=np.uint8), 0.05)
+    mask = prioritised_mask(costmap, [], points, 0.0, radius)
+    expected = np.zeros(costmap.shape, dtype=bool)
+    iy, ix = np.mgrid[0 : costmap.shape[0], 0 : costmap.shape[1]]
+    r = round(radius / 0.05, 9)
+    for x, y in points:
+        (cx,), (cy,) = costmap.world_to_cell([x], [y])
+        expected |= (ix - cx) ** 2 + (iy - cy) ** 2 <= r * r + 1e-9
+    assert (mask == expected).all()
