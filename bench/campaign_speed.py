@@ -5,9 +5,11 @@
 
 Runs `pipelines/paper.toml` (or FILE; optionally with fewer repetitions or
 shorter runs) into a temporary folder with `run_campaign`, exactly as `spice
-campaign` does, and prints the wall time of each run, the mean per run, and the
-campaign's total (ingest included). Acceptance: the full campaign (90 x 600 s)
-in under 10 minutes on a 2-core machine.
+campaign` does, and prints the wall time of each run, the mean per run, each
+strategy's share of the runs' time, and the campaign's total (ingest
+included); then times `spice report` on it, as a user runs it (`--no-report`
+skips that). Issue 21's target: the paper campaign and its report in under
+3 minutes on this 2-core machine.
 
 `--executor dask` measures the same campaign through a dask.distributed
 `LocalCluster` on loopback (J worker processes of one thread each, no
@@ -21,6 +23,8 @@ import contextlib
 import os
 import platform
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -55,6 +59,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, help="processes or dask workers (default: all cores)")
     parser.add_argument("--executor", choices=("local", "dask"), default="local")
     parser.add_argument("--quiet", action="store_true", help="only the summary lines")
+    parser.add_argument("--no-report", action="store_true", help="time the campaign alone")
     args = parser.parse_args()
     plan = load_plan(args.plan, repetitions=args.reps, duration_s=args.duration)
     jobs = args.jobs or os.cpu_count() or 1
@@ -72,6 +77,7 @@ def main() -> None:
             result = run_campaign(plan, tmp, progress=False, executor="dask", scheduler=address)
         else:
             result = run_campaign(plan, tmp, jobs=jobs, progress=False)
+        report_s = None if args.no_report else time_report(Path(tmp))
     walls = result.run_wall_s
     if not args.quiet:
         for run in plan.runs:  # plan order; the workers finish them in any order
@@ -81,10 +87,34 @@ def main() -> None:
         f"per run: mean {statistics.mean(walls.values()):.3f} s, "
         f"max {max(walls.values()):.3f} s (simulation in its worker)"
     )
+    by_strategy: dict[str, float] = {}
+    for run in plan.runs:
+        name = run.config.strategy
+        by_strategy[name] = by_strategy.get(name, 0.0) + walls[run.file_name]
+    for name, spent in sorted(by_strategy.items(), key=lambda kv: -kv[1]):
+        count = sum(run.config.strategy == name for run in plan.runs)
+        print(
+            f"  {name:<8} {spent:7.2f} s of runs ({spent / busy:5.1%}), "
+            f"{spent / count:.3f} s per run"
+        )
     print(
         f"campaign: {result.wall_s:.2f} s wall ({busy:.2f} s of runs over {jobs} workers, "
         f"{result.wall_s / len(plan.runs):.3f} s per run overall, ingest included)"
     )
+    if report_s is not None:
+        print(f"report: {report_s:.2f} s wall (`spice report`)")
+        print(f"campaign and report: {result.wall_s + report_s:.2f} s")
+
+
+def time_report(campaign: Path) -> float:
+    """Wall seconds of `spice report` on a campaign folder, in its own process."""
+    started = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "spice", "report", str(campaign), "-o", str(campaign / "report")],
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    return time.perf_counter() - started
 
 
 if __name__ == "__main__":
