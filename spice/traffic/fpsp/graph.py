@@ -73,6 +73,7 @@ class CostGraph:
         "_fields",
         "_matrix",
         "_rows",
+        "_static",
         "cell_of",
         "cost",
         "csr",
@@ -116,19 +117,23 @@ class CostGraph:
         self.neighbours: list[int] = self._matrix.indices.tolist()
         self.weights: list[float] = self._matrix.data.tolist()
         self._fields: OrderedDict[int, Field] = OrderedDict()
+        self._static: csr_matrix | None = None
 
     def forget(self) -> None:
         """Drop the cached goal fields."""
         self._fields = OrderedDict()
+        self._static = None
 
     def __getstate__(self) -> dict[str, Any]:
-        # The field cache is not state: a copy computes the same fields again.
-        return {name: getattr(self, name) for name in self.__slots__ if name != "_fields"}
+        # The caches are not state: a copy computes the same fields again.
+        skip = ("_fields", "_static")
+        return {name: getattr(self, name) for name in self.__slots__ if name not in skip}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         for name, value in state.items():
             setattr(self, name, value)
         self._fields = OrderedDict()
+        self._static = None
 
     @property
     def size(self) -> int:
@@ -153,12 +158,16 @@ class CostGraph:
         if cached is not None:
             self._fields.move_to_end(goal)
             return cached
-        open_ = self.passable.copy()
-        open_[goal] = True
+        if self.passable[goal]:  # the steps between passable nodes: one matrix for all
+            if self._static is None:
+                self._static = self.masked(self.passable)
+            matrix = self._static
+        else:
+            open_ = self.passable.copy()
+            open_[goal] = True
+            matrix = self.masked(open_)
         # Symmetric weights: the directed search from the goal gives distances to it.
-        distance, predecessors = dijkstra(
-            self.masked(open_), indices=goal, return_predecessors=True
-        )
+        distance, predecessors = dijkstra(matrix, indices=goal, return_predecessors=True)
         made = Field(goal, _frozen(distance), _frozen(predecessors.astype(np.int32)))
         self._fields[goal] = made
         if len(self._fields) > _FIELDS_KEPT:
