@@ -1,12 +1,14 @@
 """FPSP against STAP: 5-carrier 10-minute runs of every strategy, side by side.
 
     .venv/bin/python bench/strategy_speed.py [--rounds 5] [--carriers 5] [--duration 600]
-        [--seed 1] [--against WORKTREE]
+        [--seed 1] [--profile ideal|lab] [--against WORKTREE]
 
 Each round runs every strategy once (the real `simulate` path, the MCAP log
-written to a temporary folder), rotating which goes first, in one process
-after a warm-up run; the best of the rounds and each strategy's ratio to STAP
-are printed. Issue 21's target: fpsp-sq and fpsp-dq at most 1.5x STAP.
+written to a temporary folder), rotating which goes first, in a fresh process
+after a short warm-up run of each (which imports the code and loads the
+compiled kernels, timed and printed apart); the best of the rounds and each
+strategy's ratio to STAP are printed. Issue 21's target: fpsp-sq and fpsp-dq
+at most 1.5x STAP.
 
 `--against WORKTREE` runs the same rounds with another checkout's code (for
 instance the commit before a speed-up) in a second process, round by round
@@ -29,25 +31,35 @@ import json, sys, tempfile, time
 from pathlib import Path
 from spice.kernel.config import RunConfig
 from spice.runtime.simulation import simulate
-strategies, carriers, duration, seed, first = json.loads(sys.argv[1])
+strategies, carriers, duration, seed, profile, first = json.loads(sys.argv[1])
 with tempfile.TemporaryDirectory() as tmp:
-    simulate(RunConfig(carriers=2, duration_s=10.0), Path(tmp) / "warm.mcap")
+    warm = {}
+    for name in strategies:  # imports, and the compiled kernels loaded (or compiled)
+        started = time.perf_counter()
+        simulate(RunConfig(strategy=name, carriers=2, duration_s=10.0), Path(tmp) / "warm.mcap",
+                 overwrite=True)
+        warm[name] = time.perf_counter() - started
     walls = {}
     for name in strategies[first:] + strategies[:first]:
-        config = RunConfig(strategy=name, carriers=carriers, duration_s=duration, seed=seed)
+        config = RunConfig(
+            strategy=name, carriers=carriers, duration_s=duration, seed=seed, profile=profile
+        )
         started = time.perf_counter()
         simulate(config, Path(tmp) / "run.mcap", overwrite=True)
         walls[name] = time.perf_counter() - started
-print(json.dumps(walls))
+print(json.dumps([walls, warm]))
 """
 
 STRATEGIES = ["stap", "fpsp-sq", "fpsp-dq"]
 
 
-def one_round(root: Path, args: argparse.Namespace, first: int) -> dict[str, float]:
-    """Wall seconds of each strategy's run with the code of checkout `root`."""
+def one_round(
+    root: Path, args: argparse.Namespace, first: int
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Wall seconds of each strategy's run with the code of checkout `root`, and of each
+    one's first (10 s, 2 carriers) run in the fresh process, which loads its code."""
     env = dict(os.environ, PYTHONPATH=str(root))
-    spec = json.dumps([STRATEGIES, args.carriers, args.duration, args.seed, first])
+    spec = json.dumps([STRATEGIES, args.carriers, args.duration, args.seed, args.profile, first])
     done = subprocess.run(
         [sys.executable, "-c", _ROUND, spec],
         env=env,
@@ -56,8 +68,8 @@ def one_round(root: Path, args: argparse.Namespace, first: int) -> dict[str, flo
         capture_output=True,
         text=True,
     )
-    walls: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
-    return walls
+    walls, warm = json.loads(done.stdout.strip().splitlines()[-1])
+    return walls, warm
 
 
 def main() -> None:
@@ -67,19 +79,24 @@ def main() -> None:
     parser.add_argument("--carriers", type=int, default=5)
     parser.add_argument("--duration", type=float, default=600.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--profile", default="ideal", help="the run profile (ideal or lab)")
     parser.add_argument("--against", type=Path, help="another checkout to time in turn")
     args = parser.parse_args()
     roots = {"this": Path(__file__).resolve().parents[1]}
     if args.against:
         roots["against"] = args.against.resolve()
     best: dict[str, dict[str, float]] = {label: {} for label in roots}
+    first_runs: dict[str, dict[str, float]] = {label: {} for label in roots}
     for round_ in range(args.rounds):
         for label, root in roots.items():
-            walls = one_round(root, args, round_ % len(STRATEGIES))
+            walls, warm = one_round(root, args, round_ % len(STRATEGIES))
             for name, wall in walls.items():
                 best[label][name] = min(best[label].get(name, wall), wall)
+            for name, wall in warm.items():
+                first_runs[label][name] = min(first_runs[label].get(name, wall), wall)
     print(
-        f"{args.carriers} carriers, {args.duration:.0f} s, seed {args.seed}, best of "
+        f"{args.carriers} carriers, {args.duration:.0f} s, seed {args.seed}, "
+        f"{args.profile} profile, best of "
         f"{args.rounds}; {platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}"
     )
@@ -95,6 +112,9 @@ def main() -> None:
         if args.against:
             line += f" {best['against'][name] / best['this'][name]:>8.2f}x"
         print(line)
+    for label in roots:
+        warm = ", ".join(f"{name} {wall:.2f} s" for name, wall in first_runs[label].items())
+        print(f"first 10-s run in a fresh process ({label}, loads the code): {warm}")
 
 
 if __name__ == "__main__":

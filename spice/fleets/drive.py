@@ -23,7 +23,7 @@ from spice.sim.kinematics import BodyState, Limits, step
 from spice.sim.localisation import Localiser
 from spice.sim.noise import NoiseSource, stream_id
 
-__all__ = ["SLIP_SIGMA", "Drives"]
+__all__ = ["SLIP_SIGMA", "Drives", "Motion", "motions"]
 
 #: Actuation slip per tick: relative error of v, additive error of omega (rad/s).
 SLIP_SIGMA = (0.02, 0.01)
@@ -85,14 +85,14 @@ class Drives:
         path: tuple[tuple[float, float], ...] | None,
         progress: int,
         goal_theta: float | None,
-        others: Mapping[str, BodyState],
+        others: Sequence[Motion],
         inside: str | None,
     ) -> BodyState:
         """Where the carrier's drive takes it this period, before contacts.
 
         `target` is where the tracking controller steers (None: stand still);
         `path` the path to follow instead, from point `progress`, to end facing
-        `goal_theta` (None: any way).
+        `goal_theta` (None: any way); `others` are every carrier's `motions`.
         """
         v_cmd = omega_cmd = 0.0
         if target is not None:
@@ -123,13 +123,9 @@ class Drives:
         path: tuple[tuple[float, float], ...],
         progress: int,
         goal_theta: float | None,
-        others: Mapping[str, BodyState],
+        others: Sequence[Motion],
     ) -> tuple[float, float]:
-        near = [
-            (b.x, b.y, b.v * math.cos(b.theta), b.v * math.sin(b.theta))
-            for c, b in sorted(others.items())
-            if c != cid
-        ]
+        near = [(x, y, vx, vy) for c, x, y, vx, vy in others if c != cid]
         v, omega, _ = follow(x, y, theta, path, progress, goal_theta, self.follow)
         if blocked_ahead(x, y, theta, v, omega, near, self.follow):
             v = 0.0  # stop; turning on the spot towards the path cannot touch anyone
@@ -142,6 +138,18 @@ class Drives:
             obstacles.gantry(x, y, inside, margin) is not None
             or obstacles.gantry(x, y, inside, margin, own=True) is not None
         )
+
+
+Motion = tuple[str, float, float, float, float]
+"""A carrier's id, position and velocity (x, y, vx, vy): what a follower sees of it."""
+
+
+def motions(bodies: Mapping[str, BodyState]) -> list[Motion]:
+    """Every carrier's `Motion`, by id: worked out once a period for all the followers."""
+    return [
+        (c, b.x, b.y, b.v * math.cos(b.theta), b.v * math.sin(b.theta))
+        for c, b in sorted(bodies.items())
+    ]
 
 
 def _gains(seed: int, carriers: Sequence[str], spread: Spread) -> dict[str, tuple[float, float]]:

@@ -38,7 +38,7 @@ from spice.events import (
     StepAdvanced,
 )
 from spice.fleets.contact_events import new_contacts
-from spice.fleets.drive import SLIP_SIGMA, Drives
+from spice.fleets.drive import SLIP_SIGMA, Drives, Motion, motions
 from spice.fleets.obstacles import Obstacles, World
 from spice.kernel.component import Emitted, applies
 from spice.kernel.roles import Plant
@@ -249,7 +249,8 @@ class Simulator(Plant):
         tick = t_ns // self.period_ns
         ids = sorted(self.bodies)
         before = [self.bodies[c] for c in ids]
-        proposed = [self._drive(c, b, tick, t_ns) for c, b in zip(ids, before, strict=True)]
+        seen = motions(self.bodies) if any(self.following.values()) else []
+        proposed = [self._drive(c, b, tick, t_ns, seen) for c, b in zip(ids, before, strict=True)]
         if self.offset:  # contacts are of the bodies, whose centres are behind the axles
             before, proposed = [self._body(b) for b in before], [self._body(b) for b in proposed]
         start_xy = [(b.x, b.y) for b in before]
@@ -292,7 +293,9 @@ class Simulator(Plant):
         ]
         return [*poses, *out]
 
-    def _drive(self, cid: str, body: BodyState, tick: int, t_ns: int) -> BodyState:
+    def _drive(
+        self, cid: str, body: BodyState, tick: int, t_ns: int, seen: Sequence[Motion]
+    ) -> BodyState:
         """Where the carrier's drive would take it this period, before contacts."""
         target = None if cid in self.offline else self._target(cid)
         following = target is not None and self.following.get(cid)
@@ -305,7 +308,7 @@ class Simulator(Plant):
             self.paths[cid][1] if following else None,
             self.progress.get(cid, 0),
             self.goal_theta.get(cid),
-            self.bodies,
+            seen,
             self.inside.get(cid),
         )
 

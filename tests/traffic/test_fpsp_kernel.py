@@ -12,7 +12,14 @@ from spice.floor import Costmap, build_costmap
 from spice.scenario import load_scenario
 from spice.traffic.fpsp import prioritised_mask
 from spice.traffic.fpsp.graph import CostGraph
-from spice.traffic.fpsp.search import dijkstra_path, scipy_dijkstra_path, static_path
+from spice.traffic.fpsp.search import (
+    _untied,
+    connected,
+    dijkstra_path,
+    labelled,
+    scipy_dijkstra_path,
+    static_path,
+)
 
 
 @cache
@@ -94,3 +101,36 @@ def test_stamps_close_the_cells_within_the_radius_of_each_points_cell(
         (cx,), (cy,) = costmap.world_to_cell([x], [y])
         expected |= (ix - cx) ** 2 + (iy - cy) ** 2 <= r * r + 1e-9
     assert (mask == expected).all()
+
+
+@settings(max_examples=150)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 0.3, 0.6, 0.8]))
+def test_the_flood_fill_joins_what_labelling_the_regions_joins(seed: int, closed: float) -> None:
+    _, graph = lab()
+    rng = np.random.default_rng(seed)
+    open_ = graph.passable & (rng.random(graph.size) >= closed)
+    cells = np.flatnonzero(graph.passable)
+    start, goal = (int(n) for n in rng.choice(cells, 2))
+    open_[[start, goal]] = rng.random(2) >= 0.1  # now and then a closed end
+    assert connected(graph, start, goal, open_) == labelled(graph, start, goal, open_)
+
+
+def test_a_near_field_has_scipys_distances_and_its_untied_hops() -> None:
+    _, graph = lab()
+    rng = np.random.default_rng(7)
+    cells = np.flatnonzero(graph.passable)
+    checked = 0
+    for start, goal in rng.choice(cells, (40, 2)):
+        start, goal = int(start), int(goal)
+        graph.forget()
+        near = graph.near_field(goal, start)
+        full = graph.field(goal)
+        assert not near.by_scipy and near.covers(start, graph)
+        known = np.isfinite(near.distance)
+        assert (near.distance[known] == full.distance[known]).all()  # to the last bit
+        beyond = full.distance[~known]
+        assert ((beyond > near.limit) | np.isinf(beyond)).all()
+        path = static_path(graph, near, start)
+        assert path == static_path(graph, full, start) or not _untied(graph, near, path)
+        checked += path is not None
+    assert checked > 30

@@ -56,6 +56,21 @@ class Field:
     """Cost of a cheapest static path to the goal; inf where there is none."""
     next_hop: npt.NDArray[np.int32]
     """The neighbour to step to; negative at the goal and where there is no path."""
+    limit: float = math.inf
+    """Distances are worked out up to this cost; farther nodes have inf (`near_field`)."""
+    by_scipy: bool = True
+    """Made by scipy's Dijkstra over the whole graph, whose ties its paths follow."""
+
+    def covers(self, start: int, graph: CostGraph) -> bool:
+        """Whether the field reaches `start` (for a start outside it: a neighbour's way)."""
+        if self.limit == math.inf:
+            return True
+        here = float(self.distance[start])
+        if here < math.inf:
+            return True
+        lo, hi = graph.indptr[start], graph.indptr[start + 1]
+        ways = [graph.weights[k] + self.distance[graph.neighbours[k]] for k in range(lo, hi)]
+        return bool(ways) and min(ways) <= self.limit
 
 
 class CostGraph:
@@ -72,6 +87,7 @@ class CostGraph:
     __slots__ = (
         "_fields",
         "_matrix",
+        "_near",
         "_rows",
         "_static",
         "cell_of",
@@ -117,22 +133,25 @@ class CostGraph:
         self.neighbours: list[int] = self._matrix.indices.tolist()
         self.weights: list[float] = self._matrix.data.tolist()
         self._fields: OrderedDict[int, Field] = OrderedDict()
+        self._near: OrderedDict[int, Field] = OrderedDict()
         self._static: csr_matrix | None = None
 
     def forget(self) -> None:
         """Drop the cached goal fields."""
         self._fields = OrderedDict()
+        self._near = OrderedDict()
         self._static = None
 
     def __getstate__(self) -> dict[str, Any]:
         # The caches are not state: a copy computes the same fields again.
-        skip = ("_fields", "_static")
+        skip = ("_fields", "_near", "_static")
         return {name: getattr(self, name) for name in self.__slots__ if name not in skip}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         for name, value in state.items():
             setattr(self, name, value)
         self._fields = OrderedDict()
+        self._near = OrderedDict()
         self._static = None
 
     @property
@@ -173,6 +192,39 @@ class CostGraph:
         if len(self._fields) > _FIELDS_KEPT:
             self._fields.popitem(last=False)
         return made
+
+    def near_field(self, goal: int, start: int) -> Field:
+        """A field of `goal` that reaches `start`: scipy's if made, else one grown from the
+        goal only as far as twice the straight way plus half a metre (all, if that falls
+        short), by the compiled Dijkstra. Its distances are scipy's; its next hops may part
+        from scipy's where two ways tie (`search.cheapest_path` checks the ones it uses)."""
+        made = self._fields.get(goal)
+        if made is not None:
+            return made
+        near = self._near.get(goal)
+        if near is not None and near.covers(start, self):
+            self._near.move_to_end(goal)
+            return near
+        if near is None:
+            (sy, sx), (gy, gx) = (divmod(int(self.cell_of[n]), self.width) for n in (start, goal))
+            limit = 2.0 * math.hypot(sx - gx, sy - gy) * self.resolution + 0.5
+        else:
+            limit = math.inf  # grown once more, to the whole floor
+        from spice.traffic.fpsp.kernel import settle  # numba loads only when FPSP plans
+
+        open_ = self.passable.copy()
+        open_[goal] = True
+        indptr, indices, weights = self.csr
+        distance, hops = settle(indptr, indices, weights, open_, goal, -1, limit)
+        near = Field(goal, _frozen(distance), _frozen(hops.astype(np.int32)), limit, False)
+        if not near.covers(start, self):
+            distance, hops = settle(indptr, indices, weights, open_, goal, -1, math.inf)
+            near = Field(goal, _frozen(distance), _frozen(hops.astype(np.int32)), math.inf, False)
+        self._near[goal] = near
+        self._near.move_to_end(goal)
+        if len(self._near) > _FIELDS_KEPT:
+            self._near.popitem(last=False)
+        return near
 
     def masked(self, open_: npt.NDArray[np.bool_]) -> csr_matrix:
         """The adjacency matrix keeping only the steps between `open_` nodes (bool per node)."""

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["dijkstra_to", "near_optimal", "settle", "stamp_disks"]
+__all__ = ["dijkstra_to", "joined", "near_optimal", "settle", "stamp_disks", "untied"]
 
 
 @njit(cache=True)
@@ -150,22 +150,26 @@ def near_optimal(
     weights: np.ndarray,
     open_: np.ndarray,
     heuristic: np.ndarray,
+    cap: float,
     start: int,
     goal: int,
     slack: float,
 ) -> np.ndarray:  # pragma: no cover - compiled
     """The `open_` nodes v with d(v) + h(v) <= D (1 + slack), D the cheapest path's cost
     from `start` to `goal`, by A*; all False if the goal cannot be reached. `heuristic` is
-    the goal's static distance (inf where none); an exempt start without one counts 0."""
+    the goal's static distance (inf where none), known up to `cap` (beyond: at least
+    that); an exempt start without one counts 0."""
     size = indptr.shape[0] - 1
     reached = np.full(size, np.inf)
     settled = np.zeros(size, dtype=np.bool_)
     inside = np.zeros(size, dtype=np.bool_)
+    # A field grown only so far knows that every node beyond it is at least that far.
+    estimates = np.minimum(heuristic, cap)
     capacity = 64
     keys = np.empty(capacity)
     nodes = np.empty(capacity, dtype=np.int64)
     count = 1
-    start_h = heuristic[start] if np.isfinite(heuristic[start]) else 0.0
+    start_h = estimates[start] if np.isfinite(estimates[start]) else 0.0
     keys[0], nodes[0] = start_h, start
     reached[start] = 0.0
     bound = np.inf
@@ -199,12 +203,12 @@ def near_optimal(
             bound = here * (1.0 + slack) + slack
         for k in range(indptr[node], indptr[node + 1]):
             other = indices[k]
-            if settled[other] or not open_[other] or not np.isfinite(heuristic[other]):
+            if settled[other] or not open_[other] or not np.isfinite(estimates[other]):
                 continue
             way = here + weights[k]
             if way < reached[other]:
                 reached[other] = way
-                estimate = way + heuristic[other]
+                estimate = way + estimates[other]
                 if count == capacity:
                     capacity *= 2
                     keys = np.concatenate((keys, np.empty(capacity - count)))
@@ -234,3 +238,64 @@ def stamp_disks(
             x, y = ix[p] + dx[k], iy[p] + dy[k]
             if 0 <= x < width and 0 <= y < height:
                 mask[y, x] = True
+
+
+@njit(cache=True)
+def joined(
+    indptr: np.ndarray, indices: np.ndarray, open_: np.ndarray, start: int, goal: int
+) -> bool:  # pragma: no cover - compiled
+    """Whether `goal` can be reached from `start` through `open_` nodes (a flood fill)."""
+    if not (open_[start] and open_[goal]):
+        return False
+    if start == goal:
+        return True
+    seen = np.zeros(indptr.shape[0] - 1, dtype=np.bool_)
+    queue = np.empty(indptr.shape[0] - 1, dtype=np.int64)
+    queue[0], seen[start] = start, True
+    head, tail = 0, 1
+    while head < tail:
+        node = queue[head]
+        head += 1
+        for k in range(indptr[node], indptr[node + 1]):
+            other = indices[k]
+            if seen[other] or not open_[other]:
+                continue
+            if other == goal:
+                return True
+            seen[other] = True
+            queue[tail] = other
+            tail += 1
+    return False
+
+
+@njit(cache=True)
+def untied(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    weights: np.ndarray,
+    distance: np.ndarray,
+    path: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """Whether every next hop along `path` (a chain of a goal's field, goal last) is the one
+    any Dijkstra from the goal picks, whatever its heap does with ties.
+
+    Node v's next hop is the first settled of the neighbours u whose way
+    distance[u] + w equals distance[v]; settled first is the one of least
+    distance, so it is fixed unless two of them have the same distance.
+    """
+    for p in range(path.shape[0] - 1):
+        node = path[p]
+        here = distance[node]
+        if not np.isfinite(here):
+            continue  # an exempt start outside the field: its hop is the cheapest way on
+        least, count = np.inf, 0
+        for k in range(indptr[node], indptr[node + 1]):
+            other = indices[k]
+            if distance[other] + weights[k] == here:
+                if distance[other] < least:
+                    least, count = distance[other], 1
+                elif distance[other] == least:
+                    count += 1
+        if count != 1:
+            return False
+    return True

@@ -33,7 +33,14 @@ from scipy.sparse.csgraph import dijkstra
 
 from spice.traffic.fpsp.graph import CostGraph, Field
 
-__all__ = ["cheapest_path", "connected", "dijkstra_path", "scipy_dijkstra_path", "static_path"]
+__all__ = [
+    "cheapest_path",
+    "connected",
+    "dijkstra_path",
+    "labelled",
+    "scipy_dijkstra_path",
+    "static_path",
+]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 #: How far above the cheapest cost A* keeps settling, relative: far above the rounding of
@@ -49,13 +56,24 @@ def cheapest_path(
     `open_` is a bool per node and must include `start` and `goal`; the
     three steps are in the module docstring.
     """
-    field = graph.field(goal)
+    field = graph.near_field(goal, start)
     shortcut = static_path(graph, field, start)
+    if shortcut is not None and not field.by_scipy and not _untied(graph, field, shortcut):
+        # Two equal ways meet on the path: scipy's field says which one its heap takes.
+        field = graph.field(goal)
+        shortcut = static_path(graph, field, start)
     if shortcut is not None and bool(open_[shortcut].all()):
         return shortcut
     if not connected(graph, start, goal, open_):
         return None
-    return dijkstra_path(graph, start, goal, open_)
+    return dijkstra_path(graph, start, goal, open_, field)
+
+
+def _untied(graph: CostGraph, field: Field, path: list[int]) -> bool:
+    from spice.traffic.fpsp.kernel import untied  # numba loads only when FPSP plans
+
+    indptr, indices, weights = graph.csr
+    return bool(untied(indptr, indices, weights, field.distance, np.asarray(path)))
 
 
 def static_path(graph: CostGraph, field: Field, start: int) -> list[int] | None:
@@ -84,7 +102,16 @@ def static_path(graph: CostGraph, field: Field, start: int) -> list[int] | None:
 
 
 def connected(graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]) -> bool:
-    """Whether `start` and `goal` are in one 8-connected region of the `open_` nodes."""
+    """Whether `start` and `goal` are in one 8-connected region of the `open_` nodes (a
+    compiled flood fill from the start, `kernel.joined`)."""
+    from spice.traffic.fpsp.kernel import joined  # numba loads only when FPSP plans
+
+    indptr, indices, _ = graph.csr
+    return bool(joined(indptr, indices, open_, start, goal))
+
+
+def labelled(graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]) -> bool:
+    """`connected` by labelling the raster's 8-connected regions (scipy; a reference)."""
     raster = np.zeros(graph.height * graph.width, dtype=bool)
     raster[graph.cell_of[open_]] = True
     labels, _ = ndimage.label(raster.reshape(graph.height, graph.width), structure=_EIGHT)
@@ -94,15 +121,21 @@ def connected(graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.boo
 
 
 def dijkstra_path(
-    graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]
+    graph: CostGraph,
+    start: int,
+    goal: int,
+    open_: npt.NDArray[np.bool_],
+    field: Field | None = None,
 ) -> list[int] | None:
-    """scipy's cheapest path from `start` over the `open_` nodes, found by A* and Dijkstra
-    on the nodes near a cheapest path (`kernel`)."""
+    """scipy's cheapest path from `start` over the `open_` nodes, found by A* (guided by the
+    goal's `field`) and Dijkstra on the nodes near a cheapest path (`kernel`)."""
     from spice.traffic.fpsp.kernel import dijkstra_to, near_optimal  # numba: only if planned
 
     indptr, indices, weights = graph.csr
-    heuristic = graph.field(goal).distance
-    region = near_optimal(indptr, indices, weights, open_, heuristic, start, goal, _SLACK)
+    guide = graph.near_field(goal, start) if field is None else field
+    region = near_optimal(
+        indptr, indices, weights, open_, guide.distance, guide.limit, start, goal, _SLACK
+    )
     if not region[goal]:
         return None
     path = dijkstra_to(indptr, indices, weights, region, start, goal)
