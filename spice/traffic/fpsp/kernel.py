@@ -28,7 +28,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["dijkstra_to", "joined", "near_optimal", "settle", "stamp_disks", "untied"]
+__all__ = [
+    "dijkstra_to",
+    "hops",
+    "joined",
+    "near_optimal",
+    "settle",
+    "stamp_disks",
+    "untied",
+]
 
 
 @njit(cache=True)
@@ -299,3 +307,19 @@ def untied(
         if count != 1:
             return False
     return True
+
+
+@njit(cache=True)
+def hops(next_hop: np.ndarray, first: int, goal: int) -> np.ndarray:  # pragma: no cover
+    """The nodes from `first` to `goal` by a field's next hops, both ends included."""
+    length, node = 1, first
+    while node != goal:
+        node = next_hop[node]
+        length += 1
+    out = np.empty(length, dtype=np.int64)
+    node = first
+    for i in range(length):
+        out[i] = node
+        if node != goal:
+            node = next_hop[node]
+    return out

@@ -67,7 +67,7 @@ from spice.traffic.fpsp.mask import (
     Point,
     prioritised_mask,
 )
-from spice.traffic.fpsp.search import cheapest_path
+from spice.traffic.fpsp.search import StaticRoute, cheapest_path, static_route
 
 __all__ = [
     "SCHEMES",
@@ -140,18 +140,31 @@ class FpspPlanner:
         remaining path; `robots` maps carriers to their positions (the
         agent's own entries in either are ignored).
         """
-        if self._route(start, goal, None) is None:
+        ends = self._cells(start, goal)
+        if ends is None:
+            return _FAIL
+        s, g = self.graph.node(*ends[0]), self.graph.node(*ends[1])
+        static: StaticRoute | None = None
+        if s is not None and g is not None:
+            static = static_route(self.graph, s, g)
+            if static[0] is None:
+                return _FAIL
+        elif not _adjacent(ends):
             return _FAIL
         plans = [path for who, path in sorted(plans_of_higher.items()) if who != agent and path]
         others = [xy for who, xy in sorted(robots.items()) if who != agent]
         closed = prioritised_mask(self.costmap, plans, [], self.plan_radius)
         near = prioritised_mask(self.costmap, [], others, 0.0, self.robot_keep_out)
-        (ix,), (iy,) = self.costmap.world_to_cell([start[0]], [start[1]])
-        if 0 <= iy < near.shape[0] and 0 <= ix < near.shape[1] and not closed[iy, ix]:
+        (ix, iy) = ends[0]
+        if not closed[iy, ix]:
             near[iy, ix] = False  # already within another's keep-out: it may leave it (docstring)
         closed |= near
-        path = self._route(start, goal, closed)
-        return _WAIT if path is None else FpspResult("path", path)
+        if any(closed[cy, cx] for cx, cy in ends):
+            return _WAIT
+        if static is None or s is None or g is None:
+            return FpspResult("path", _ends_only(start, goal))
+        nodes = _search(self.graph, s, g, closed, static)
+        return _WAIT if nodes is None else FpspResult("path", _to_world(self, nodes, start, goal))
 
     def path(self, start: Point, goal: Point, closed: npt.ArrayLike | None = None) -> Path | None:
         """The cheapest path from `start` to `goal` avoiding lethal and `closed` cells, or None."""
@@ -163,24 +176,36 @@ class FpspPlanner:
             )
         return self._route(start, goal, mask)
 
+    def _cells(self, start: Point, goal: Point) -> Cells | None:
+        """The cells of the two ends, or None if one is off the costmap."""
+        ends = (self.costmap.cell_of(*start), self.costmap.cell_of(*goal))
+        height, width = self.costmap.shape
+        if not all(0 <= ix < width and 0 <= iy < height for ix, iy in ends):
+            return None
+        return ends
+
     def _route(
         self, start: Point, goal: Point, closed: npt.NDArray[np.bool_] | None
     ) -> Path | None:
-        (sx, gx), (sy, gy) = self.costmap.world_to_cell([start[0], goal[0]], [start[1], goal[1]])
-        ends = ((int(sx), int(sy)), (int(gx), int(gy)))
-        height, width = self.costmap.shape
-        if not all(0 <= ix < width and 0 <= iy < height for ix, iy in ends):
+        ends = self._cells(start, goal)
+        if ends is None:
             return None
         if closed is not None and any(closed[iy, ix] for ix, iy in ends):
             return None
         s, g = self.graph.node(*ends[0]), self.graph.node(*ends[1])
         if s is None or g is None:
-            # A cell with no open neighbour can only be left for, or entered from, the
-            # other (exempt) end: the one possible path is the direct step.
-            near = max(abs(ends[0][0] - ends[1][0]), abs(ends[0][1] - ends[1][1])) <= 1
-            return _ends_only(start, goal) if near else None
+            return _ends_only(start, goal) if _adjacent(ends) else None
         nodes = _search(self.graph, s, g, closed)
         return None if nodes is None else _to_world(self, nodes, start, goal)
+
+
+Cells = tuple[tuple[int, int], tuple[int, int]]
+
+
+def _adjacent(ends: Cells) -> bool:
+    # A cell with no open neighbour can only be left for, or entered from, the other
+    # (exempt) end: the one possible path is the direct step.
+    return max(abs(ends[0][0] - ends[1][0]), abs(ends[0][1] - ends[1][1])) <= 1
 
 
 def _ends_only(start: Point, goal: Point) -> Path:
@@ -188,13 +213,17 @@ def _ends_only(start: Point, goal: Point) -> Path:
 
 
 def _search(
-    graph: CostGraph, start: int, goal: int, closed: npt.NDArray[np.bool_] | None
+    graph: CostGraph,
+    start: int,
+    goal: int,
+    closed: npt.NDArray[np.bool_] | None,
+    static: StaticRoute | None = None,
 ) -> list[int] | None:
     open_ = graph.passable.copy()
     open_[[start, goal]] = True  # exempt from the static lethal cost (module docstring)
     if closed is not None:
         open_ &= ~closed.ravel()[graph.cell_of]
-    return cheapest_path(graph, start, goal, open_)
+    return cheapest_path(graph, start, goal, open_, static)
 
 
 def _to_world(planner: FpspPlanner, nodes: list[int], start: Point, goal: Point) -> Path:

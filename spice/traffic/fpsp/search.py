@@ -40,6 +40,7 @@ __all__ = [
     "labelled",
     "scipy_dijkstra_path",
     "static_path",
+    "static_route",
 ]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
@@ -49,24 +50,42 @@ _SLACK = 1e-9
 
 
 def cheapest_path(
-    graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]
+    graph: CostGraph,
+    start: int,
+    goal: int,
+    open_: npt.NDArray[np.bool_],
+    static: StaticRoute | None = None,
 ) -> list[int] | None:
     """A cheapest path of nodes from `start` to `goal` through `open_` nodes, or None.
 
     `open_` is a bool per node and must include `start` and `goal`; the
-    three steps are in the module docstring.
+    three steps are in the module docstring. `static` is `static_route` of the
+    two, if the caller has it already.
     """
-    field = graph.near_field(goal, start)
-    shortcut = static_path(graph, field, start)
-    if shortcut is not None and not field.by_scipy and not _untied(graph, field, shortcut):
-        # Two equal ways meet on the path: scipy's field says which one its heap takes.
-        field = graph.field(goal)
-        shortcut = static_path(graph, field, start)
+    shortcut, field = static_route(graph, start, goal) if static is None else static
     if shortcut is not None and bool(open_[shortcut].all()):
         return shortcut
     if not connected(graph, start, goal, open_):
         return None
     return dijkstra_path(graph, start, goal, open_, field)
+
+
+StaticRoute = tuple[list[int] | None, Field]
+"""The cheapest static path (or None) and the goal's field it was read from."""
+
+
+def static_route(graph: CostGraph, start: int, goal: int) -> StaticRoute:
+    """The cheapest path from `start` to `goal` ignoring the other carriers, and its field.
+
+    Read from the goal's near field where no two equal ways meet on it; where
+    they do, from scipy's field, whose heap settles such ties its own way.
+    """
+    field = graph.near_field(goal, start)
+    shortcut = static_path(graph, field, start)
+    if shortcut is not None and not field.by_scipy and not _untied(graph, field, shortcut):
+        field = graph.field(goal)
+        shortcut = static_path(graph, field, start)
+    return shortcut, field
 
 
 def _untied(graph: CostGraph, field: Field, path: list[int]) -> bool:
@@ -92,13 +111,9 @@ def static_path(graph: CostGraph, field: Field, start: int) -> list[int] | None:
         if not ways or min(ways) == float("inf"):
             return None
         node = graph.neighbours[lo + ways.index(min(ways))]
-    path = [start]
-    hops = field.next_hop
-    while node != goal:
-        path.append(node)
-        node = int(hops[node])
-    path.append(goal)
-    return path
+    from spice.traffic.fpsp.kernel import hops  # numba loads only when FPSP plans
+
+    return [start, *hops(field.next_hop, node, goal).tolist()]
 
 
 def connected(graph: CostGraph, start: int, goal: int, open_: npt.NDArray[np.bool_]) -> bool:
