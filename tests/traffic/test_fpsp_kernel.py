@@ -12,6 +12,7 @@ from spice.floor import Costmap, build_costmap
 from spice.scenario import load_scenario
 from spice.traffic.fpsp import prioritised_mask
 from spice.traffic.fpsp.graph import CostGraph
+from spice.traffic.fpsp.mask import sample_path
 from spice.traffic.fpsp.search import (
     _untied,
     connected,
@@ -134,3 +135,21 @@ def test_a_near_field_has_scipys_distances_and_its_untied_hops() -> None:
         assert path == static_path(graph, full, start) or not _untied(graph, near, path)
         checked += path is not None
     assert checked > 30
+
+
+@settings(max_examples=100)
+@given(
+    st.lists(
+        st.lists(st.tuples(st.floats(-0.5, 3.0), st.floats(-0.5, 2.0)), max_size=8), max_size=4
+    ),
+    st.sampled_from([0.0, 0.35, 0.47]),
+)
+def test_paths_are_stamped_at_every_sample_of_sample_path(
+    paths: list[list[tuple[float, float]]], radius: float
+) -> None:
+    costmap = Costmap(np.zeros((30, 50), dtype=np.uint8), 0.05)
+    mask = prioritised_mask(costmap, paths, [], radius)
+    samples = [sample_path(path, 0.025) for path in paths]
+    points = np.concatenate(samples) if samples else np.empty((0, 2))
+    expected = prioritised_mask(costmap, [], points, 0.0, radius)  # each sample a robot
+    assert (mask == expected).all()

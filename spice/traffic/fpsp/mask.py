@@ -69,10 +69,16 @@ def prioritised_mask(
     static lethal cells are the costmap's.
     """
     mask = np.zeros(costmap.shape, dtype=np.bool_)
-    spacing = costmap.resolution / 2
-    samples = [sample_path(path, spacing) for path in higher_plans]
-    if samples:
-        _stamp(mask, costmap, np.concatenate(samples), plan_radius)
+    lines = [np.asarray(path, dtype=np.float64).reshape(-1, 2) for path in higher_plans]
+    if lines:
+        from spice.traffic.fpsp.kernel import stamp_paths  # numba loads only when FPSP plans
+
+        ox, oy, yaw = costmap.origin
+        frame = np.array([ox, oy, math.cos(yaw), math.sin(yaw), costmap.resolution])
+        bounds = np.cumsum([0, *(len(line) for line in lines)])
+        dx, dy = disk_stencil(round(plan_radius / costmap.resolution, 9))
+        # The kernel samples each path as `sample_path` does, every half cell.
+        stamp_paths(mask, np.concatenate(lines), bounds, costmap.resolution / 2, frame, dx, dy)
     robots = np.asarray(other_robots_xy, dtype=np.float64).reshape(-1, 2)
     _stamp(mask, costmap, robots, robot_radius)
     return mask
