@@ -55,37 +55,24 @@ def _problem(seed: int) -> tuple[int, int, np.ndarray]:
     return start, goal, open_
 
 
-def test_the_compiled_search_finds_scipys_paths_on_the_lab() -> None:
-    # 300 seeded problems of the lab's size and kind: every path the same, node for node.
-    _, graph = lab()
-    found = 0
-    for seed in range(300):
-        start, goal, open_ = _problem(seed)
-        path = dijkstra_path(graph, start, goal, open_)
-        assert path == scipy_dijkstra_path(graph, start, goal, open_), seed
-        found += path is not None
-    assert found > 150  # most problems have a way round the others
-
-
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=300)
 @given(st.integers(0, 2**32 - 1))
-def test_the_compiled_search_is_as_cheap_as_scipys(seed: int) -> None:
+def test_the_compiled_search_finds_scipys_path_node_for_node(seed: int) -> None:
     _, graph = lab()
     start, goal, open_ = _problem(seed)
-    mine, theirs = (
-        dijkstra_path(graph, start, goal, open_),
-        scipy_dijkstra_path(graph, start, goal, open_),
-    )
-    assert (mine is None) == (theirs is None)
-    if mine is not None and theirs is not None:
-        assert mine[0] == start and mine[-1] == goal
-        assert bool(open_[mine].all())
-        assert abs(graph.path_cost(mine) - graph.path_cost(theirs)) <= 1e-12 * graph.path_cost(
-            theirs
-        )
+    path = dijkstra_path(graph, start, goal, open_)
+    assert path == scipy_dijkstra_path(graph, start, goal, open_)
+    if path is not None:
+        assert path[0] == start and path[-1] == goal and bool(open_[path].all())
 
 
-@settings(max_examples=100, deadline=None)
+def test_most_lab_problems_have_a_way_round_the_others() -> None:
+    _, graph = lab()
+    found = sum(dijkstra_path(graph, *_problem(seed)) is not None for seed in range(100))
+    assert found > 50  # the property above is tested on paths, not only on refusals
+
+
+@settings(max_examples=100)
 @given(
     st.lists(st.tuples(st.floats(-0.5, 3.0), st.floats(-0.5, 2.0)), max_size=12),
     st.sampled_from([0.0, 0.07, 0.25, 0.35, 0.47]),

@@ -1,26 +1,27 @@
-"""FPSP's search around closed cells as compiled loops: scipy's paths at A*'s cost.
+"""FPSP's searches as compiled loops (numba): scipy's paths at a fraction of the cost.
 
 scipy's Dijkstra has no early stop: it settles every reachable node, 10,000 on
-the lab, about 1.4 ms a plan (bench/RESULTS.md, issue 21). Two compiled
-searches give the same path for a fraction of that:
+the lab, about 1.4 ms a plan (bench/RESULTS.md, issue 21). Its paths follow
+from its distances, which do not depend on the order nodes are settled in
+(each is the least of the sums into it), and from one rule: a node's
+predecessor is the neighbour settled first among those whose way in equals
+its distance, the one of least distance. Only two such neighbours of equal
+distance are ordered by scipy's heap itself. So:
 
-1. `near_optimal`: A* from the start with the goal's static distance field as
-   heuristic (exact where nothing is closed, and consistent: the mask only
-   closes cells) finds the cost D of the cheapest path and settles every node
-   v with d(v) + h(v) <= D (plus a slack far above rounding). Those are the
-   only nodes a cheapest path, or a rival way into one of its nodes, can use:
-   for a node u next to v, d(u) + h(u) <= d(u) + w(u, v) + h(v).
-2. `dijkstra_to`: Dijkstra over just those nodes, stopping at the goal. It
-   relaxes with the same sums as scipy (the settled node's distance plus the
-   step's weight, kept only when strictly smaller) and its heap gives nodes
-   of equal distance in node order, so on that region it settles the
-   relevant nodes in the order a whole-graph run does and leaves them the
-   same predecessors.
+- `near_optimal`: A* from the start, guided by the goal's static distance
+  field (consistent, and exact where nothing is closed), finds the cost D of
+  the cheapest path and settles every node v with d(v) + h(v) <= D (plus a
+  slack far above rounding). Only those can be on a cheapest path or offer a
+  way into one of its nodes: for u next to v, d(u) + h(u) <= d(u) + w(u, v) + h(v).
+- `swept_path`: relaxing just those nodes once each, in A*'s order, gives their
+  distances to the last bit; the path is read back by the rule above, and is
+  given up where two neighbours tie (then scipy itself answers).
+- `settle`: Dijkstra from a goal, grown only so far (`CostGraph.near_field`);
+  `untied` checks that the hops read from it are the ones scipy's field has.
+- `joined` (a flood fill), `hops` (following a field), `stamp_disks` and
+  `stamp_paths` (the prioritised mask, the same samples and cells as numpy).
 
-The paths are scipy's but where two nodes of exactly equal distance both offer
-the same cost into a path's node: scipy's Fibonacci heap orders those its own
-way. On the 613 searches of two 5-carrier runs that never changed a path, and
-`tests/traffic/test_fpsp_kernel.py` compares the two on random floors.
+`tests/traffic/test_fpsp_kernel.py` compares each with scipy or numpy.
 """
 
 from __future__ import annotations
@@ -31,13 +32,13 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "dijkstra_to",
     "hops",
     "joined",
     "near_optimal",
     "settle",
     "stamp_disks",
     "stamp_paths",
+    "swept_path",
     "untied",
 ]
 
@@ -128,33 +129,6 @@ def settle(
 
 
 @njit(cache=True)
-def dijkstra_to(
-    indptr: np.ndarray,
-    indices: np.ndarray,
-    weights: np.ndarray,
-    open_: np.ndarray,
-    start: int,
-    goal: int,
-) -> np.ndarray:  # pragma: no cover - compiled
-    """The nodes of a cheapest path from `start` to `goal` through `open_` nodes; empty
-    if there is none. The graph is CSR (`indptr`, `indices`, `weights`)."""
-    distance, predecessor = settle(indptr, indices, weights, open_, start, goal, np.inf)
-    if not np.isfinite(distance[goal]):
-        return np.empty(0, dtype=np.int64)
-    length = 1
-    node = goal
-    while node != start:
-        node = predecessor[node]
-        length += 1
-    path = np.empty(length, dtype=np.int64)
-    node = goal
-    for i in range(length - 1, -1, -1):
-        path[i] = node
-        node = predecessor[node]
-    return path
-
-
-@njit(cache=True)
 def near_optimal(
     indptr: np.ndarray,
     indices: np.ndarray,
@@ -165,9 +139,10 @@ def near_optimal(
     start: int,
     goal: int,
     slack: float,
-) -> np.ndarray:  # pragma: no cover - compiled
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     """The `open_` nodes v with d(v) + h(v) <= D (1 + slack), D the cheapest path's cost
-    from `start` to `goal`, by A*; all False if the goal cannot be reached. `heuristic` is
+    from `start` to `goal`, by A*, and the cost A* reached each with (d, to rounding);
+    all False if the goal cannot be reached. `heuristic` is
     the goal's static distance (inf where none), known up to `cap` (beyond: at least
     that); an exempt start without one counts 0."""
     size = indptr.shape[0] - 1
@@ -235,7 +210,7 @@ def near_optimal(
                 keys[i], nodes[i] = estimate, other
     if not settled[goal]:
         inside[:] = False
-    return inside
+    return inside, reached
 
 
 @njit(cache=True)
@@ -368,3 +343,58 @@ def stamp_paths(
                     cx, cy = ix + dx[k], iy + dy[k]
                     if 0 <= cx < width and 0 <= cy < height:
                         mask[cy, cx] = True
+
+
+@njit(cache=True)
+def swept_path(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    weights: np.ndarray,
+    region: np.ndarray,
+    reached: np.ndarray,
+    start: int,
+    goal: int,
+) -> np.ndarray:  # pragma: no cover - compiled
+    """The cheapest path from `start` to `goal` through the `region` of `near_optimal`, as
+    any Dijkstra over the whole graph finds it; empty if two equal ways tie on it.
+
+    The region's nodes are relaxed once each in the order of A*'s costs: a step
+    costs at least 0.05, far more than their rounding, so every node comes after
+    all the nodes a cheapest way reaches it from, and gets Dijkstra's distance
+    (the same sums, kept when strictly smaller). Walking back from the goal, a
+    node's predecessor is the one of least distance among the neighbours whose
+    way in equals its distance: what Dijkstra settles first. Two of equal least
+    distance would be taken in whichever order a heap gives them, so then the
+    answer is left to the caller (scipy's own search).
+    """
+    nodes = np.flatnonzero(region)
+    order = nodes[np.argsort(reached[nodes])]
+    distance = np.full(indptr.shape[0] - 1, np.inf)
+    distance[start] = 0.0
+    for node in order:
+        here = distance[node]
+        for k in range(indptr[node], indptr[node + 1]):
+            other = indices[k]
+            if region[other]:
+                way = here + weights[k]
+                if way < distance[other]:
+                    distance[other] = way
+    length, node = 1, goal
+    back = np.empty(nodes.shape[0], dtype=np.int64)
+    back[0] = goal
+    while node != start:
+        here = distance[node]
+        best, least, count = -1, np.inf, 0
+        for k in range(indptr[node], indptr[node + 1]):
+            other = indices[k]
+            if region[other] and distance[other] + weights[k] == here:
+                if distance[other] < least:
+                    best, least, count = other, distance[other], 1
+                elif distance[other] == least:
+                    count += 1
+        if count != 1:
+            return np.empty(0, dtype=np.int64)
+        node = best
+        back[length] = node
+        length += 1
+    return back[:length][::-1].copy()

@@ -144,17 +144,21 @@ def dijkstra_path(
 ) -> list[int] | None:
     """scipy's cheapest path from `start` over the `open_` nodes, found by A* (guided by the
     goal's `field`) and Dijkstra on the nodes near a cheapest path (`kernel`)."""
-    from spice.traffic.fpsp.kernel import dijkstra_to, near_optimal  # numba: only if planned
+    from spice.traffic.fpsp.kernel import near_optimal, swept_path  # numba: only if planned
 
     indptr, indices, weights = graph.csr
     guide = graph.near_field(goal, start) if field is None else field
-    region = near_optimal(
+    region, reached = near_optimal(
         indptr, indices, weights, open_, guide.distance, guide.limit, start, goal, _SLACK
     )
     if not region[goal]:
         return None
-    path = dijkstra_to(indptr, indices, weights, region, start, goal)
-    return path.tolist() if len(path) else None
+    if start == goal:
+        return [start]
+    path = swept_path(indptr, indices, weights, region, reached, start, goal)
+    if not len(path):  # two equal ways tie on it: scipy's heap decides
+        return scipy_dijkstra_path(graph, start, goal, open_)
+    return list(path.tolist())
 
 
 def scipy_dijkstra_path(
