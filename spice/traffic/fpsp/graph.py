@@ -91,6 +91,7 @@ class CostGraph:
         "_rows",
         "_static",
         "cell_of",
+        "cheapest_step",
         "cost",
         "csr",
         "height",
@@ -128,6 +129,8 @@ class CostGraph:
             _frozen(self._matrix.data.astype(np.float64)),
         )
         """The adjacency as CSR arrays (row pointers, neighbours, weights) for the kernels."""
+        self.cheapest_step = float(self._matrix.data.min()) if self._matrix.nnz else 1.0
+        """The least cost of a step (one cell's length at cost 0): `kernel.swept_path`'s."""
         # Python lists for the per-step loops (`path_cost`, static paths from a lethal start).
         self.indptr: list[int] = self._matrix.indptr.tolist()
         self.neighbours: list[int] = self._matrix.indices.tolist()

@@ -142,21 +142,22 @@ def near_optimal(
 ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     """The `open_` nodes v with d(v) + h(v) <= D (1 + slack), D the cheapest path's cost
     from `start` to `goal`, by A*, and the cost A* reached each with (d, to rounding);
-    all False if the goal cannot be reached. `heuristic` is
-    the goal's static distance (inf where none), known up to `cap` (beyond: at least
-    that); an exempt start without one counts 0."""
+    all False if the goal cannot be reached. `heuristic` is the goal's static distance
+    (inf where none), known up to `cap` (beyond: at least that); an exempt start without
+    one counts 0.
+
+    The heap holds each node once (`slot` is where), its key lowered in place when a
+    cheaper way to it turns up: half the heap work of pushing every way found.
+    """
     size = indptr.shape[0] - 1
     reached = np.full(size, np.inf)
     settled = np.zeros(size, dtype=np.bool_)
-    inside = np.zeros(size, dtype=np.bool_)
-    # A field grown only so far knows that every node beyond it is at least that far.
-    estimates = np.minimum(heuristic, cap)
-    capacity = 64
-    keys = np.empty(capacity)
-    nodes = np.empty(capacity, dtype=np.int64)
+    slot = np.full(size, -1, dtype=np.int64)
+    keys = np.empty(size)
+    nodes = np.empty(size, dtype=np.int64)
+    start_h = min(heuristic[start], cap)
+    keys[0], nodes[0], slot[start] = (start_h if np.isfinite(start_h) else 0.0), start, 0
     count = 1
-    start_h = estimates[start] if np.isfinite(estimates[start]) else 0.0
-    keys[0], nodes[0] = start_h, start
     reached[start] = 0.0
     bound = np.inf
     while count:
@@ -164,7 +165,9 @@ def near_optimal(
         if key > bound:
             break
         count -= 1
-        if count:
+        settled[node] = True
+        slot[node] = -1
+        if count:  # the last entry to the root, sifted down
             last_key, last_node = keys[count], nodes[count]
             i = 0
             while True:
@@ -178,39 +181,40 @@ def near_optimal(
                 if not _before(keys[child], nodes[child], last_key, last_node):
                     break
                 keys[i], nodes[i] = keys[child], nodes[child]
+                slot[nodes[i]] = i
                 i = child
             keys[i], nodes[i] = last_key, last_node
-        if settled[node]:
-            continue
-        settled[node] = True
-        inside[node] = True
+            slot[last_node] = i
         here = reached[node]
         if node == goal:
             bound = here * (1.0 + slack) + slack
         for k in range(indptr[node], indptr[node + 1]):
             other = indices[k]
-            if settled[other] or not open_[other] or not np.isfinite(estimates[other]):
+            if settled[other] or not open_[other]:
+                continue
+            estimate_h = min(heuristic[other], cap)
+            if not np.isfinite(estimate_h):
                 continue
             way = here + weights[k]
             if way < reached[other]:
                 reached[other] = way
-                estimate = way + estimates[other]
-                if count == capacity:
-                    capacity *= 2
-                    keys = np.concatenate((keys, np.empty(capacity - count)))
-                    nodes = np.concatenate((nodes, np.empty(capacity - count, dtype=np.int64)))
-                i = count
-                count += 1
-                while i:
+                estimate = way + estimate_h
+                i = slot[other]
+                if i < 0:  # a new entry at the bottom
+                    i = count
+                    count += 1
+                while i:  # sifted up from where it is
                     parent = (i - 1) // 2
                     if not _before(estimate, other, keys[parent], nodes[parent]):
                         break
                     keys[i], nodes[i] = keys[parent], nodes[parent]
+                    slot[nodes[i]] = i
                     i = parent
                 keys[i], nodes[i] = estimate, other
+                slot[other] = i
     if not settled[goal]:
-        inside[:] = False
-    return inside, reached
+        settled[:] = False
+    return settled, reached
 
 
 @njit(cache=True)
@@ -354,21 +358,36 @@ def swept_path(
     reached: np.ndarray,
     start: int,
     goal: int,
+    bucket: float,
 ) -> np.ndarray:  # pragma: no cover - compiled
     """The cheapest path from `start` to `goal` through the `region` of `near_optimal`, as
     any Dijkstra over the whole graph finds it; empty if two equal ways tie on it.
 
-    The region's nodes are relaxed once each in the order of A*'s costs: a step
-    costs at least 0.05, far more than their rounding, so every node comes after
-    all the nodes a cheapest way reaches it from, and gets Dijkstra's distance
-    (the same sums, kept when strictly smaller). Walking back from the goal, a
+    The region's nodes are relaxed once each in the order of A*'s costs, by
+    buckets of `bucket` (half the cheapest step): every step costs more than a
+    bucket, far more than the costs' rounding, so every node comes after all the
+    nodes a cheapest way reaches it from, and gets Dijkstra's distance (the same
+    sums, kept when strictly smaller). Walking back from the goal, a
     node's predecessor is the one of least distance among the neighbours whose
     way in equals its distance: what Dijkstra settles first. Two of equal least
     distance would be taken in whichever order a heap gives them, so then the
     answer is left to the caller (scipy's own search).
     """
     nodes = np.flatnonzero(region)
-    order = nodes[np.argsort(reached[nodes])]
+    levels = np.empty(nodes.shape[0], dtype=np.int64)
+    top = 0
+    for i in range(nodes.shape[0]):
+        levels[i] = int(reached[nodes[i]] / bucket)
+        top = max(top, levels[i])
+    starts = np.zeros(top + 2, dtype=np.int64)
+    for i in range(nodes.shape[0]):
+        starts[levels[i] + 1] += 1
+    for level in range(top + 1):
+        starts[level + 1] += starts[level]
+    order = np.empty(nodes.shape[0], dtype=np.int64)
+    for i in range(nodes.shape[0]):
+        order[starts[levels[i]]] = nodes[i]
+        starts[levels[i]] += 1
     distance = np.full(indptr.shape[0] - 1, np.inf)
     distance[start] = 0.0
     for node in order:

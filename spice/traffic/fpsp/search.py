@@ -155,7 +155,8 @@ def dijkstra_path(
         return None
     if start == goal:
         return [start]
-    path = swept_path(indptr, indices, weights, region, reached, start, goal)
+    bucket = graph.cheapest_step / 2
+    path = swept_path(indptr, indices, weights, region, reached, start, goal, bucket)
     if not len(path):  # two equal ways tie on it: scipy's heap decides
         return scipy_dijkstra_path(graph, start, goal, open_)
     return list(path.tolist())
