@@ -398,13 +398,13 @@ def swept_path(
                 way = here + weights[k]
                 if way < distance[other]:
                     distance[other] = way
-    length, node = 1, goal
+    length, at = 1, goal
     back = np.empty(nodes.shape[0], dtype=np.int64)
     back[0] = goal
-    while node != start:
-        here = distance[node]
+    while at != start:
+        here = distance[at]
         best, least, count = -1, np.inf, 0
-        for k in range(indptr[node], indptr[node + 1]):
+        for k in range(indptr[at], indptr[at + 1]):
             other = indices[k]
             if region[other] and distance[other] + weights[k] == here:
                 if distance[other] < least:
@@ -413,7 +413,7 @@ def swept_path(
                     count += 1
         if count != 1:
             return np.empty(0, dtype=np.int64)
-        node = best
-        back[length] = node
+        at = best
+        back[length] = at
         length += 1
     return back[:length][::-1].copy()
