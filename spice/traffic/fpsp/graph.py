@@ -198,7 +198,7 @@ class CostGraph:
 
     def near_field(self, goal: int, start: int) -> Field:
         """A field of `goal` that reaches `start`: scipy's if made, else one grown from the
-        goal only as far as twice the straight way plus half a metre (all, if that falls
+        goal only as far as three times the straight way plus a metre (all, if that falls
         short), by the compiled Dijkstra. Its distances are scipy's; its next hops may part
         from scipy's where two ways tie (`search.cheapest_path` checks the ones it uses)."""
         made = self._fields.get(goal)
@@ -210,7 +210,7 @@ class CostGraph:
             return near
         if near is None:
             (sy, sx), (gy, gx) = (divmod(int(self.cell_of[n]), self.width) for n in (start, goal))
-            limit = 2.0 * math.hypot(sx - gx, sy - gy) * self.resolution + 0.5
+            limit = 3.0 * math.hypot(sx - gx, sy - gy) * self.resolution + 1.0
         else:
             limit = math.inf  # grown once more, to the whole floor
         from spice.traffic.fpsp.kernel import settle  # numba loads only when FPSP plans

@@ -61,24 +61,28 @@ def settle(
     """Dijkstra from `source` over the `open_` nodes of a CSR graph: (distance, predecessor).
 
     Stops once `target` is settled (-1: never) or every node within `limit` is;
-    the nodes not settled by then keep distance inf and predecessor -1.
+    the nodes not settled by then keep distance inf and predecessor -1. The
+    heap holds each node once, as in `near_optimal`.
     """
     size = indptr.shape[0] - 1
     distance = np.full(size, np.inf)
+    reached = np.full(size, np.inf)
     predecessor = np.full(size, -1, dtype=np.int64)
     settled = np.zeros(size, dtype=np.bool_)
-    capacity = 64
-    keys = np.empty(capacity)
-    nodes = np.empty(capacity, dtype=np.int64)
+    slot = np.full(size, -1, dtype=np.int64)
+    keys = np.empty(size)
+    nodes = np.empty(size, dtype=np.int64)
+    keys[0], nodes[0], slot[source] = 0.0, source, 0
     count = 1
-    keys[0], nodes[0] = 0.0, source
-    reached = np.full(size, np.inf)
     reached[source] = 0.0
     while count:
         key, node = keys[0], nodes[0]
         if key > limit:
             break
         count -= 1
+        settled[node] = True
+        slot[node] = -1
+        distance[node] = key
         if count:  # the last entry to the root, sifted down
             last_key, last_node = keys[count], nodes[count]
             i = 0
@@ -93,12 +97,10 @@ def settle(
                 if not _before(keys[child], nodes[child], last_key, last_node):
                     break
                 keys[i], nodes[i] = keys[child], nodes[child]
+                slot[nodes[i]] = i
                 i = child
             keys[i], nodes[i] = last_key, last_node
-        if settled[node]:
-            continue  # an entry left behind by a later, shorter way there
-        settled[node] = True
-        distance[node] = key
+            slot[last_node] = i
         if node == target:
             break
         for k in range(indptr[node], indptr[node + 1]):
@@ -109,19 +111,19 @@ def settle(
             if way < reached[other]:
                 reached[other] = way
                 predecessor[other] = node
-                if count == capacity:
-                    capacity *= 2
-                    keys = np.concatenate((keys, np.empty(capacity - count)))
-                    nodes = np.concatenate((nodes, np.empty(capacity - count, dtype=np.int64)))
-                i = count
-                count += 1
-                while i:  # sifted up
+                i = slot[other]
+                if i < 0:
+                    i = count
+                    count += 1
+                while i:  # sifted up from where it is
                     parent = (i - 1) // 2
                     if not _before(way, other, keys[parent], nodes[parent]):
                         break
                     keys[i], nodes[i] = keys[parent], nodes[parent]
+                    slot[nodes[i]] = i
                     i = parent
                 keys[i], nodes[i] = way, other
+                slot[other] = i
     for node in range(size):
         if not settled[node]:
             predecessor[node] = -1
