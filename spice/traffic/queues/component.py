@@ -34,7 +34,7 @@ from spice.kernel.positions import TracksPositions
 from spice.sim.localisation import Localiser
 from spice.traffic.queues.dynamic import QueueFloor
 from spice.traffic.queues.lab_field import LabQueueFloor
-from spice.traffic.queues.traffic import PathPieces, path_pieces
+from spice.traffic.queues.traffic import PathPieces, Traffic, path_pieces
 
 __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
 
@@ -42,6 +42,19 @@ __all__ = ["UPDATE_PERIOD_NS", "DynamicQueues"]
 UPDATE_PERIOD_NS = 300_000_000
 #: A point that moved less than this is not logged again (the field is noisy at the cell).
 _MOVED = 0.02
+
+
+_LanesKey = tuple[tuple[tuple[str, PathPieces], ...], tuple[tuple[str, str], ...]]
+
+
+def _same(a: _LanesKey, b: _LanesKey) -> bool:
+    """Whether two keys name the same paths (the very objects, kept alive by the memo)."""
+    (pa, ha), (pb, hb) = a, b
+    return (
+        ha == hb
+        and len(pa) == len(pb)
+        and all(x[0] == y[0] and x[1] is y[1] for x, y in zip(pa, pb, strict=True))
+    )
 
 
 @dataclass(frozen=True)
@@ -64,7 +77,7 @@ class DynamicQueues(TracksPositions):
     """The queue position managers of all workstations; source id `queues`."""
 
     name = "queues"
-    memos = ("_pieces", "_layout")
+    memos = ("_pieces", "_layout", "_lanes")
 
     def __init__(self, floor: QueueFloor | LabQueueFloor, seen: Localiser | None = None) -> None:
         """`floor`: the report's fields (`QueueFloor`, stepped at 3 Hz) or the lab's code
@@ -83,11 +96,13 @@ class DynamicQueues(TracksPositions):
         self._pieces: dict[str, tuple[tuple[tuple[float, float], ...], PathPieces]] = {}
         """carrier -> (path, its segments): cut once per plan, not once per update."""
         self._layout: _Layout | None = None
+        self._lanes: tuple[_LanesKey, Traffic] | None = None
 
     def forget(self) -> None:
         """Drop the paths cut into segments so far, and the points' layout."""
         self._pieces = {}
         self._layout = None
+        self._lanes = None
 
     @applies
     def _plan(self, event: PlanEmitted) -> None:
@@ -145,7 +160,8 @@ class DynamicQueues(TracksPositions):
                         out.append(self._event(t_ns, ws, slot, new))
             return out
         pieces = {c: self._cut(c, p) for c, p in sorted(self.paths.items()) if len(p) > 1}
-        traffic = self.floor.traffic(xy, pieces, self.headed)
+        floor = self.floor
+        traffic = floor.carrier_traffic(self._lanes_of(floor, pieces), xy, self.headed)
         before = np.array(
             [(p.x, p.y) for points in self.points.values() for p in points], dtype=np.float64
         )
@@ -160,6 +176,17 @@ class DynamicQueues(TracksPositions):
                 pose = self.floor.fields[ws].facing(float(after[n, 0]), float(after[n, 1]))
                 out.append(self._event(t_ns, ws, slot, pose))
         return out
+
+    def _lanes_of(self, floor: QueueFloor, pieces: dict[str, PathPieces]) -> Traffic:
+        """The paths' part of the update's traffic, made again only when a plan or a
+        carrier's workstation changed."""
+        key = (tuple(pieces.items()), tuple(sorted(self.headed.items())))
+        cached = self._lanes
+        if cached is not None and _same(cached[0], key):
+            return cached[1]
+        lanes = floor.path_traffic(pieces, self.headed)
+        self._lanes = (key, lanes)
+        return lanes
 
     def _cut(self, carrier: str, path: tuple[tuple[float, float], ...]) -> PathPieces:
         cached = self._pieces.get(carrier)

@@ -274,15 +274,31 @@ class QueueFloor:
         headed: Mapping[str, str] | None = None,
     ) -> Traffic:
         """The repulsors of one update: carriers and their cut paths by id (see `step`)."""
+        return self.carrier_traffic(self.path_traffic(paths, headed), carriers, headed)
+
+    def path_traffic(
+        self, paths: Mapping[str, PathPieces], headed: Mapping[str, str] | None = None
+    ) -> Traffic:
+        """`traffic` without carriers: the paths alone, by id (kept while no plan changes)."""
         index = {name: g for g, name in enumerate(self.fields)}
         headed = headed or {}
-        ids = sorted(carriers)  # the order of the sums must not follow the caller's dicts
-        lanes = sorted(paths)
+        lanes = sorted(paths)  # the order of the sums must not follow the caller's dicts
         return Traffic.of_pieces(
-            [carriers[c] for c in ids],
-            [paths[c] for c in lanes],
-            [index.get(headed.get(c, ""), -1) for c in ids],
-            [index.get(headed.get(c, ""), -1) for c in lanes],
+            [], [paths[c] for c in lanes], (), [index.get(headed.get(c, ""), -1) for c in lanes]
+        )
+
+    def carrier_traffic(
+        self,
+        lanes: Traffic,
+        carriers: Mapping[str, tuple[float, float]],
+        headed: Mapping[str, str] | None = None,
+    ) -> Traffic:
+        """`lanes` (a `path_traffic`) with the carriers of this update, by id."""
+        index = {name: g for g, name in enumerate(self.fields)}
+        headed = headed or {}
+        ids = sorted(carriers)
+        return lanes.with_carriers(
+            [carriers[c] for c in ids], [index.get(headed.get(c, ""), -1) for c in ids]
         )
 
     def advance(

@@ -14,6 +14,7 @@ this module turns the fields, params and traffic into its arrays.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import numpy.typing as npt
@@ -76,8 +77,10 @@ def advance(
     )
 
 
+@lru_cache(maxsize=16)
 def _potential(params: QueueFieldParams, reach: float, resolution: float) -> FloatArray:
-    """The kernel's constants, each worked out as `potentials` and `traffic` work it out."""
+    """The kernel's constants, each worked out as `potentials` and `traffic` work it out
+    (read-only, kept: a run asks for the same few)."""
     body = 2 * params.carrier_radius
     terms = [
         (reach / resolution) ** 2 + 1e-9,
@@ -94,4 +97,6 @@ def _potential(params: QueueFieldParams, reach: float, resolution: float) -> Flo
         terms += [0.5 * eta, 1.0 / q_star, eta * (1.0 / CONTACT - 1.0 / q_star) / CONTACT**2]
         if switch:
             terms.append(1.0 if eta else 0.0)
-    return np.array(terms, dtype=np.float64)
+    out = np.array(terms, dtype=np.float64)
+    out.flags.writeable = False
+    return out

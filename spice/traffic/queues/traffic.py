@@ -98,6 +98,18 @@ class Traffic:
         segment_group = np.array(labels, dtype=np.int64)[owner]
         return cls(xy, tags, segments, owner, segment_group, box)
 
+    def with_carriers(self, carriers: Points, carrier_group: Sequence[int]) -> Traffic:
+        """The same paths with these carriers (their positions change every update; the
+        paths only with a new plan)."""
+        return Traffic(
+            as_points(carriers),
+            np.asarray(carrier_group, dtype=np.int64).reshape(-1),
+            self.segments,
+            self.owner,
+            self.segment_group,
+            self.box,
+        )
+
     def repulsion(
         self,
         cells: FloatArray,
