@@ -45,6 +45,11 @@ def ensure_venv() -> None:
     pip = [str(BIN / "python"), "-m", "pip", "--disable-pip-version-check", "-q"]
     subprocess.run([*pip, "install", "--upgrade", "pip"], check=True)
     subprocess.run([*pip, "install", "-e", f"{ROOT}[dev]"], check=True)
+    # FPSP's and the queue points' numba kernels compile once (about 12 s) and are cached:
+    # here, rather than in the first run or in every test worker at once.
+    print("compiling SPICE's numeric kernels (once)", flush=True)
+    warm = "from spice.compiled import warm; print(f'compiled in {warm():.1f} s')"
+    subprocess.run([str(BIN / "python"), "-c", warm], check=True, cwd=ROOT)
     STAMP.write_text(want)
 
 

@@ -22,40 +22,72 @@ __all__ = ["advance_points", "pairwise_sum"]
 
 
 @njit(cache=True)
+def _block(values: np.ndarray, start: int, n: int) -> float:  # pragma: no cover - compiled
+    """numpy's sum of `values[start:start + n]` for n <= 128: one after another below 8
+    terms, else eight running sums combined as a tree, then the rest."""
+    if n < 8:
+        total = -0.0
+        for i in range(start, start + n):
+            total += values[i]
+        return float(total)
+    r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
+    r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
+    i = 8
+    while i < n - n % 8:
+        at = start + i
+        r0 += values[at]
+        r1 += values[at + 1]
+        r2 += values[at + 2]
+        r3 += values[at + 3]
+        r4 += values[at + 4]
+        r5 += values[at + 5]
+        r6 += values[at + 6]
+        r7 += values[at + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += values[start + i]
+        i += 1
+    return float(total)
+
+
+@njit(cache=True)
 def pairwise_sum(values: np.ndarray, n: int) -> float:  # pragma: no cover - compiled
     """The sum of `values[:n]` in the order numpy's `add.reduce` takes for float64.
 
-    Below 8 terms one after another; up to 128, eight running sums combined as a
-    tree; beyond, the two halves (split at a multiple of 8) summed so and added.
+    Up to 128 terms `_block`; beyond, the two halves (split at a multiple of 8)
+    summed so and added, numpy's recursion walked with a stack of its own
+    (numba compiles a recursive function slowly).
     """
-    if n < 8:
-        total = -0.0
-        for i in range(n):
-            total += values[i]
-        return float(total)
     if n <= 128:
-        r0, r1, r2, r3 = values[0], values[1], values[2], values[3]
-        r4, r5, r6, r7 = values[4], values[5], values[6], values[7]
-        i = 8
-        while i < n - n % 8:
-            r0 += values[i]
-            r1 += values[i + 1]
-            r2 += values[i + 2]
-            r3 += values[i + 3]
-            r4 += values[i + 4]
-            r5 += values[i + 5]
-            r6 += values[i + 6]
-            r7 += values[i + 7]
-            i += 8
-        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while i < n:
-            total += values[i]
-            i += 1
-        return float(total)
-    half = n // 2
-    half -= half % 8
-    total = pairwise_sum(values, half) + pairwise_sum(values[half:], n - half)
-    return float(total)
+        return _block(values, 0, n)
+    starts = np.empty(64, dtype=np.int64)
+    sizes = np.empty(64, dtype=np.int64)
+    stage = np.empty(64, dtype=np.int64)
+    left = np.empty(64)
+    starts[0], sizes[0], stage[0], depth = 0, n, 0, 1
+    result = 0.0
+    while depth:
+        top = depth - 1
+        size = sizes[top]
+        half = size // 2
+        half -= half % 8
+        if size <= 128 or stage[top] == 2:
+            result = _block(values, starts[top], size) if size <= 128 else left[top] + result
+            depth -= 1
+            if depth:  # handed to the parent: its left half, or its right
+                parent = depth - 1
+                if stage[parent] == 1:
+                    left[parent] = result
+            continue
+        if stage[top] == 0:
+            stage[top] = 1
+            starts[depth], sizes[depth], stage[depth] = starts[top], half, 0
+        else:
+            stage[top] = 2
+            starts[depth], sizes[depth], stage[depth] = starts[top] + half, size - half, 0
+        depth += 1
+    return float(result)
 
 
 @njit(cache=True)
@@ -214,9 +246,14 @@ def _settle(
     n = b - a
     f = fixed.shape[0] + n_points - n
     others = np.empty((f, 2))
-    others[: fixed.shape[0]] = fixed
-    others[fixed.shape[0] : fixed.shape[0] + a] = moved[:a]
-    others[fixed.shape[0] + a :] = moved[b:]
+    # Element by element: numba compiles 2-D slice assignments very slowly (seconds).
+    k0 = fixed.shape[0]
+    for j in range(k0):
+        others[j, 0], others[j, 1] = fixed[j, 0], fixed[j, 1]
+    for j in range(a):
+        others[k0 + j, 0], others[k0 + j, 1] = moved[j, 0], moved[j, 1]
+    for j in range(b, n_points):
+        others[k0 + a + j - b, 0], others[k0 + a + j - b, 1] = moved[j, 0], moved[j, 1]
     lo, hi = bounds[a], bounds[b]
     rows = hi - lo
     half_eta, inverse_q, slope = potential[13], potential[14], potential[15]
