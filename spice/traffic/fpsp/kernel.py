@@ -18,15 +18,13 @@ distance are ordered by scipy's heap itself. So:
   given up where two neighbours tie (then scipy itself answers).
 - `settle`: Dijkstra from a goal, grown only so far (`CostGraph.near_field`);
   `untied` checks that the hops read from it are the ones scipy's field has.
-- `joined` (a flood fill), `hops` (following a field), `stamp_disks` and
-  `stamp_paths` (the prioritised mask, the same samples and cells as numpy).
+- `joined` (a flood fill) and `hops` (following a field); the prioritised
+  mask's stamps are `stamp_kernel`'s.
 
 `tests/traffic/test_fpsp_kernel.py` compares each with scipy or numpy.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
@@ -36,8 +34,6 @@ __all__ = [
     "joined",
     "near_optimal",
     "settle",
-    "stamp_disks",
-    "stamp_paths",
     "swept_path",
     "untied",
 ]
@@ -220,19 +216,6 @@ def near_optimal(
 
 
 @njit(cache=True)
-def stamp_disks(
-    mask: np.ndarray, ix: np.ndarray, iy: np.ndarray, dx: np.ndarray, dy: np.ndarray
-) -> None:  # pragma: no cover - compiled
-    """Set `mask[iy + dy, ix + dx]` for every cell (ix, iy) and stencil offset on the grid."""
-    height, width = mask.shape
-    for p in range(ix.shape[0]):
-        for k in range(dx.shape[0]):
-            x, y = ix[p] + dx[k], iy[p] + dy[k]
-            if 0 <= x < width and 0 <= y < height:
-                mask[y, x] = True
-
-
-@njit(cache=True)
 def joined(
     indptr: np.ndarray, indices: np.ndarray, open_: np.ndarray, start: int, goal: int
 ) -> bool:  # pragma: no cover - compiled
@@ -307,48 +290,6 @@ def hops(next_hop: np.ndarray, first: int, goal: int) -> np.ndarray:  # pragma: 
         if node != goal:
             node = next_hop[node]
     return out
-
-
-@njit(cache=True)
-def stamp_paths(
-    mask: np.ndarray,
-    vertices: np.ndarray,
-    bounds: np.ndarray,
-    spacing: float,
-    frame: np.ndarray,
-    dx: np.ndarray,
-    dy: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """Stamp the stencil at the cell of every sample of every path: `mask.sample_path`'s
-    points (each step cut into equal pieces of at most `spacing`, then the last vertex).
-
-    Path p is `vertices[bounds[p]:bounds[p + 1]]`; `frame` is (origin x, origin y,
-    cos yaw, sin yaw, resolution), the cells as `RasterFrame.world_to_cell` finds them.
-    """
-    ox, oy, c, s, res = frame[0], frame[1], frame[2], frame[3], frame[4]
-    height, width = mask.shape
-    for p in range(bounds.shape[0] - 1):
-        first, last = bounds[p], bounds[p + 1]
-        for v in range(first, last):
-            x0, y0 = vertices[v, 0], vertices[v, 1]
-            if v + 1 < last:
-                sx, sy = vertices[v + 1, 0] - x0, vertices[v + 1, 1] - y0
-                pieces = max(1, math.ceil(math.hypot(sx, sy) / spacing))
-            else:
-                sx, sy, pieces = 0.0, 0.0, 1
-            for t in range(pieces):
-                if v + 1 < last:
-                    fraction = t / pieces
-                    x, y = x0 + fraction * sx, y0 + fraction * sy
-                else:
-                    x, y = x0, y0
-                ex, ey = x - ox, y - oy
-                ix = math.floor((c * ex + s * ey) / res)
-                iy = math.floor((-s * ex + c * ey) / res)
-                for k in range(dx.shape[0]):
-                    cx, cy = ix + dx[k], iy + dy[k]
-                    if 0 <= cx < width and 0 <= cy < height:
-                        mask[cy, cx] = True
 
 
 @njit(cache=True)

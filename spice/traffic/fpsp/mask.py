@@ -71,7 +71,7 @@ def prioritised_mask(
     mask = np.zeros(costmap.shape, dtype=np.bool_)
     lines = [np.asarray(path, dtype=np.float64).reshape(-1, 2) for path in higher_plans]
     if lines:
-        from spice.traffic.fpsp.kernel import stamp_paths  # numba loads only when FPSP plans
+        from spice.traffic.fpsp.stamp_kernel import stamp_paths  # numba loads only when FPSP plans
 
         ox, oy, yaw = costmap.origin
         frame = np.array([ox, oy, math.cos(yaw), math.sin(yaw), costmap.resolution])
@@ -116,7 +116,7 @@ def _stamp(
     """Mark in `mask` the disk of `radius` metres around the cell of every point."""
     if len(points) == 0:
         return
-    from spice.traffic.fpsp.kernel import stamp_disks  # numba loads only when FPSP plans
+    from spice.traffic.fpsp.stamp_kernel import stamp_disks  # numba loads only when FPSP plans
 
     ix, iy = frame.world_to_cell(points[:, 0], points[:, 1])
     dx, dy = disk_stencil(round(radius / frame.resolution, 9))
