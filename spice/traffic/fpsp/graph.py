@@ -16,8 +16,11 @@ cells (a start or goal on a lethal footprint's edge) without a new graph.
 statically passable cells (plus the goal itself), with scipy's C Dijkstra,
 cached per goal: the costmap does not change during a run, a shop floor has
 few distinct goals (entries, queue points, parking cells), and the field
-gives both the cheapest static path (often the answer, see `fpsp_search`)
+gives both the cheapest static path (often the answer, see `search`)
 and the answer to "is there an unconstrained path" (the wait condition).
+`CostGraph.near_field(goal, start)` is the same field grown only as far as a
+start needs, by the compiled Dijkstra (`kernel.settle`): the same distances,
+and the same hops wherever no two ways tie (`search.static_route` checks).
 """
 
 from __future__ import annotations

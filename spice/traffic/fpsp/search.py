@@ -1,27 +1,28 @@
 """Cheapest paths on a `CostGraph` with cells closed by the dynamic mask (report 4.4.4).
 
-The report's FPSP ran Nav2's A* on the prioritised costmap. In pure Python
-an A* over the lab's 10,000 nodes takes about 10 ms a plan, too slow for a
-5-carrier run planned on events (`bench/fpsp_planning.py` measures the
-options). `cheapest_path` does, in order:
+The report's FPSP ran Nav2's A* on the prioritised costmap. SPICE's paths are
+the ones scipy's Dijkstra finds (that was the first implementation, and runs
+must stay as they were), found faster. `cheapest_path` does, in order:
 
-1. Static shortcut. The goal's static distance field (`CostGraph.field`,
-   scipy's Dijkstra, cached per goal) gives the cheapest path ignoring the
-   other carriers by pointer chasing. The dynamic mask only closes cells,
-   so if that path avoids every closed cell it is also the cheapest under
-   the mask. Most plans end here, in about 0.15 ms.
-2. Reachability. If the start and goal lie in different 8-connected
-   regions of the open cells (`scipy.ndimage.label`, 0.1 ms), there is no
-   path: the common "blocked by a higher-priority plan" case, the one the
-   wait condition retries.
-3. scipy's Dijkstra from the start over the open cells (about 1 ms; it has
-   no early stop, so it settles every reachable cell). An A* with the
-   static field as its exact-where-unblocked heuristic was measured too: in
-   Python its detours cost more than the C Dijkstra, even when it hands
-   over after a budget of expansions.
+1. Static shortcut (`static_route`). The goal's static distance field gives
+   the cheapest path ignoring the other carriers by pointer chasing. The
+   dynamic mask only closes cells, so if that path avoids every closed cell
+   it is also the cheapest under the mask. Most plans end here. The field is
+   grown from the goal only as far as the start (`CostGraph.near_field`,
+   compiled); where two equal ways meet on the path, scipy's own field says
+   which one it takes.
+2. Reachability. If the start and goal lie in different 8-connected regions
+   of the open cells (a compiled flood fill), there is no path: the common
+   "blocked by a higher-priority plan" case, the one the wait condition
+   retries.
+3. A* from the start, the goal's field its heuristic, then one sweep over
+   the nodes near a cheapest path (`dijkstra_path`, `kernel`): scipy's path
+   in about a fifth of scipy's time on a run's searches
+   (`bench/compiled_speed.py`); where two ways tie exactly, scipy's own
+   search (`scipy_dijkstra_path`).
 
 Every step is deterministic, and the answer depends only on the arguments
-(the field cache memoises a pure function).
+(the field caches memoise a pure function).
 """
 
 from __future__ import annotations
@@ -143,7 +144,7 @@ def dijkstra_path(
     field: Field | None = None,
 ) -> list[int] | None:
     """scipy's cheapest path from `start` over the `open_` nodes, found by A* (guided by the
-    goal's `field`) and Dijkstra on the nodes near a cheapest path (`kernel`)."""
+    goal's `field`) and one sweep over the nodes near a cheapest path (`kernel`)."""
     from spice.traffic.fpsp.kernel import near_optimal, swept_path  # numba: only if planned
 
     indptr, indices, weights = graph.csr
