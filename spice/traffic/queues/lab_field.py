@@ -141,7 +141,6 @@ class LabQueueFloor:
         self.frame = omap
         outline = _polygon_of(omap) if polygon is None else polygon
         ix, iy = np.meshgrid(np.arange(omap.width), np.arange(omap.height))
-        self._ix, self._iy = ix, iy
         # A plan's repulsion covers the grid; it is made once per plan (by its cells'
         # bytes), not once per update: `_plan_cost` is a pure function of them.
         self._lanes: OrderedDict[bytes, npt.NDArray[np.uint8]] = OrderedDict()

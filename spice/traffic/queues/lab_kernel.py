@@ -49,6 +49,8 @@ def lab_cheapest_cells(
         if n > 0 and station[n] != station[n - 1]:
             first = n
         x0, y0 = at[n, 0], at[n, 1]
+        # The lab's window: x and y from -range to range - 1, inside the map but for its
+        # first row and column (the lab's bounds test was `> 0`).
         xa, xb = max(x0 - reach, 1), min(x0 + reach, width)
         ya, yb = max(y0 - reach, 1), min(y0 + reach, height)
         if xa >= xb or ya >= yb:
