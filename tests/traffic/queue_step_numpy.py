@@ -18,7 +18,7 @@ import numpy.typing as npt
 from spice.floor import RasterFrame
 from spice.traffic.queues.params import QueueFieldParams
 from spice.traffic.queues.potentials import inverse_length2, point_distances, repulsive
-from spice.traffic.queues.traffic import Points, Traffic, as_points
+from spice.traffic.queues.traffic import Points, Traffic, _straight_through, as_points
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -180,13 +180,3 @@ def traffic_of(
     segments = np.stack([starts[:, 0], starts[:, 1], ux, uy, inverse_length2(ux, uy)])
     segment_group = np.array([label for _, label in kept], dtype=np.int64)[owner]
     return cls(xy, tags, segments, owner, segment_group, box)
-
-
-def _straight_through(vertices: FloatArray, path: IntArray) -> BoolArray:
-    inner = np.zeros(len(vertices), dtype=np.bool_)
-    step = vertices[1:] - vertices[:-1]
-    d_in, d_out = step[:-1], step[1:]
-    cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
-    dot = d_in[:, 0] * d_out[:, 0] + d_in[:, 1] * d_out[:, 1]
-    inner[1:-1] = (path[:-2] == path[2:]) & (dot > 0) & (np.abs(cross) <= 1e-12)
-    return inner

@@ -221,10 +221,10 @@ class CostGraph:
         open_ = self.passable.copy()
         open_[goal] = True
         indptr, indices, weights = self.csr
-        distance, hops = settle(indptr, indices, weights, open_, goal, -1, limit)
+        distance, hops = settle(indptr, indices, weights, open_, goal, limit)
         near = Field(goal, _frozen(distance), _frozen(hops.astype(np.int32)), limit, False)
         if not near.covers(start, self):
-            distance, hops = settle(indptr, indices, weights, open_, goal, -1, math.inf)
+            distance, hops = settle(indptr, indices, weights, open_, goal, math.inf)
             near = Field(goal, _frozen(distance), _frozen(hops.astype(np.int32)), math.inf, False)
         self._near[goal] = near
         self._near.move_to_end(goal)

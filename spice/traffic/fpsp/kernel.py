@@ -45,19 +45,65 @@ def _before(key_a: float, node_a: int, key_b: float, node_b: int) -> bool:
 
 
 @njit(cache=True)
+def _sift_down(
+    keys: np.ndarray, nodes: np.ndarray, slot: np.ndarray, count: int
+) -> None:  # pragma: no cover - compiled
+    """After the root was taken: the heap's last entry (at `count`) put in its place and
+    sifted down; `slot[node]` follows every entry it moves."""
+    last_key, last_node = keys[count], nodes[count]
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= count:
+            break
+        if child + 1 < count and _before(
+            keys[child + 1], nodes[child + 1], keys[child], nodes[child]
+        ):
+            child += 1
+        if not _before(keys[child], nodes[child], last_key, last_node):
+            break
+        keys[i], nodes[i] = keys[child], nodes[child]
+        slot[nodes[i]] = i
+        i = child
+    keys[i], nodes[i] = last_key, last_node
+    slot[last_node] = i
+
+
+@njit(cache=True)
+def _lower(
+    keys: np.ndarray, nodes: np.ndarray, slot: np.ndarray, count: int, key: float, node: int
+) -> int:  # pragma: no cover - compiled
+    """`node`'s key lowered to `key` (or `node` added at the bottom) and sifted up: each
+    node is in the heap once. Returns the heap's new size."""
+    i = slot[node]
+    if i < 0:
+        i = count
+        count += 1
+    while i:
+        parent = (i - 1) // 2
+        if not _before(key, node, keys[parent], nodes[parent]):
+            break
+        keys[i], nodes[i] = keys[parent], nodes[parent]
+        slot[nodes[i]] = i
+        i = parent
+    keys[i], nodes[i] = key, node
+    slot[node] = i
+    return count
+
+
+@njit(cache=True)
 def settle(
     indptr: np.ndarray,
     indices: np.ndarray,
     weights: np.ndarray,
     open_: np.ndarray,
     source: int,
-    target: int,
     limit: float,
 ) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     """Dijkstra from `source` over the `open_` nodes of a CSR graph: (distance, predecessor).
 
-    Stops once `target` is settled (-1: never) or every node within `limit` is;
-    the nodes not settled by then keep distance inf and predecessor -1. The
+    Stops once every node within `limit` is settled; the nodes not settled by
+    then keep distance inf and predecessor -1. The
     heap holds each node once, as in `near_optimal`.
     """
     size = indptr.shape[0] - 1
@@ -79,26 +125,8 @@ def settle(
         settled[node] = True
         slot[node] = -1
         distance[node] = key
-        if count:  # the last entry to the root, sifted down
-            last_key, last_node = keys[count], nodes[count]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= count:
-                    break
-                if child + 1 < count and _before(
-                    keys[child + 1], nodes[child + 1], keys[child], nodes[child]
-                ):
-                    child += 1
-                if not _before(keys[child], nodes[child], last_key, last_node):
-                    break
-                keys[i], nodes[i] = keys[child], nodes[child]
-                slot[nodes[i]] = i
-                i = child
-            keys[i], nodes[i] = last_key, last_node
-            slot[last_node] = i
-        if node == target:
-            break
+        if count:
+            _sift_down(keys, nodes, slot, count)
         for k in range(indptr[node], indptr[node + 1]):
             other = indices[k]
             if settled[other] or not open_[other]:
@@ -107,19 +135,7 @@ def settle(
             if way < reached[other]:
                 reached[other] = way
                 predecessor[other] = node
-                i = slot[other]
-                if i < 0:
-                    i = count
-                    count += 1
-                while i:  # sifted up from where it is
-                    parent = (i - 1) // 2
-                    if not _before(way, other, keys[parent], nodes[parent]):
-                        break
-                    keys[i], nodes[i] = keys[parent], nodes[parent]
-                    slot[nodes[i]] = i
-                    i = parent
-                keys[i], nodes[i] = way, other
-                slot[other] = i
+                count = _lower(keys, nodes, slot, count, way, other)
     for node in range(size):
         if not settled[node]:
             predecessor[node] = -1
@@ -165,24 +181,8 @@ def near_optimal(
         count -= 1
         settled[node] = True
         slot[node] = -1
-        if count:  # the last entry to the root, sifted down
-            last_key, last_node = keys[count], nodes[count]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= count:
-                    break
-                if child + 1 < count and _before(
-                    keys[child + 1], nodes[child + 1], keys[child], nodes[child]
-                ):
-                    child += 1
-                if not _before(keys[child], nodes[child], last_key, last_node):
-                    break
-                keys[i], nodes[i] = keys[child], nodes[child]
-                slot[nodes[i]] = i
-                i = child
-            keys[i], nodes[i] = last_key, last_node
-            slot[last_node] = i
+        if count:
+            _sift_down(keys, nodes, slot, count)
         here = reached[node]
         if node == goal:
             bound = here * (1.0 + slack) + slack
@@ -197,19 +197,7 @@ def near_optimal(
             if way < reached[other]:
                 reached[other] = way
                 estimate = way + estimate_h
-                i = slot[other]
-                if i < 0:  # a new entry at the bottom
-                    i = count
-                    count += 1
-                while i:  # sifted up from where it is
-                    parent = (i - 1) // 2
-                    if not _before(estimate, other, keys[parent], nodes[parent]):
-                        break
-                    keys[i], nodes[i] = keys[parent], nodes[parent]
-                    slot[nodes[i]] = i
-                    i = parent
-                keys[i], nodes[i] = estimate, other
-                slot[other] = i
+                count = _lower(keys, nodes, slot, count, estimate, other)
     if not settled[goal]:
         settled[:] = False
     return settled, reached
