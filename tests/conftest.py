@@ -1,5 +1,5 @@
 """Test-wide settings: SPICE's local caches go to a temporary folder, not the user's;
-hypothesis keeps no deadline."""
+runs start at one fixed instant; hypothesis keeps no deadline."""
 
 from __future__ import annotations
 
@@ -26,6 +26,24 @@ def _snapshot_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
         os.environ.pop("SPICE_CACHE_DIR", None)
     else:
         os.environ["SPICE_CACHE_DIR"] = before
+
+
+#: The instant every run of the tests starts at (`spice.log.clock`): two runs of one config
+#: are then byte for byte the same even when a second ticks between them, as the tests of
+#: determinism, resuming and dask compare. `tests/log/test_clock.py` runs without it.
+FIXED_START = "1798000000"
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _fixed_start() -> Iterator[None]:
+    # Subprocesses inherit it through the environment, as campaign workers do.
+    before = os.environ.get("SOURCE_DATE_EPOCH")
+    os.environ["SOURCE_DATE_EPOCH"] = FIXED_START
+    yield
+    if before is None:
+        os.environ.pop("SOURCE_DATE_EPOCH", None)
+    else:
+        os.environ["SOURCE_DATE_EPOCH"] = before
 
 
 #: Modules of whole-system tests: many 10-minute runs, campaigns, reports, calibrations,

@@ -21,7 +21,11 @@ def register(commands: Any) -> None:
     """Add the `events` subcommand."""
     parser = commands.add_parser("events", help="print events as JSON lines")
     parser.add_argument("log", help="an MCAP run log")
-    parser.add_argument("--topic", action="append", help="only this topic (repeatable)")
+    parser.add_argument(
+        "--topic",
+        action="append",
+        help="only this topic (repeatable); the viewer channels (/scene/...) only by name",
+    )
     parser.add_argument("--since", type=seconds, metavar="S", help="from this run time, seconds")
     parser.add_argument("--until", type=seconds, metavar="S", help="before this run time, seconds")
     parser.add_argument("--limit", type=int, metavar="N", help="at most N events")
@@ -40,12 +44,17 @@ def _run(args: argparse.Namespace) -> int:
                     f"{args.log}: no topic {', '.join(missing)}; "
                     f"the log has {', '.join(known) or 'no topics'}"
                 )
+        topics = args.topic
+        if not topics:
+            # The viewer channels (the scene Foxglove draws) only when asked for by name.
+            views = {c.topic for c in log.channels.values() if c.view}
+            topics = [t for t in log.topics() if t not in views] if views else None
         start = None if args.since is None else round(args.since * _S)
         end = None if args.until is None else round(args.until * _S)
         encode = msgspec.json.Encoder().encode
         write = sys.stdout.buffer.write
         bad = 0
-        for n, (channel, t, payload) in enumerate(log.raw(args.topic, start, end)):
+        for n, (channel, t, payload) in enumerate(log.raw(topics, start, end)):
             if args.limit is not None and n >= args.limit:
                 break
             line: dict[str, Any] = {"topic": channel.topic}
@@ -56,6 +65,8 @@ def _run(args: argparse.Namespace) -> int:
                     bad += 1
                     continue
                 if isinstance(body, dict):
+                    if "t_ns" not in body:
+                        line["t_ns"] = t  # a message that is no event: its log's run time
                     line.update(body)
                 else:
                     line["t_ns"], line["value"] = t, body

@@ -43,6 +43,12 @@ def register(commands: Any) -> None:
         "--strategy", metavar="S", help="the strategy the lab ran: stap, fpsp-sq or fpsp-dq"
     )
     parser.add_argument("--force", action="store_true", help="replace RUN.mcap if it exists")
+    parser.add_argument(
+        "--no-scene",
+        dest="scene",
+        action="store_false",
+        help="leave out the viewer channels (/scene/...: floor, frames and scene for Foxglove)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.set_defaults(func=_run)
 
@@ -63,6 +69,7 @@ def _run(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         overwrite=args.force,
         progress=not args.no_progress,
+        scene=args.scene,
     )
     for note in report.notes:
         print(f"spice: note: {note}", file=sys.stderr)

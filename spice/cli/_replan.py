@@ -46,6 +46,12 @@ def register(commands: Any) -> None:
     )
     parser.add_argument("-o", "--output", required=True, help="the new log (a folder with --seeds)")
     parser.add_argument("--force", action="store_true", help="replace the new log if it exists")
+    parser.add_argument(
+        "--no-scene",
+        dest="scene",
+        action="store_false",
+        help="leave out the viewer channels (/scene/...: floor, frames and scene for Foxglove)",
+    )
     parser.set_defaults(func=_run)
 
 
@@ -61,7 +67,7 @@ def _run(args: argparse.Namespace) -> int:
     # A simulated run or an imported recording (`spice.runtime.replan_real`).
     result = replan_log(
         args.log, args.output, swap=swap, from_s=args.from_s, seed=args.seed,
-        overwrite=args.force,
+        overwrite=args.force, scene=args.scene,
     )  # fmt: skip
     print(
         f"wrote {result.events} events to {args.output}: {result.end_ns / 1e9:.1f} s of run "
@@ -93,8 +99,9 @@ def _seeds(args: argparse.Namespace, swap: dict[str, str]) -> int:
     for i, seed in enumerate(range(first, first + args.seeds), 1):
         out = folder / f"{Path(args.log).stem}+{what}{fork}-s{seed}.mcap"
         result = replan_log(
-            args.log, out, swap=swap, from_s=args.from_s, seed=seed, overwrite=args.force
-        )
+            args.log, out, swap=swap, from_s=args.from_s, seed=seed, overwrite=args.force,
+            scene=args.scene,
+        )  # fmt: skip
         print(
             f"[{i}/{args.seeds}] seed {seed}: wrote {result.events} events to {out} "
             f"in {result.wall_s:.2f} s",

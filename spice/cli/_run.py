@@ -57,6 +57,12 @@ def register(commands: Any) -> None:
     )
     parser.add_argument("-o", "--output", required=True, help="the log to write (.mcap)")
     parser.add_argument("--force", action="store_true", help="replace the log if it exists")
+    parser.add_argument(
+        "--no-scene",
+        dest="scene",
+        action="store_false",
+        help="leave out the viewer channels (/scene/...: floor, frames and scene for Foxglove)",
+    )
     parser.set_defaults(func=_run)
 
 
@@ -79,7 +85,9 @@ def _run(args: argparse.Namespace) -> int:
     config.check()
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
-    result = simulate(config, out, overwrite=args.force, realtime=args.pace == "realtime")
+    result = simulate(
+        config, out, overwrite=args.force, realtime=args.pace == "realtime", scene=args.scene
+    )
     run_s = result.end_ns / 1e9
     print(
         f"wrote {result.events} events to {out}: {run_s:.1f} s of run time "

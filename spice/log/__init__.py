@@ -14,7 +14,7 @@ from spice.log.salvage import (
     mcap_is_cut,
     salvage_records,
 )
-from spice.log.writer import PROFILE, RUN_METADATA, LogWriter
+from spice.log.writer import PROFILE, RUN_METADATA, LogObserver, LogWriter
 
 __all__ = [
     "DEFAULT_LIMIT",
@@ -24,6 +24,7 @@ __all__ = [
     "RUN_END",
     "RUN_METADATA",
     "ChannelInfo",
+    "LogObserver",
     "LogReader",
     "LogWriter",
     "Origin",

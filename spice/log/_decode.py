@@ -74,7 +74,8 @@ class BatchDecoder:
         info = self.channels[channel]
         decoder = self._decoder(channel)
         if decoder is None:
-            self.report.unknown[info.topic] += len(payloads)
+            skipped = self.report.views if info.view else self.report.unknown
+            skipped[info.topic] += len(payloads)
             return [None] * len(payloads)
         try:
             events: list[Event | None] = decoder.decode(b"[" + b",".join(payloads) + b"]")

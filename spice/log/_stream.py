@@ -20,7 +20,7 @@ from spice.log._records import MAGIC, RECORD_HEADER, Opcode
 if TYPE_CHECKING:
     from spice.log._file import McapFile
 
-__all__ = ["corrupt_chunk", "records", "scan", "streamed_batches"]
+__all__ = ["corrupt_chunk", "leading_metadata", "records", "scan", "streamed_batches"]
 
 _NO_END = 1 << 64
 
@@ -142,3 +142,26 @@ def scan(
         if batch.times:
             first, last = min(first, batch.times[0]), max(last, max(batch.times))
     return counts, metadata, (None if last < 0 else (first, last))
+
+
+def leading_metadata(reader: McapFile) -> dict[str, dict[str, str]]:
+    """The metadata records before the first message or chunk, by name.
+
+    A SPICE log writes its run's metadata first, so a crashed file names its clock
+    origin here without being read through; the reader's report is left as it was.
+    """
+    size = reader.report.file_size
+    found: dict[str, dict[str, str]] = {}
+    offset = len(MAGIC)
+    while offset + RECORD_HEADER.size <= size:
+        opcode, length = RECORD_HEADER.unpack(reader._read(offset, RECORD_HEADER.size))
+        if opcode in (Opcode.CHUNK, Opcode.MESSAGE, Opcode.DATA_END, Opcode.FOOTER):
+            break
+        if length > min(size - offset - RECORD_HEADER.size, reader._max_record):
+            break
+        if opcode == Opcode.METADATA:
+            body = reader._read(offset + RECORD_HEADER.size, length)
+            record = reader._parse(opcode, body, offset)
+            found[record.name] = dict(record.metadata)
+        offset += RECORD_HEADER.size + length
+    return found

@@ -64,6 +64,9 @@ class RunMetadata(msgspec.Struct, frozen=True, kw_only=True):
     spice_version: str | None = None
     created_at: str | None = None
     """Wall clock: when the run was made (an imported one: when it was recorded)."""
+    clock_origin_ns: int | None = None
+    """Unix time, ns, of run time 0: the log's MCAP log times are run time plus it, so
+    Foxglove's timeline shows when the run happened (absent in older logs: 0)."""
     parent_run: str | None = None
     parent_digest: str | None = None
     parent_file: str | None = None
@@ -142,6 +145,7 @@ def _finite(value: str) -> float:
 
 _KINDS: dict[str, Any] = {name: str for name in RunMetadata.__struct_fields__[:-1]} | {
     "t0_unix_ns": int,
+    "clock_origin_ns": int,
     "window_start_ns": int,
     "carriers": int,
     "seed": int,

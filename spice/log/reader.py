@@ -24,7 +24,7 @@ from spice.log._file import DEFAULT_LIMIT, McapFile
 from spice.log._guard import guarded
 from spice.log._indexed import indexed_batches
 from spice.log._records import Opcode
-from spice.log._stream import scan, streamed_batches
+from spice.log._stream import leading_metadata, scan, streamed_batches
 from spice.log._types import ChannelInfo, ReadReport
 from spice.log.metadata import RUN, RunMetadata
 
@@ -59,23 +59,46 @@ class LogReader(McapFile):
 
     @guarded
     def time_range(self) -> tuple[int, int] | None:
-        """(first, last) log time in ns, or None for a file without messages."""
+        """(first, last) message time in ns of run time, or None for a file without messages."""
+        span: tuple[int, int] | None
         if self._statistics is not None and self._statistics.message_count:
-            return self._statistics.message_start_time, self._statistics.message_end_time
-        starts_ends = self._scan_times()
-        return starts_ends
+            span = self._statistics.message_start_time, self._statistics.message_end_time
+        else:
+            span = self._scan_times()
+        if span is None:
+            return None
+        origin = self.clock_origin_ns
+        return span[0] - origin, span[1] - origin
 
     def chunk_spans(self) -> list[tuple[int, int, int]]:
-        """(first log time, last log time, uncompressed bytes) of each chunk, in time order.
+        """(first time, last time, uncompressed bytes) of each chunk in run time, time order.
 
         From the summary's chunk index: empty for a file without one (a crashed run).
         """
         if not self.report.clean:
             return []
+        origin = self.clock_origin_ns
         return sorted(
-            (i.message_start_time, i.message_end_time, i.uncompressed_size)
+            (i.message_start_time - origin, i.message_end_time - origin, i.uncompressed_size)
             for i in self._chunk_indexes
         )
+
+    @property
+    def clock_origin_ns(self) -> int:
+        """Unix time of run time 0, ns: the file's log times are run time plus it.
+
+        Every time this reader takes or gives is run time; 0 for a log that names no
+        origin (made before origins, or not by SPICE).
+        """
+        if self._origin is None:
+            if self.report.clean:
+                record = self.metadata().get(RUN, {})
+            else:
+                record = leading_metadata(self).get(RUN, {})
+            self._origin = RunMetadata.decode(record, self.path).clock_origin_ns or 0
+        return self._origin
+
+    _origin: int | None = None
 
     @guarded
     def metadata(self) -> dict[str, dict[str, str]]:
@@ -134,13 +157,14 @@ class LogReader(McapFile):
         start_ns: int | None = None,
         end_ns: int | None = None,
     ) -> Iterator[tuple[ChannelInfo, int, bytes]]:
-        """(channel, log time, payload bytes) in log-time order, nothing decoded."""
+        """(channel, run time, payload bytes) in log-time order, nothing decoded."""
+        origin = self.clock_origin_ns
         for batch in self._batches(topics, start_ns, end_ns):
             channels = self.channels
             for channel, t, payload in zip(
                 batch.channels, batch.times, batch.payloads, strict=True
             ):
-                yield channels[channel], t, payload
+                yield channels[channel], t - origin, payload
 
     def __enter__(self) -> LogReader:
         return self
@@ -158,8 +182,9 @@ class LogReader(McapFile):
     def _batches(
         self, topics: list[str] | None, start_ns: int | None, end_ns: int | None
     ) -> Iterator[MessageBatch]:
-        start = 0 if start_ns is None else start_ns
-        end = _NO_END if end_ns is None else end_ns
+        origin = self.clock_origin_ns
+        start = origin if start_ns is None else origin + max(start_ns, 0)
+        end = _NO_END if end_ns is None else origin + end_ns
         wanted_topics = None if topics is None else set(topics)
         if self.report.clean:
             yield from indexed_batches(self, wanted_topics, start, end)

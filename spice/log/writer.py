@@ -5,6 +5,12 @@ from the event types, zstd chunks each followed by its message indexes, and a
 summary (schemas, channels, statistics, metadata and chunk indexes, summary
 offsets) at the end, so Foxglove and any MCAP tool can open the file.
 
+Log times are run time plus the run's clock origin (`RunMetadata.clock_origin_ns`,
+its wall-clock start; 0 when the metadata names none), so a viewer's timeline
+is real; `LogReader` gives run time back. Channels that hold no event (a
+viewer's scene, `spice.scene`) are made with `add_channel`, and an observer
+(`observe`) sees each event just before it is written.
+
 Durability: a chunk is finished and handed to the OS when its events span 1 s
 of run time, when it reaches `chunk_bytes`, or when it has been open for
 `flush_wall_s` of wall time, whichever comes first. A process killed at any
@@ -17,7 +23,6 @@ passes in milliseconds anyway).
 
 from __future__ import annotations
 
-import math
 import os
 import time
 import zlib
@@ -34,22 +39,21 @@ from mcap.records import (
     Chunk,
     ChunkIndex,
     DataEnd,
-    Footer,
     Header,
     Metadata,
     MetadataIndex,
     Schema,
-    Statistics,
-    SummaryOffset,
 )
 
 from spice import __version__
 from spice.errors import LogError
 from spice.events import Event, EventType, schema_bytes
+from spice.log._checks import clock_origin, reject_non_finite, statistics, summary_and_footer
 from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_message_index, encode_record
+from spice.log._types import LogObserver
 from spice.log.metadata import RUN, RunMetadata
 
-__all__ = ["PROFILE", "LogWriter"]
+__all__ = ["PROFILE", "LogObserver", "LogWriter"]
 
 PROFILE = "spice"
 RUN_METADATA = RUN
@@ -100,6 +104,8 @@ class LogWriter:
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._channel_of: dict[EventType, int] = {}
+        self._own_channels: set[int] = set()
+        self._events = 0
         self._sequence: list[int] = []
         self._counts: list[int] = []
         self._chunk_indexes: list[ChunkIndex] = []
@@ -107,6 +113,8 @@ class LogWriter:
         self._first_t: int | None = None
         self._last_t = 0
         self._reset_chunk()
+        self._origin = clock_origin(self.path, metadata)
+        self._observer: LogObserver | None = None
         header = Header(profile=PROFILE, library=f"spice {__version__}")
         self._emit(MAGIC + encode_record(header))
         if metadata is not None:
@@ -126,16 +134,52 @@ class LogWriter:
             raise LogError(
                 f"{self.path}: {cls.__name__}.t_ns={t!r} is not a run time in ns (0..2**63)"
             )
+        if self._observer is not None:
+            self._observer.observe(event)
+        t += self._origin
         if t < self._last_t:
             raise LogError(
-                f"{self.path}: event {cls.__name__} at t_ns={t} is earlier than the last "
-                f"event at t_ns={self._last_t}; the log is written in log-time order"
+                f"{self.path}: event {cls.__name__} at t_ns={t - self._origin} is earlier than "
+                f"the last event at t_ns={self._last_t - self._origin}; the log is written in "
+                "log-time order"
             )
+        data = self._encode_checked(event)
+        self._append(channel, t, data)
+        self._events += 1
+
+    def write_message(self, channel: int, t_ns: int, data: bytes) -> None:
+        """Append a message of an `add_channel` channel at run time `t_ns` (not observed)."""
+        if channel not in self._own_channels:
+            raise LogError(f"{self.path}: channel {channel} was not made by add_channel")
+        t = t_ns + self._origin
+        if t < self._last_t:
+            raise LogError(
+                f"{self.path}: a message on {self._channels[channel].topic} at t_ns={t_ns} is "
+                f"earlier than the last one at t_ns={self._last_t - self._origin}"
+            )
+        self._append(channel, t, data)
+
+    def add_channel(self, topic: str, schema_name: str, schema: bytes) -> int:
+        """A channel of JSON messages that are no SPICE event (a viewer's scene, say), with
+        their JSON Schema; returns its id for `write_message`."""
+        channel = self._new_channel(topic, schema_name, schema)
+        self._own_channels.add(channel)
+        return channel
+
+    def observe(self, observer: LogObserver | None) -> None:
+        """Let `observer` see every event just before it is written (None: stop)."""
+        self._observer = observer
+
+    @property
+    def clock_origin_ns(self) -> int:
+        """Unix time of run time 0, ns: log times are run time plus it (0: none)."""
+        return self._origin
+
+    def _append(self, channel: int, t: int, data: bytes) -> None:
         if self._pending_t and (
             t - self._pending_t[0] >= self._flush_run_ns or self._pending_size >= self._chunk_bytes
         ):
             self._finish_chunk()
-        data = self._encode_checked(event)
         if not self._pending_t:
             self._chunk_opened = self._wall()
         self._pending_channel.append(channel)
@@ -179,35 +223,30 @@ class LogWriter:
         self._emit(record)
 
     def close(self) -> None:
-        """Finish the last chunk and write the summary and footer."""
+        """Let the observer finish, finish the last chunk and write the summary and footer."""
         if self._closed:
             return
+        if self._observer is not None:
+            observer, self._observer = self._observer, None
+            observer.finish()
         self._finish_chunk()
         self._closed = True
         # No data-section CRC (0: "not available", the mcap library's default):
         # it would cover the wall-clock metadata, so two runs of one config
         # would differ beyond those fields; every chunk carries its own CRC.
         self._emit(encode_record(DataEnd(data_section_crc=0)))
-        summary_start = self._offset
+        stats = statistics(
+            self._counts, len(self._schemas), len(self._metadata_indexes),
+            len(self._chunk_indexes), self._first_t or 0, self._last_t,
+        )  # fmt: skip
         groups: list[tuple[Opcode, bytes]] = [
             (Opcode.SCHEMA, b"".join(encode_record(s) for s in self._schemas)),
             (Opcode.CHANNEL, b"".join(encode_record(c) for c in self._channels)),
-            (Opcode.STATISTICS, encode_record(self._statistics())),
+            (Opcode.STATISTICS, encode_record(stats)),
             (Opcode.METADATA_INDEX, b"".join(encode_record(m) for m in self._metadata_indexes)),
             (Opcode.CHUNK_INDEX, b"".join(encode_record(c) for c in self._chunk_indexes)),
         ]
-        summary = bytearray()
-        offsets = bytearray()
-        for opcode, data in groups:
-            if data:
-                start = summary_start + len(summary)
-                offsets += encode_record(SummaryOffset(opcode, start, len(data)))
-                summary += data
-        summary_offset_start = summary_start + len(summary)
-        footer = encode_record(Footer(summary_start, summary_offset_start, 0))
-        crc = zlib.crc32(footer[:-4], zlib.crc32(offsets, zlib.crc32(summary)))
-        footer = encode_record(Footer(summary_start, summary_offset_start, crc))
-        self._file.write(bytes(summary) + bytes(offsets) + footer + MAGIC)
+        self._file.write(summary_and_footer(self._offset, groups))
         self._file.flush()
         if self._fsync:
             os.fsync(self._file.fileno())
@@ -215,8 +254,13 @@ class LogWriter:
 
     @property
     def message_count(self) -> int:
-        """Events written so far, in finished chunks or pending."""
+        """Messages written so far (events and those of `add_channel`'s channels)."""
         return sum(self._counts) + len(self._pending_t)
+
+    @property
+    def event_count(self) -> int:
+        """Events written so far (`write`), in finished chunks or pending."""
+        return self._events
 
     def __enter__(self) -> LogWriter:
         return self
@@ -243,7 +287,7 @@ class LogWriter:
         if b"null" in data:
             # JSON has no NaN or infinity: msgspec writes them as null, which
             # would make the event unreadable. Check the rare case exactly.
-            _reject_non_finite(self.path, event)
+            reject_non_finite(self.path, event)
         return data
 
     def _reset_chunk(self) -> None:
@@ -255,24 +299,28 @@ class LogWriter:
         self._chunk_opened = 0.0
 
     def _add_channel(self, cls: EventType) -> int:
+        channel = self._new_channel(cls.topic, cls.schema_name, schema_bytes(cls))
+        self._channel_of[cls] = channel
+        return channel
+
+    def _new_channel(self, topic: str, schema_name: str, data: bytes) -> int:
         if self._closed:
             raise LogError(f"{self.path}: the log is closed")
         schema = Schema(
             id=len(self._schemas) + 1,
-            name=cls.schema_name,
+            name=schema_name,
             encoding="jsonschema",
-            data=schema_bytes(cls),
+            data=data,
         )
         channel = Channel(
             id=len(self._channels),
-            topic=cls.topic,
+            topic=topic,
             message_encoding="json",
             schema_id=schema.id,
             metadata={},
         )
         self._schemas.append(schema)
         self._channels.append(channel)
-        self._channel_of[cls] = channel.id
         self._sequence.append(0)
         self._counts.append(0)
         # Definitions travel in the chunk of their first message, so every
@@ -349,38 +397,3 @@ class LogWriter:
         self._file.flush()
         if self._fsync:
             os.fsync(self._file.fileno())
-
-    def _statistics(self) -> Statistics:
-        return Statistics(
-            message_count=sum(self._counts),
-            schema_count=len(self._schemas),
-            channel_count=len(self._channels),
-            attachment_count=0,
-            metadata_count=len(self._metadata_indexes),
-            chunk_count=len(self._chunk_indexes),
-            message_start_time=self._first_t or 0,
-            message_end_time=self._last_t,
-            channel_message_counts={i: n for i, n in enumerate(self._counts) if n},
-        )
-
-
-def _reject_non_finite(path: Path, event: Event) -> None:
-    bad = _first_non_finite(event, type(event).__name__)
-    if bad is not None:
-        raise LogError(f"{path}: {bad[0]}={bad[1]} is not a finite number; JSON cannot hold it")
-
-
-def _first_non_finite(value: object, where: str) -> tuple[str, float] | None:
-    if isinstance(value, float):
-        return None if math.isfinite(value) else (where, value)
-    if isinstance(value, msgspec.Struct):
-        for field in msgspec.structs.fields(value):
-            found = _first_non_finite(getattr(value, field.name), f"{where}.{field.name}")
-            if found:
-                return found
-    elif isinstance(value, tuple | list):
-        for i, item in enumerate(value):
-            found = _first_non_finite(item, f"{where}[{i}]")
-            if found:
-                return found
-    return None

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import msgspec
 
-from spice.errors import UsageError
+from spice.errors import ConfigError, UsageError
 from spice.events import (
     CarrierArrived,
     CarrierCalled,
@@ -47,6 +47,7 @@ from spice.ros2.sim_topics import ROLES as SIM_ROLES
 from spice.ros2.states import CARRIER
 from spice.ros2.tf import base_robot, decode_tf, standard_tf
 from spice.runtime.record import record
+from spice.scenario import Scenario, load_scenario
 
 __all__ = ["ImportRun"]
 
@@ -184,8 +185,11 @@ class ImportRun:
 
     # -- writing ---------------------------------------------------------------
 
-    def write(self, out: Path, *, overwrite: bool, progress: bool) -> ImportReport:
-        """Read the bag, write the log `out`, and return what became of every message."""
+    def write(
+        self, out: Path, *, overwrite: bool, progress: bool, scene: bool = True
+    ) -> ImportReport:
+        """Read the bag, write the log `out` (with its viewer channels unless `scene` is
+        False), and return what became of every message."""
         report = self.report
         report.out = out
         control, topic_of, others = self._control()
@@ -259,7 +263,7 @@ class ImportRun:
             pending.sort(key=lambda e: e.t_ns)  # stable: control order kept at equal times
             stream.run(pending, start, progress=progress)
             log.write(RunEnded(t_ns=last - t0, source="import", reason="completed", detail=""))
-            report.events = log.message_count
+            report.events = log.event_count
             self._finish_report()
             raw_types.update(stream.raw_types)
             return last - t0
@@ -278,6 +282,8 @@ class ImportRun:
                 "spice.ros2.types": types_record(self.types, raw_types),
             },
             timed=False,
+            scene=scene,
+            scenario=_floor_of(header.scenario),
         )
         return report
 
@@ -311,3 +317,11 @@ class ImportRun:
 
 def _at(event: Event, t_ns: int) -> Event:
     return msgspec.structs.replace(event, t_ns=t_ns)
+
+
+def _floor_of(name: str) -> Scenario | None:
+    """The scenario an imported run names, for its viewer channels' floor (None: unknown)."""
+    try:
+        return load_scenario(name)
+    except ConfigError:
+        return None

@@ -112,6 +112,7 @@ def run_metadata(
         config=header.config,
         spice_version=__version__,
         created_at=created_at(t0),
+        clock_origin_ns=t0,
     )
 
 

@@ -10,8 +10,9 @@ and the operator's rescues, the planners' refusals) on SPICE's own topics
 MCAP file's schemas, the `spice_msgs` and `spice_sim_msgs` ones included, so
 `ros2 bag play` and `spice import` need nothing else.
 
-Bag time is the run clock plus the run's `created_at` (its wall-clock start,
-from the log's metadata; 0 if it has none): a bag starts where its run
+Bag time is the run clock plus the run's clock origin (its wall-clock start,
+`clock_origin_ns`, or `created_at` in a log older than origins; 0 if it has
+neither), the log's own log times: a bag starts where its run
 started, and the same log always gives the same bag, byte for byte. The bag
 is written to a temporary folder next to the target and renamed at the end,
 so the target never holds half a bag.
@@ -36,7 +37,7 @@ from rosbags.interfaces import QosTime as _T
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from spice.errors import ConfigError, UsageError
-from spice.events import Event, RunEnded, RunStarted
+from spice.events import Event, RunEnded, RunStarted, event_type
 from spice.log import RUN, LogReader
 from spice.progress import progress as progress_bar
 from spice.ros2 import export_messages as m
@@ -150,8 +151,8 @@ def _check_target(target: Path, overwrite: bool) -> None:
 
 def _write(log: LogReader, bag: Path, report: ExportReport, progress: bool) -> None:
     meta = log.metadata().get(RUN, {})  # as recorded: copied into the bag verbatim
-    base = _start_ns(meta.get("created_at", ""))
-    total = sum(log.topics().values())
+    base = log.clock_origin_ns or _start_ns(meta.get("created_at", ""))
+    total = sum(n for topic, n in log.topics().items() if event_type(topic) is not None)
     events: Iterator[Event] = progress_bar(
         log.events(), total=total, desc="export", unit="event", file=sys.stderr,
         disable=not progress, leave=False,

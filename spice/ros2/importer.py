@@ -96,8 +96,10 @@ def import_bag(
     strategy: str | None = None,
     overwrite: bool = False,
     progress: bool = False,
+    scene: bool = True,
 ) -> ImportReport:
-    """Import the recording at `bag` into the log `out`; see the module docstring.
+    """Import the recording at `bag` into the log `out` (with the viewer channels of
+    `spice.scene` unless `scene` is False); see the module docstring.
 
     Raises BagError when the path is no bag or nothing in it could be imported.
     """
@@ -107,7 +109,7 @@ def import_bag(
         raise UsageError(f"--last {last_s}: expected a window of more than 0 seconds")
     with open_bag(Path(bag)) as opened:
         run = ImportRun(opened, robots=robots, last_s=last_s, strategy=strategy)
-        report = run.write(Path(out), overwrite=overwrite, progress=progress)
+        report = run.write(Path(out), overwrite=overwrite, progress=progress, scene=scene)
     if report.events <= 2:  # the header and the end alone
         Path(out).unlink(missing_ok=True)
         raise BagError(f"{bag}: nothing could be imported: {_why(report)}")

@@ -26,7 +26,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from spice.errors import LogError
-from spice.log import RUN_END, LogWriter, RunMetadata
+from spice.floor import load_map
+from spice.log import RUN_END, LogObserver, LogWriter, RunMetadata
+from spice.scenario import Scenario
+from spice.scene import ScenePainter
 
 __all__ = ["RunResult", "record"]
 
@@ -53,6 +56,8 @@ def record(
     chunk_s: int = 10,
     records: Callable[[], dict[str, dict[str, str]]] | None = None,
     timed: bool = True,
+    scene: bool = True,
+    scenario: Scenario | None = None,
 ) -> RunResult:
     """Write a run's log to `out`: `run(log)` writes its events and returns the run's end.
 
@@ -62,20 +67,22 @@ def record(
     passes in milliseconds (fewer, larger chunks write, read and compress
     better, and their boundaries do not depend on the machine's speed).
     `records()`, called after the run, gives further metadata records by
-    name; `timed` adds the wall time.
+    name; `timed` adds the wall time. `scene` adds the viewer channels
+    (`spice.scene`), drawn on `scenario`'s floor when one is given.
     """
     started = time.perf_counter()
     final = Path(out)
+    painter = _painter(scenario) if scene else None
     if final.exists() and not final.is_file():
         # A device or a pipe is written as it is, never replaced.
         return _write(final, final, metadata, run, overwrite, live, chunk_s, records, timed,
-                      started)  # fmt: skip
+                      started, painter)  # fmt: skip
     with _claim(final):
         if final.exists() and not overwrite:
             raise LogError(f"{final}: file exists; choose another name, or replace it (--force)")
         path = final if live else final.with_name(f".{final.name}.{os.getpid()}.partial")
         return _write(final, path, metadata, run, overwrite, live, chunk_s, records, timed,
-                      started)  # fmt: skip
+                      started, painter)  # fmt: skip
 
 
 def _write(
@@ -89,6 +96,7 @@ def _write(
     records: Callable[[], dict[str, dict[str, str]]] | None,
     timed: bool,
     started: float,
+    painter: Callable[[LogWriter], LogObserver] | None,
 ) -> RunResult:
     try:
         with LogWriter(
@@ -98,13 +106,15 @@ def _write(
             flush_wall_s=0.1 if live else None,
             flush_run_ns=_S if live else chunk_s * _S,
         ) as log:
+            if painter is not None:
+                log.observe(painter(log))
             end_ns = run(log)
             for name, extra in (records() if records is not None else {}).items():
                 log.add_metadata(name, extra)
             wall = time.perf_counter() - started
             if timed:
                 log.add_metadata(RUN_END, {"wall_s": f"{wall:012.3f}"})  # fixed width
-            count = log.message_count
+            count = log.event_count
     except BaseException:
         if path != final:
             path.unlink(missing_ok=True)
@@ -112,6 +122,11 @@ def _write(
     if path != final:
         os.replace(path, final)
     return RunResult(final, count, end_ns, wall)
+
+
+def _painter(scenario: Scenario | None) -> Callable[[LogWriter], LogObserver]:
+    omap = None if scenario is None else load_map(scenario.floor)
+    return lambda log: ScenePainter(log, scenario, omap)
 
 
 @contextlib.contextmanager

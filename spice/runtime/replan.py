@@ -23,6 +23,7 @@ from spice.errors import UsageError
 from spice.events import Event, RunEnded
 from spice.kernel.loop import Loop
 from spice.log import LogReader, LogWriter
+from spice.runtime.assemble import scenario_of
 from spice.runtime.counterfactual import check_swap, child_id, with_parent
 from spice.runtime.record import RunResult, record
 from spice.runtime.recording import Recording, load_recording
@@ -41,8 +42,10 @@ def replan(
     swap: dict[str, str],
     from_s: float | None = None,
     overwrite: bool = False,
+    scene: bool = True,
 ) -> RunResult:
-    """Write the counterfactual of `recording` with the `swap`ped settings to `out`."""
+    """Write the counterfactual of `recording` with the `swap`ped settings to `out`
+    (with the viewer channels unless `scene` is False)."""
     check_swap(swap)
     parent = recording.config
     changes = dict(swap)
@@ -72,6 +75,8 @@ def replan(
         metadata = msgspec.structs.replace(
             metadata, fork_ns=fork_ns, parent_config=parent.canonical()
         )
+    # On the parent's clock: a fork lines up with the run it came from in a viewer.
+    metadata = msgspec.structs.replace(metadata, clock_origin_ns=recording.run.clock_origin_ns)
     history: list[Event] = [header] + [e for e in recording.events[1:] if e.t_ns < fork_ns]
 
     def run(log: LogWriter) -> int:
@@ -91,7 +96,8 @@ def replan(
 
     return record(
         out, metadata, run, overwrite=overwrite, chunk_s=1,
-        records=lambda: scenario_records(scenario),
+        records=lambda: scenario_records(scenario), scene=scene,
+        scenario=scenario_of(config, scenario),
     )  # fmt: skip
 
 
@@ -103,6 +109,7 @@ def replan_log(
     from_s: float | None = None,
     seed: int | None = None,
     overwrite: bool = False,
+    scene: bool = True,
 ) -> RunResult:
     """`spice replan`: the counterfactual of the log at `path`, a simulated or an imported run.
 
@@ -116,5 +123,9 @@ def replan_log(
                 f"--seed {seed}: {path} is a simulated run; its counterfactual keeps the seed it "
                 "was recorded with"
             )
-        return replan(load_recording(path), out, swap=swap, from_s=from_s, overwrite=overwrite)
-    return replan_imported(path, out, swap=swap, from_s=from_s, seed=seed, overwrite=overwrite)
+        return replan(
+            load_recording(path), out, swap=swap, from_s=from_s, overwrite=overwrite, scene=scene
+        )
+    return replan_imported(
+        path, out, swap=swap, from_s=from_s, seed=seed, overwrite=overwrite, scene=scene
+    )

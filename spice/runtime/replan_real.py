@@ -46,7 +46,7 @@ from spice.kernel.config import RunConfig
 from spice.kernel.loop import Loop
 from spice.kernel.strategies import strategy_names
 from spice.log import LogReader, LogWriter
-from spice.runtime.assemble import System, assemble, obstacles_of
+from spice.runtime.assemble import System, assemble, obstacles_of, scenario_of
 from spice.runtime.counterfactual import check_swap, child_id, with_parent
 from spice.runtime.real_fork import (
     MOVED,
@@ -183,6 +183,7 @@ def replan_imported(
     from_s: float | None = None,
     seed: int | None = None,
     overwrite: bool = False,
+    scene: bool = True,
 ) -> RunResult:
     """Re-run an imported recording in the simulator with the `swap`ped settings (a strategy
     is required: the recording has none to keep), from its start or forked at `from_s`
@@ -263,6 +264,10 @@ def replan_imported(
         metadata = msgspec.structs.replace(
             metadata, fork_ns=fork_ns, parent_config=meta.config or _config_of(events[0])
         )
+    # On the parent's clock: a fork lines up with the run it came from in a viewer.
+    metadata = msgspec.structs.replace(
+        metadata, clock_origin_ns=meta.clock_origin_ns or meta.t0_unix_ns
+    )
 
     def run(log: LogWriter) -> int:
         period_ns = config.period_ms * 1_000_000
@@ -285,6 +290,8 @@ def replan_imported(
         overwrite=overwrite,
         chunk_s=1,
         records=lambda: {"spice.replan": operator.notes()},
+        scene=scene,
+        scenario=scenario_of(config, scenario),
     )
 
 

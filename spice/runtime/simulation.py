@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import platform
 from collections.abc import Callable
-from datetime import UTC, datetime
 from pathlib import Path
 
 import msgspec
@@ -22,7 +21,8 @@ from spice.fleets.operator import Operator
 from spice.kernel.config import RunConfig
 from spice.kernel.loop import Loop, Pace
 from spice.log import LogWriter, RunMetadata
-from spice.runtime.assemble import assemble
+from spice.log.clock import run_start
+from spice.runtime.assemble import assemble, scenario_of
 from spice.runtime.record import RunResult, record
 from spice.scenario import Scenario, load_scenario
 from spice.scenario.embedded import RECORD, embed
@@ -86,6 +86,7 @@ def run_header(config: RunConfig, scenario: Scenario, carriers: int) -> RunStart
 def run_metadata(config: RunConfig, header: RunStarted, scenario: str) -> RunMetadata:
     """The `spice.run` record of a simulated run (a counterfactual adds its parent)."""
     profile = config.run_profile()
+    created_at, origin_ns = run_start()  # wall clock (or SOURCE_DATE_EPOCH)
     return RunMetadata(
         run_id=header.run_id,
         scenario=scenario,
@@ -99,7 +100,8 @@ def run_metadata(config: RunConfig, header: RunStarted, scenario: str) -> RunMet
         config=config.canonical(),
         profile=profile.name,
         profile_params=profile.canonical(),
-        created_at=datetime.now(UTC).isoformat(timespec="seconds"),  # wall clock
+        created_at=created_at,
+        clock_origin_ns=origin_ns,
     )
 
 
@@ -110,8 +112,10 @@ def simulate(
     overwrite: bool = False,
     realtime: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    scene: bool = True,
 ) -> RunResult:
-    """Run the live system on the config's scenario and write its log to `out`."""
+    """Run the live system on the config's scenario and write its log to `out`
+    (with the viewer channels of `spice.scene` unless `scene` is False)."""
     config.check()
     scenario = load_scenario(config.scenario)
     system = assemble(config, scenario)
@@ -137,7 +141,8 @@ def simulate(
 
     return record(
         out, metadata, run, overwrite=overwrite, live=realtime,
-        records=lambda: scenario_records(scenario),
+        records=lambda: scenario_records(scenario), scene=scene,
+        scenario=scenario_of(config, scenario),
     )  # fmt: skip
 
 

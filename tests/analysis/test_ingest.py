@@ -108,6 +108,8 @@ def test_each_run_has_every_event_of_its_log_in_order(fixtures: Fixtures) -> Non
             topics = log.topics()
         (run_id,) = query(fixtures.db, "SELECT run_id FROM runs WHERE file = ?", str(path))[0]
         for topic, count in topics.items():
+            if topic.startswith("/scene/"):
+                continue  # viewer channels: no events, no table
             table = table_name(topic)
             rows = query(fixtures.db, f"SELECT count(*) FROM {table} WHERE run_id = ?", run_id)
             assert rows[0][0] == count, topic

@@ -1,0 +1,77 @@
+"""What the viewer channels cost: log size and run time with and without `/scene/...`.
+
+    .venv/bin/python bench/scene_cost.py [--rounds 3] [--carriers 5] [--duration 600]
+        [--seed 1]
+
+Each round runs every strategy twice in one fresh process, with the viewer channels
+and with `scene=False` (the real `simulate` path, the log written to a temporary
+folder), alternating which goes first; the best wall time of the rounds and the log
+sizes are printed with their ratios. Issue 16's budget: at most +30% log size and
++15% run time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+
+_ROUND = """
+import json, sys, tempfile, time
+from pathlib import Path
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
+strategies, carriers, duration, seed, first = json.loads(sys.argv[1])
+out = {}
+with tempfile.TemporaryDirectory() as tmp:
+    for name in strategies:  # imports, and the compiled kernels loaded
+        simulate(RunConfig(strategy=name, carriers=2, duration_s=10.0), Path(tmp) / "w.mcap",
+                 overwrite=True)
+    for name in strategies:
+        config = RunConfig(strategy=name, carriers=carriers, duration_s=duration, seed=seed)
+        for scene in ((True, False) if first else (False, True)):
+            path = Path(tmp) / f"{name}-{scene}.mcap"
+            started = time.perf_counter()
+            simulate(config, path, scene=scene)
+            out[f"{name}/{scene}"] = [time.perf_counter() - started, path.stat().st_size]
+print(json.dumps(out))
+"""
+
+STRATEGIES = ["stap", "fpsp-sq", "fpsp-dq"]
+
+
+def main() -> None:
+    """Run the rounds and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--carriers", type=int, default=5)
+    parser.add_argument("--duration", type=float, default=600.0)
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args()
+    best: dict[str, list[float]] = {}
+    for r in range(args.rounds):
+        spec = json.dumps([STRATEGIES, args.carriers, args.duration, args.seed, r % 2 == 0])
+        done = subprocess.run(
+            [sys.executable, "-c", _ROUND, spec], check=True, capture_output=True, text=True
+        )
+        for key, (wall, size) in json.loads(done.stdout).items():
+            was = best.get(key)
+            best[key] = [min(wall, was[0]) if was else wall, size]
+        print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
+    print(f"# {platform.processor() or platform.machine()}, python {platform.python_version()}, "
+          f"{args.carriers} carriers x {args.duration:g} s, seed {args.seed}, "
+          f"best of {args.rounds}")  # fmt: skip
+    print(f"{'strategy':10} {'wall s':>8} {'no scene':>9} {'ratio':>6}   "
+          f"{'log MiB':>8} {'no scene':>9} {'ratio':>6}")  # fmt: skip
+    for name in STRATEGIES:
+        (wall, size), (bare_wall, bare_size) = best[f"{name}/True"], best[f"{name}/False"]
+        print(
+            f"{name:10} {wall:8.2f} {bare_wall:9.2f} {wall / bare_wall:6.3f}   "
+            f"{size / 2**20:8.2f} {bare_size / 2**20:9.2f} {size / bare_size:6.3f}"
+        )
+
+
+if __name__ == "__main__":
+    main()

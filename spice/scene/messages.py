@@ -1,0 +1,213 @@
+"""Foxglove's well-known messages as JSON-ready dicts: the floor, frames and scene entities.
+
+Every builder returns what Foxglove's JSON Schema of the type asks for, all the
+required fields included (`tests/scene/test_schemas.py` validates them against
+the schemas as shipped). Coordinates are rounded to a tenth of a millimetre: the
+messages are for eyes, the events keep the exact values.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from spice.floor import OccupancyMap
+
+__all__ = [
+    "Colour",
+    "arrow",
+    "cube",
+    "cylinder",
+    "deletion",
+    "entity",
+    "frame_transform",
+    "grid",
+    "line",
+    "sphere",
+    "stamp",
+    "text",
+]
+
+Colour = tuple[float, float, float, float]
+Json = dict[str, Any]
+
+_S = 1_000_000_000
+#: foxglove.NumericType INT8: cells as nav_msgs/OccupancyGrid holds them (-1 unknown).
+_INT8 = 2
+_LINE_STRIP, _LINE_LOOP = 0, 1
+_NONE: list[Any] = []
+
+
+def stamp(unix_ns: int) -> Json:
+    """A foxglove time: whole seconds and nanoseconds since 1970."""
+    return {"sec": unix_ns // _S, "nsec": unix_ns % _S}
+
+
+def _r(value: float) -> float:
+    return round(value, 4)
+
+
+def _point(x: float, y: float, z: float = 0.0) -> Json:
+    return {"x": _r(x), "y": _r(y), "z": _r(z)}
+
+
+def _pose(x: float = 0.0, y: float = 0.0, yaw: float = 0.0, z: float = 0.0) -> Json:
+    return {"position": _point(x, y, z), "orientation": _yaw(yaw)}
+
+
+def _yaw(theta: float) -> Json:
+    half = theta / 2
+    return {"x": 0.0, "y": 0.0, "z": _r(math.sin(half)), "w": _r(math.cos(half))}
+
+
+def _rgba(colour: Colour) -> Json:
+    r, g, b, a = colour
+    return {"r": r, "g": g, "b": b, "a": a}
+
+
+def grid(omap: OccupancyMap, unix_ns: int, frame: str = "map") -> Json:
+    """foxglove.Grid of an occupancy map: one INT8 `occupancy` field per cell (-1 unknown,
+    0 free, 100 occupied), row 0 at the map's origin as the map holds it."""
+    width = omap.shape[1]
+    ox, oy, yaw = omap.origin
+    cells = np.ascontiguousarray(omap.data, dtype=np.int8)
+    return {
+        "timestamp": stamp(unix_ns),
+        "frame_id": frame,
+        "pose": _pose(ox, oy, yaw),
+        "column_count": width,
+        "cell_size": {"x": omap.resolution, "y": omap.resolution},
+        "row_stride": width,
+        "cell_stride": 1,
+        "fields": [{"name": "occupancy", "offset": 0, "type": _INT8}],
+        "data": base64.b64encode(cells.tobytes()).decode("ascii"),
+    }
+
+
+def frame_transform(
+    unix_ns: int, child: str, x: float, y: float, theta: float, parent: str = "map"
+) -> Json:
+    """One foxglove.FrameTransform: `child`'s pose in `parent`, on the floor."""
+    return {
+        "timestamp": stamp(unix_ns),
+        "parent_frame_id": parent,
+        "child_frame_id": child,
+        "translation": _point(x, y),
+        "rotation": _yaw(theta),
+    }
+
+
+def entity(
+    unix_ns: int,
+    frame: str,
+    id: str,
+    *,
+    lifetime_ns: int = 0,
+    metadata: Iterable[tuple[str, str]] = (),
+    arrows: Sequence[Json] = _NONE,
+    cubes: Sequence[Json] = _NONE,
+    spheres: Sequence[Json] = _NONE,
+    cylinders: Sequence[Json] = _NONE,
+    lines: Sequence[Json] = _NONE,
+    texts: Sequence[Json] = _NONE,
+) -> Json:
+    """A foxglove.SceneEntity; a later one of the same id replaces it (lifetime 0: forever)."""
+    return {
+        "timestamp": stamp(unix_ns),
+        "frame_id": frame,
+        "id": id,
+        "lifetime": {"sec": lifetime_ns // _S, "nsec": lifetime_ns % _S},
+        "frame_locked": True,
+        "metadata": [{"key": k, "value": v} for k, v in metadata],
+        "arrows": list(arrows),
+        "cubes": list(cubes),
+        "spheres": list(spheres),
+        "cylinders": list(cylinders),
+        "lines": list(lines),
+        "triangles": [],
+        "texts": list(texts),
+        "models": [],
+    }
+
+
+def deletion(unix_ns: int, id: str) -> Json:
+    """A foxglove.SceneEntityDeletion of the entity `id` on its topic."""
+    return {"timestamp": stamp(unix_ns), "type": 0, "id": id}
+
+
+def cube(x: float, y: float, yaw: float, size: tuple[float, float, float], colour: Colour) -> Json:
+    """A box centred at (x, y, half its height), turned by `yaw`."""
+    return {
+        "pose": _pose(x, y, yaw, size[2] / 2),
+        "size": {"x": size[0], "y": size[1], "z": size[2]},
+        "color": _rgba(colour),
+    }
+
+
+def cylinder(x: float, y: float, radius: float, height: float, colour: Colour) -> Json:
+    """An upright cylinder standing on the floor at (x, y)."""
+    return {
+        "pose": _pose(x, y, 0.0, height / 2),
+        "size": {"x": 2 * radius, "y": 2 * radius, "z": height},
+        "bottom_scale": 1.0,
+        "top_scale": 1.0,
+        "color": _rgba(colour),
+    }
+
+
+def sphere(x: float, y: float, z: float, diameter: float, colour: Colour) -> Json:
+    """A ball of `diameter` centred at (x, y, z)."""
+    return {
+        "pose": _pose(x, y, 0.0, z),
+        "size": {"x": diameter, "y": diameter, "z": diameter},
+        "color": _rgba(colour),
+    }
+
+
+def arrow(x: float, y: float, yaw: float, length: float, colour: Colour, z: float = 0.0) -> Json:
+    """An arrow from (x, y) pointing along `yaw`, `length` long."""
+    return {
+        "pose": _pose(x, y, yaw, z),
+        "shaft_length": 0.7 * length,
+        "shaft_diameter": 0.02,
+        "head_length": 0.3 * length,
+        "head_diameter": 0.06,
+        "color": _rgba(colour),
+    }
+
+
+def line(
+    points: Iterable[tuple[float, float]],
+    colour: Colour,
+    *,
+    closed: bool = False,
+    thickness: float = 0.03,
+    z: float = 0.01,
+) -> Json:
+    """A polyline (closed: a polygon) through `points` on the floor, `z` above it."""
+    return {
+        "type": _LINE_LOOP if closed else _LINE_STRIP,
+        "pose": _pose(),
+        "thickness": thickness,
+        "scale_invariant": False,
+        "points": [_point(x, y, z) for x, y in points],
+        "color": _rgba(colour),
+        "colors": [],
+        "indices": [],
+    }
+
+
+def text(x: float, y: float, z: float, words: str, colour: Colour, size: float = 14.0) -> Json:
+    """A label facing the camera at (x, y, z), `size` pixels high whatever the zoom."""
+    return {
+        "pose": _pose(x, y, 0.0, z),
+        "billboard": True,
+        "font_size": size,
+        "scale_invariant": True,
+        "color": _rgba(colour),
+        "text": words,
+    }
