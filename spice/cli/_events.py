@@ -33,13 +33,7 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit {args.limit}: expected a count of 0 or more")
     with LogReader(args.log) as log:
         if args.topic:
-            known = log.topics()
-            missing = [t for t in args.topic if t not in known]
-            if missing:
-                raise UsageError(
-                    f"{args.log}: no topic {', '.join(missing)}; "
-                    f"the log has {', '.join(known) or 'no topics'}"
-                )
+            log.require_topics(args.topic)
         start = None if args.since is None else round(args.since * _S)
         end = None if args.until is None else round(args.until * _S)
         encode = msgspec.json.Encoder().encode

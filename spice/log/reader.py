@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import os
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from types import TracebackType
 
 from mcap.records import Metadata
 
+from spice.errors import UsageError
 from spice.events import Event
 from spice.log._chunks import MessageBatch
 from spice.log._file import DEFAULT_LIMIT, McapFile
@@ -56,6 +57,17 @@ class LogReader(McapFile):
         for channel in self.channels.values():
             totals[channel.topic] = totals.get(channel.topic, 0) + counts.get(channel.id, 0)
         return totals
+
+    def require_topics(self, topics: Iterable[str]) -> dict[str, int]:
+        """`topics()`, or a UsageError naming the file, the topics it lacks and those it has."""
+        known = self.topics()
+        missing = [t for t in topics if t not in known]
+        if missing:
+            raise UsageError(
+                f"{self.path}: no topic {', '.join(missing)}; "
+                f"the log has {', '.join(known) or 'no topics'}"
+            )
+        return known
 
     @guarded
     def time_range(self) -> tuple[int, int] | None:
