@@ -90,6 +90,10 @@ def _converter(t: mi.Type) -> Callable[[list[Any]], Any]:
     dtype = _DTYPES.get(type(t))
     if dtype is not None:
         return lambda values: _numbers(values, dtype)
+    if isinstance(t, mi.UnionType) and _is_plain(t):
+        # Optional values stay objects with None: pandas would make a column of optional
+        # strings its string dtype, with NaN for None.
+        return lambda values: pd.Series(_objects(values), dtype=object, copy=False)
     if _is_plain(t):
         return _objects
     # Tuples, structs inside unions, dicts: plain lists and dicts, bytes kept as bytes.

@@ -53,6 +53,9 @@ class Run:
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
+        """The path as given, for messages; the file is read by its absolute path, so a
+        notebook that changes its folder keeps its runs."""
+        self._file = self.path.absolute()
         with LogReader(self.path) as log:
             self._topics = log.topics()
             self._types = _typed_topics(log)
@@ -114,7 +117,7 @@ class Run:
             raise UsageError(
                 f"last_s={last_s!r}: expected seconds of 0 or more (0 or None: the whole run)"
             )
-        with LogReader(self.path) as log:
+        with LogReader(self._file) as log:
             metrics = metrics_of_reader(log, last_s or None)
             out = metrics.to_json()
             window = (round(metrics.window_s[0] * _S), round(metrics.window_s[1] * _S))
@@ -131,7 +134,7 @@ class Run:
             raise UsageError(
                 f"{self.path}: at_s={at_s!r}: expected a time between 0 and {self.end_s:.1f} s"
             )
-        return state_at(self.path, round(at_s * _S))
+        return state_at(self._file, round(at_s * _S))
 
     def replay(self, scope: ReplayScope = "all", jobs: int = 1) -> ReplayCheck:
         """Re-derive every decision of the run from its inputs and check it (`spice replay`).
@@ -148,7 +151,7 @@ class Run:
         if jobs < 1:
             raise UsageError(f"jobs={jobs!r}: expected a number of processes, 1 or more")
         try:
-            result = replay(self.path, scope, segmenter=ByChunks(jobs) if jobs > 1 else None)
+            result = replay(self._file, scope, segmenter=ByChunks(jobs) if jobs > 1 else None)
         except Divergence as err:
             return ReplayCheck(False, err.index, 0, None, False, scope, f"diverges at {err}")
         return ReplayCheck(
@@ -157,7 +160,7 @@ class Run:
 
     def _typed(self, topic: str) -> str:
         if topic not in self._topics:
-            with LogReader(self.path) as log:
+            with LogReader(self._file) as log:
                 log.require_topics([topic])
         if topic not in self._types:
             raise UsageError(
@@ -179,7 +182,10 @@ class Run:
         """One frame per topic, read in one pass over the log (a bar for a long read)."""
         buckets: dict[EventType, list[Event]] = {self._types[t]: [] for t in topics}
         total = sum(self._topics[t] for t in topics)
-        with LogReader(self.path) as log, progress(total=total, desc="events", unit="event") as bar:
+        with (
+            LogReader(self._file) as log,
+            progress(total=total, desc="events", unit="event") as bar,
+        ):
             for batch, _ in log.event_batches(topics, start, end):
                 if len(buckets) == 1:
                     next(iter(buckets.values())).extend(batch)
