@@ -10,7 +10,11 @@ docs/notebook.md). They are loaded on first use: `import spice` stays as light a
 every `spice ...` command needs it.
 """
 
-from typing import Any
+# Not `typing.TYPE_CHECKING`: `typing` alone costs more than the rest of `import spice`;
+# type checkers take the name for what it means.
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from spice.notebook import Database, ReplayCheck, Run, connect, open
 
 __version__ = "0.1.0"
 
@@ -20,7 +24,7 @@ _NOTEBOOK = ("Database", "ReplayCheck", "Run", "connect", "open")
 __all__ = ["Database", "ReplayCheck", "Run", "__version__", "connect", "open"]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
     if name in _NOTEBOOK:
         from spice import notebook
 
@@ -29,4 +33,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *_NOTEBOOK})
+    return sorted({*globals(), *_NOTEBOOK} - {"TYPE_CHECKING"})
