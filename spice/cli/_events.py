@@ -37,13 +37,7 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit {args.limit}: expected a count of 0 or more")
     with LogReader(args.log) as log:
         if args.topic:
-            known = log.topics()
-            missing = [t for t in args.topic if t not in known]
-            if missing:
-                raise UsageError(
-                    f"{args.log}: no topic {', '.join(missing)}; "
-                    f"the log has {', '.join(known) or 'no topics'}"
-                )
+            log.require_topics(args.topic)
         topics = args.topic
         if not topics:
             # The viewer channels (the scene Foxglove draws) only when asked for by name.
