@@ -217,8 +217,9 @@ def _window(
     return start, stop
 
 
-def _figure(scenario: Scenario) -> tuple[Figure, Axes]:
-    fig = Figure(figsize=FIGSIZE, layout="constrained")
+def _figure(scenario: Scenario, figsize: tuple[float, float] = FIGSIZE) -> tuple[Figure, Axes]:
+    """A figure with the static floor: map, workstations, queue points, start; axes fitted."""
+    fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     omap = scenario.floor_map()
