@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
+from matplotlib.colors import to_rgb
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from matplotlib.text import Annotation
@@ -128,7 +129,7 @@ class FloorAnimation:
         stepped: bool,
         dynamic_queues: bool,
     ) -> None:
-        self._scene = scene
+        self.scene = scene
         self._stepped = stepped
         self.fig, self.ax = _figure(scene, VIDEO_FIGSIZE)
         self.fig.set_dpi(dpi)
@@ -172,6 +173,13 @@ class FloorAnimation:
         width, height = self.fig.canvas.get_width_height()
         return width, height
 
+    @property
+    def key_colours(self) -> list[tuple[int, int, int]]:
+        """The colours that carry meaning (states, carriers), as 8-bit RGB: a GIF's
+        palette keeps them exact however few pixels of the first frame have them."""
+        named = [*STATE_COLOURS.values(), _UNKNOWN_STATE, *self._colours.values(), _DYNAMIC_QUEUE]
+        return [_rgb8(colour) for colour in named]
+
     def draw(self, frame: FloorFrame) -> npt.NDArray[np.uint8]:
         """The frame as an (height, width, 3) RGB array."""
         snapshot = frame.snapshot
@@ -190,7 +198,7 @@ class FloorAnimation:
         for point in frame.queue_points:
             self._queue_point(point)
         discs = [self._carriers[c].disc for c in sorted(on_floor)]
-        arrange_labels(self.fig, self.ax, discs, self._scene)
+        arrange_labels(self.fig, self.ax, discs, self.scene)
         step = f"  step {snapshot.step}" if self._stepped else ""
         self.clock.set_text(f"t = {snapshot.t_ns / 1e9:.1f} s{step}")
         canvas = self.fig.canvas
@@ -280,6 +288,11 @@ def video_title(header: RunStarted | None, name: str, speed: float) -> str:
         f"{header.run_id}: strategy {header.strategy}, {header.carriers} carriers, "
         f"seed {header.seed}; {pace}"
     )
+
+
+def _rgb8(colour: str) -> tuple[int, int, int]:
+    red, green, blue = to_rgb(colour)
+    return round(255 * red), round(255 * green), round(255 * blue)
 
 
 def _line(ax: Axes, **style: Any) -> Line2D:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from fractions import Fraction
 from pathlib import Path
 from typing import Literal, Protocol
@@ -93,17 +93,25 @@ def atomic_output(path: Path) -> Iterator[Path]:
         temporary.unlink(missing_ok=True)
 
 
-def open_writer(fmt: VideoFormat, path: Path, fps: int, size: tuple[int, int]) -> VideoWriter:
-    """A writer of `fmt` to `path` for frames of `size` (width, height) at `fps`."""
+def open_writer(
+    fmt: VideoFormat,
+    path: Path,
+    fps: int,
+    size: tuple[int, int],
+    colours: Sequence[tuple[int, int, int]] = (),
+) -> VideoWriter:
+    """A writer of `fmt` to `path` for frames of `size` (width, height) at `fps`;
+    a GIF's palette holds `colours` exactly."""
     if fmt == "gif":
-        return _GifWriter(path, fps)
+        return _GifWriter(path, fps, colours)
     return _Mp4Writer(path, fps, size)
 
 
 class _GifWriter:
-    def __init__(self, path: Path, fps: int) -> None:
+    def __init__(self, path: Path, fps: int, colours: Sequence[tuple[int, int, int]]) -> None:
         self._file = path.open("wb")
         self._fps = fps
+        self._colours = colours
         self._count = 0
         self._palette: object = None
         self._previous: npt.NDArray[np.uint8] | None = None
@@ -114,7 +122,7 @@ class _GifWriter:
         image = Image.fromarray(rgb, "RGB")
         first = self._palette is None
         if self._palette is None:
-            self._palette = _palette_of(rgb)
+            self._palette = _palette_of(rgb, self._colours)
         assert isinstance(self._palette, Image.Image)
         indexed = image.quantize(palette=self._palette, dither=Image.Dither.NONE)
         if first:
@@ -140,13 +148,13 @@ class _GifWriter:
             self._file.close()
 
 
-def _palette_of(rgb: npt.NDArray[np.uint8]) -> object:
-    """A palette image: the frame's commonest colours, then a median cut's spread.
+def _palette_of(rgb: npt.NDArray[np.uint8], keys: Sequence[tuple[int, int, int]]) -> object:
+    """A palette image: the `keys`, the frame's commonest colours, a median cut's spread.
 
-    The commonest are the solid fills (map, workstations, every state's and
-    carrier's key in the legend), which keep their exact colour, where a median
-    cut alone would merge a legend key of a few pixels with its neighbour; the
-    median cut adds the thin lines' colours. Anti-aliased edges take the nearest.
+    The keys (states, carriers) stay exact though a frame may show one on a few
+    pixels of the legend only; the commonest colours are the solid fills (map,
+    workstations); the median cut adds the thin lines' colours. Anti-aliased
+    edges take the nearest.
     """
     from PIL import Image
 
@@ -154,10 +162,11 @@ def _palette_of(rgb: npt.NDArray[np.uint8]) -> object:
     common = colours[np.argsort(-counts, kind="stable")[:_COMMON]]
     cut = Image.fromarray(rgb, "RGB").quantize(256 - _COMMON, method=Image.Quantize.MEDIANCUT)
     spread = np.frombuffer(bytes(cut.getpalette() or []), np.uint8).reshape(-1, 3)
-    chosen = [tuple(c) for c in common]
-    chosen += [c for c in map(tuple, spread) if c not in set(chosen)]
+    chosen: dict[tuple[int, ...], None] = {}  # a dict: ordered, without repeats
+    for colour in (*keys, *map(tuple, common), *map(tuple, spread)):
+        chosen.setdefault(tuple(int(c) for c in colour))
     palette = Image.new("P", (1, 1))
-    palette.putpalette(np.array(chosen[:256], np.uint8).tobytes())
+    palette.putpalette(np.array(list(chosen)[:256], np.uint8).tobytes())
     return palette
 
 

@@ -32,7 +32,7 @@ from spice.report._video import (
 )
 from spice.report.floorplot import _stepped
 
-__all__ = ["Rendered", "frame_times", "render_run"]
+__all__ = ["Rendered", "floor_animation", "frame_times", "render_run"]
 
 _S = 1_000_000_000
 #: Past this a render is a mistake (an hour of video at 60 fps), not a wish.
@@ -88,25 +88,16 @@ def render_run(
             raise LogError(f"{log.path}: holds no events, so there is nothing to render.")
         first_s, last_s = _window(span[1] / _S, from_s, to_s)
         times = frame_times(first_s, last_s, speed, fps)
-        header = read_header(log)
-        scene = resolve_scenario(log, header, scenario)
-        animation = FloorAnimation(
-            scene,
-            carrier_order(scene, header, set()),
-            video_title(header, log.path.name, speed),
-            dpi,
-            stepped=header is not None and _stepped(header.strategy),
-            dynamic_queues=log.topics().get(QueueMoved.topic, 0) > 0,
-        )
+        animation = floor_animation(log, speed, dpi, scenario)
         width, height = animation.size
-        stations = [ws.id for ws in scene.workstations]
+        stations = [ws.id for ws in animation.scene.workstations]
         with (
             atomic_output(path) as temporary,
             progress(
                 total=len(times), desc="render", unit="frame", disable=not show_progress
             ) as bar,
         ):
-            writer = open_writer(fmt, temporary, fps, (width, height))
+            writer = open_writer(fmt, temporary, fps, (width, height), animation.key_colours)
             try:
                 for frame in floor_frames(log, times, stations):
                     writer.add(animation.draw(frame))
@@ -118,6 +109,22 @@ def render_run(
     wall = time.perf_counter() - started
     size = path.stat().st_size
     return Rendered(path, len(times), fps, first_s, last_s, speed, width, height, size, wall)
+
+
+def floor_animation(
+    log: LogReader, speed: float, dpi: float, scenario: str | None = None
+) -> FloorAnimation:
+    """The animation `render_run` draws the log's frames on (its axes map metres to pixels)."""
+    header = read_header(log)
+    scene = resolve_scenario(log, header, scenario)
+    return FloorAnimation(
+        scene,
+        carrier_order(scene, header, set()),
+        video_title(header, log.path.name, speed),
+        dpi,
+        stepped=header is not None and _stepped(header.strategy),
+        dynamic_queues=log.topics().get(QueueMoved.topic, 0) > 0,
+    )
 
 
 def frame_times(from_s: float, to_s: float, speed: float, fps: int) -> list[int]:
