@@ -31,9 +31,19 @@ def register(commands: Any) -> None:
         "--to", dest="to_s", type=seconds, metavar="S", help="to S seconds (default: the end)"
     )
     parser.add_argument(
-        "--speed", type=float, default=1.0, metavar="X", help="run seconds per video second"
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="run seconds per video second (default 1: real time)",
     )
-    parser.add_argument("--fps", type=int, default=10, metavar="N", help="frames per second")
+    parser.add_argument(
+        "--fps",
+        type=int,
+        default=10,
+        metavar="N",
+        help="frames per second of video (default 10; at most 50 for .gif, 60 for .mp4)",
+    )
     parser.add_argument(
         "--dpi",
         type=float,

@@ -1,7 +1,8 @@
 """Figures of runs: floor plots of traces, plans and states, drawn from the log alone.
 
 `plot_run` returns a matplotlib `Figure` on the Agg canvas (no pyplot state);
-`save_plot` writes it as PNG, SVG or PDF by the file's extension.
+`save_plot` writes it as PNG, SVG or PDF by the file's extension;
+`render_run` animates a span of the run as a GIF or an MP4.
 `read_traces` and `read_snapshot` are what the plot reads from the log:
 each carrier's poses over a span, and the floor at one instant.
 `spice.report.stats` holds the statistics of section 5.2.1 and appendix A.
@@ -18,6 +19,7 @@ from spice.report.floorplot import (
     plot_run,
     save_plot,
 )
+from spice.report.render import Rendered, render_run
 from spice.report.stats import (
     Assumptions,
     BoxStats,
@@ -39,6 +41,7 @@ __all__ = [
     "CarrierAt",
     "OmnibusResult",
     "PairResult",
+    "Rendered",
     "Snapshot",
     "Trace",
     "assumptions",
@@ -54,5 +57,6 @@ __all__ = [
     "plot_run",
     "read_snapshot",
     "read_traces",
+    "render_run",
     "save_plot",
 ]

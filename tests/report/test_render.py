@@ -70,6 +70,8 @@ def test_a_gif_of_a_60_s_window_has_frames_that_change(
 ) -> None:
     frames = gif_frames(gif)
     assert len(frames) == 50
+    with Image.open(gif) as image:  # 50 frames of 1/5 s: 10 s of video
+        assert [f.info["duration"] for f in ImageSequence.Iterator(image)] == [200] * 50
     assert all(f.shape == frames[0].shape for f in frames)
     # Every frame differs from the one before, and not only in the clock's corner:
     # the floor's left half (no clock there) changes over the window too.
@@ -261,3 +263,22 @@ def test_the_fold_keeps_where_dynamic_queue_points_moved() -> None:
     assert [(q.x, q.theta) for q in at_2.queue_points] == [(1.5, 1)]
     assert at_2.snapshot.stations == {"lid_cell": "READY_FOR_ROBOT"}
     assert [c.carrier for c in at_2.snapshot.carriers] == ["polybot01"]
+
+
+def test_gif_delays_add_up_to_the_video_and_repeated_frames_still_count(tmp_path: Path) -> None:
+    from spice.report._video import open_writer
+
+    rng = np.random.default_rng(3)
+    frames = [rng.integers(0, 255, (12, 16, 3), dtype=np.uint8) for _ in range(15)]
+    frames.insert(5, frames[4].copy())  # a frame like the one before: nothing changed
+    out = tmp_path / "delays.gif"
+    writer = open_writer("gif", out, 8, (16, 12), [(255, 0, 0)])
+    for frame in frames:
+        writer.add(frame)
+    writer.close()
+    with Image.open(out) as image:
+        delays = [f.info["duration"] for f in ImageSequence.Iterator(image)]
+    assert len(delays) == 16 and sum(delays) == 2000  # 16 frames at 8 fps: 2 s
+    assert set(delays) == {120, 130}  # 12.5 hundredths each, rounded in turn
+    decoded = gif_frames(out)
+    assert (decoded[5] == decoded[4]).all() and (decoded[6] != decoded[5]).any()
