@@ -282,3 +282,35 @@ def test_gif_delays_add_up_to_the_video_and_repeated_frames_still_count(tmp_path
     assert set(delays) == {120, 130}  # 12.5 hundredths each, rounded in turn
     decoded = gif_frames(out)
     assert (decoded[5] == decoded[4]).all() and (decoded[6] != decoded[5]).any()
+
+
+def test_dynamic_queue_points_are_drawn_where_they_moved(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from spice.log import LogWriter
+    from spice.report._animation import _DYNAMIC_QUEUE
+
+    events: list[Event] = [
+        Pose(t_ns=i * S // 10, source="sim", carrier="polybot01", x=4.25, y=1.25, theta=1.6)
+        for i in range(31)
+    ]
+    events.insert(10, QueueMoved(t_ns=S, source="queues", workstation="lid_cell", slot=0,
+                                 x=3.0, y=1.0, theta=0.0))  # fmt: skip
+    log = tmp_path / "dq.mcap"
+    with LogWriter(log) as writer:
+        for event in events:
+            writer.write(event)
+    out = tmp_path / "dq.gif"
+    args = ["render", str(log), "-o", str(out), "--scenario", "lab", "--fps", "2", "--dpi", "80"]
+    assert main([*args, "--no-progress"]) == 0
+    frames = gif_frames(out)  # at 0, 0.5, ..., 2.5 s
+    with LogReader(log) as reader:
+        animation = floor_animation(reader, 1, 80, "lab")
+    row, col = pixel(animation, 3.0 + 0.22, 1.0)  # the ring's rightmost point
+    blue = np.array(Image.new("RGB", (1, 1), _DYNAMIC_QUEUE).getpixel((0, 0)))
+
+    def ring_drawn(frame: np.ndarray) -> bool:
+        near = frame[row - 2 : row + 3, col - 2 : col + 3].reshape(-1, 3).astype(int)
+        return bool((np.abs(near - blue).sum(axis=1) < 60).any())
+
+    assert [ring_drawn(f) for f in frames] == [False, False, True, True, True, True]
