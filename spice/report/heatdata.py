@@ -24,9 +24,9 @@ __all__ = [
     "QUANTITIES",
     "HeatCells",
     "Quantity",
+    "has_heat_views",
     "heat_of_groups",
     "heat_of_log",
-    "has_heat_views",
     "quantity",
 ]
 
