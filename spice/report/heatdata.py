@@ -10,7 +10,6 @@ is ingested into an in-memory database first, through the same ingest as `spice 
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -89,9 +88,14 @@ def heat_of_log(log: str | os.PathLike[str], name: str, last_s: float | None) ->
         if report.failed:
             raise LogError(f"{path}: {report.failed[0][1]}")
         (run_id,) = con.execute("SELECT run_id FROM runs").fetchone() or ("?",)
-        cells = _cells(con, f"SELECT ix, iy, {q.column} FROM heat_cells_over(?)", [last_s])
-        window = _window_s(con, last_s)
-        return HeatCells(str(run_id), cells, 1, False, window, file=str(path))
+        rows = con.execute(
+            f"SELECT ix, iy, {q.column} FROM heat_cells_over(?) ORDER BY ix, iy", [last_s]
+        ).fetchall()
+        cells = tuple((int(ix), int(iy), float(v)) for ix, iy, v in rows if v and v > 0)
+        (window_ns,) = con.execute(
+            "SELECT max(end_ns - start_ns) FROM run_window(?)", [last_s]
+        ).fetchone() or (0,)
+        return HeatCells(str(run_id), cells, 1, False, (window_ns or 0) / 1e9, file=str(path))
     finally:
         con.close()
 
@@ -107,33 +111,50 @@ def heat_of_groups(
     """One panel per strategy and carrier count of the database (those picked, if given),
     in strategy then carrier order; UsageError if the picks match no runs."""
     q = quantity(name)
+    picks = [strategy, strategy, carriers, carriers]
     groups = con.execute(
-        "SELECT strategy, carriers, count(*), min(file) FROM runs "
-        "WHERE (? IS NULL OR strategy = ?) AND (? IS NULL OR carriers = ?) "
-        "GROUP BY ALL ORDER BY strategy NULLS LAST, carriers NULLS LAST",
-        [strategy, strategy, carriers, carriers],
+        "SELECT r.strategy, r.carriers, count(*), min(r.file), max(w.end_ns - w.start_ns) "
+        f"FROM runs AS r JOIN run_window(?) AS w USING (run_id) {_PICK} "
+        "GROUP BY ALL ORDER BY r.strategy NULLS LAST, r.carriers NULLS LAST",
+        [last_s, *picks],
     ).fetchall()
     if not groups:
-        known = con.execute(
-            "SELECT DISTINCT strategy || ' x ' || carriers FROM runs ORDER BY 1"
-        ).fetchall()
-        picked = " ".join(
-            f"{flag} {value}"
-            for flag, value in (("--strategy", strategy), ("--carriers", carriers))
-            if value is not None
-        )
-        raise UsageError(
-            f"{picked or 'the database'}: no runs; the database has "
-            f"{', '.join(str(k) for (k,) in known) or 'no runs'} (strategy x carriers)."
-        )
-    sql = f"SELECT ix, iy, {q.column} FROM heat_groups_over(?) AS r {_GROUP}"
+        raise UsageError(_no_runs(con, strategy, carriers))
+    # One query for every panel: each heat_groups_over computes the cells of all runs.
+    cells: dict[tuple[Any, Any], list[tuple[int, int, float]]] = {}
+    for strat, count, ix, iy, value in con.execute(
+        f"SELECT r.strategy, r.carriers, ix, iy, {q.column} FROM heat_groups_over(?) AS r "
+        f"{_PICK} ORDER BY ix, iy",
+        [last_s, *picks],
+    ).fetchall():
+        if value and value > 0:
+            cells.setdefault((strat, count), []).append((int(ix), int(iy), float(value)))
     panels = []
-    for strat, count, runs, file in groups:
-        cells = _cells(con, sql, [last_s, strat, count])
+    for strat, count, runs, file, window_ns in groups:
         title = f"{strat}, {count} carriers ({runs} run{'s' if runs != 1 else ''})"
-        window = _window_s(con, last_s, _GROUP, [strat, count])
-        panels.append(HeatCells(title, cells, runs, True, window, strat, count, file))
+        found = tuple(cells.get((strat, count), ()))
+        window = (window_ns or 0) / 1e9
+        panels.append(HeatCells(title, found, runs, True, window, strat, count, file))
     return panels
+
+
+_PICK = "WHERE (? IS NULL OR r.strategy = ?) AND (? IS NULL OR r.carriers = ?)"
+
+
+def _no_runs(con: Any, strategy: str | None, carriers: int | None) -> str:
+    """Why no panel was picked, with the groups there are."""
+    known = con.execute(
+        "SELECT DISTINCT strategy || ' x ' || carriers FROM runs ORDER BY 1"
+    ).fetchall()
+    picked = " ".join(
+        f"{flag} {value}"
+        for flag, value in (("--strategy", strategy), ("--carriers", carriers))
+        if value is not None
+    )
+    return (
+        f"{picked or 'the database'}: no runs; the database has "
+        f"{', '.join(str(k) for (k,) in known) or 'no runs'} (strategy x carriers)."
+    )
 
 
 def has_heat_views(con: Any) -> bool:
@@ -143,21 +164,3 @@ def has_heat_views(con: Any) -> bool:
         "SELECT count(*) FROM duckdb_functions() WHERE function_name = 'heat_groups_over'"
     ).fetchone()
     return bool(found and found[0])
-
-
-_GROUP = "WHERE r.strategy IS NOT DISTINCT FROM ? AND r.carriers IS NOT DISTINCT FROM ?"
-
-
-def _cells(con: Any, sql: str, params: Sequence[Any]) -> tuple[tuple[int, int, float], ...]:
-    rows = con.execute(sql + " ORDER BY ix, iy", list(params)).fetchall()
-    return tuple((int(ix), int(iy), float(v)) for ix, iy, v in rows if v and v > 0)
-
-
-def _window_s(con: Any, last_s: float | None, where: str = "", params: Sequence[Any] = ()) -> float:
-    """The longest window among the runs `where` picks (all of them by default), seconds."""
-    row = con.execute(
-        "SELECT max(w.end_ns - w.start_ns) FROM run_window(?) AS w JOIN runs AS r "
-        f"USING (run_id) {where}",
-        [last_s, *params],
-    ).fetchone()
-    return 0.0 if row is None or row[0] is None else row[0] / 1e9

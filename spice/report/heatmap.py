@@ -61,7 +61,10 @@ def plot_heat(
         figsize=(panel_w * len(columns) + 1.3, panel_h * len(rows) + 0.5), layout="constrained"
     )
     FigureCanvasAgg(fig)
-    grid = fig.subplots(len(rows), len(columns), squeeze=False)
+    # One floor under every panel: shared axes label only the outer ones, which halves
+    # the text matplotlib lays out (most of the drawing time).
+    share = len(set(extents)) == 1
+    grid = fig.subplots(len(rows), len(columns), squeeze=False, sharex=share, sharey=share)
     norm = _norm(panels, q)
     used: list[Axes] = []
     for panel, scene, extent in zip(panels, scenes, extents, strict=True):
@@ -122,8 +125,10 @@ def _panel(
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")
     ax.set_title(panel.title, fontsize=8.5, loc="left")
-    ax.set_xlabel("x [m]", fontsize=7)
-    ax.set_ylabel("y [m]", fontsize=7)
+    if ax.get_subplotspec().is_last_row() or not ax.get_shared_x_axes().get_siblings(ax)[1:]:
+        ax.set_xlabel("x [m]", fontsize=7)
+    if ax.get_subplotspec().is_first_col() or not ax.get_shared_y_axes().get_siblings(ax)[1:]:
+        ax.set_ylabel("y [m]", fontsize=7)
     ax.tick_params(labelsize=6.5)
 
 
