@@ -4,8 +4,9 @@
 content of report.json: the campaign, its protocol as the runs record it
 (`document_protocol`), per metric the groups, assumptions, comparisons (each
 naming its test and direction), Holm-adjusted p-values and a finding, the
-error tables, with a reference the `replication` of its findings
-(`replication`), and the per-run metrics all of it was computed from). The
+error tables, the congestion heat map's cells (`heat`, `document_heat`), with a
+reference the `replication` of its findings (`replication`), and the per-run
+metrics all of it was computed from). The
 HTML and PDF are drawn from that dict (`document_model`), so the three files
 cannot disagree.
 
@@ -28,6 +29,7 @@ from spice import __version__
 from spice.report.document_counterfactuals import counterfactuals
 from spice.report.document_data import Dataset, ReportError, load_dataset, open_source
 from spice.report.document_errors import categories, error_tables, fold_errors
+from spice.report.document_heat import heat_section
 from spice.report.document_html import render_html
 from spice.report.document_model import blocks
 from spice.report.document_pdf import render_pdf
@@ -194,11 +196,12 @@ def make_report(
         data = load_dataset(con, str(Path(source).resolve()), kind, metrics, last_s)
         data = with_setups(data, read_setups(con))
         report = build_report(data, progress=progress, reference=reference)
+        runs = report.pop("runs")  # the per-run list stays last
+        report["heat"] = heat_section(con, data)
         found = counterfactuals(con, data.metrics)
         if found:
-            runs = report.pop("runs")  # the per-run list stays last
             report["counterfactuals"] = found
-            report["runs"] = runs
+        report["runs"] = runs
     finally:
         con.close()
     return report, write_report(report, out_dir)

@@ -34,6 +34,8 @@ class Figure:
 
     png: bytes
     caption: str
+    wide: bool = False
+    """Set for a figure of several panels: the PDF gives it the page's whole width."""
 
 
 @dataclass(frozen=True)

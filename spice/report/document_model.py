@@ -20,6 +20,7 @@ from spice.report.document_blocks import (
 )
 from spice.report.document_counterfactuals import counterfactual_blocks
 from spice.report.document_figures import boxplot_png
+from spice.report.document_heat import heat_blocks
 from spice.report.document_model_protocol import protocol_blocks
 from spice.report.document_model_replication import replication_blocks
 from spice.report.document_stats import where_text
@@ -52,6 +53,7 @@ def blocks(report: dict[str, Any]) -> list[Block]:
     for i, metric in enumerate(report["metrics"], 1):
         out.extend(_metric(i, metric, factors))
     out.extend(_errors(report))
+    out.extend(heat_blocks(report, len(report["metrics"]) + 1))
     out.extend(replication_blocks(report))
     out.extend(counterfactual_blocks(report))
     out.extend(_appendix(report))

@@ -107,7 +107,11 @@ def _flowables(block: Block, styles: dict[str, ParagraphStyle], width: float) ->
         return [Paragraph(escape(block.text), styles["note" if block.note else "body"])]
     if isinstance(block, Figure):
         image = Image(io.BytesIO(block.png))
-        scale = min(1.0, (width * 0.62) / image.drawWidth)
+        # At most the page's height (less room for the caption), so a tall grid of
+        # panels shrinks instead of failing the layout.
+        tall = _PAGE[1] - 2 * _MARGIN - 40
+        share = 1.0 if block.wide else 0.62
+        scale = min(1.0, width * share / image.drawWidth, tall / image.drawHeight)
         image.drawWidth *= scale
         image.drawHeight *= scale
         return [KeepTogether([image, Paragraph(escape(block.caption), styles["caption"])])]

@@ -23,6 +23,7 @@ __all__ = [
     "QUANTITIES",
     "HeatCells",
     "Quantity",
+    "group_title",
     "has_heat_views",
     "heat_of_groups",
     "heat_of_log",
@@ -131,11 +132,16 @@ def heat_of_groups(
             cells.setdefault((strat, count), []).append((int(ix), int(iy), float(value)))
     panels = []
     for strat, count, runs, file, window_ns in groups:
-        title = f"{strat}, {count} carriers ({runs} run{'s' if runs != 1 else ''})"
+        title = group_title(strat, count, runs)
         found = tuple(cells.get((strat, count), ()))
         window = (window_ns or 0) / 1e9
         panels.append(HeatCells(title, found, runs, True, window, strat, count, file))
     return panels
+
+
+def group_title(strategy: str | None, carriers: int | None, runs: int) -> str:
+    """A panel's title: `stap, 3 carriers (5 runs)`."""
+    return f"{strategy}, {carriers} carriers ({runs} run{'s' if runs != 1 else ''})"
 
 
 _PICK = "WHERE (? IS NULL OR r.strategy = ?) AND (? IS NULL OR r.carriers = ?)"

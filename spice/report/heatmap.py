@@ -63,7 +63,7 @@ def plot_heat(
     FigureCanvasAgg(fig)
     # One floor under every panel: shared axes label only the outer ones, which halves
     # the text matplotlib lays out (most of the drawing time).
-    share = len(set(extents)) == 1
+    share = len(set(extents)) == 1 and len(panels) == len(rows) * len(columns)
     grid = fig.subplots(len(rows), len(columns), squeeze=False, sharex=share, sharey=share)
     norm = _norm(panels, q)
     used: list[Axes] = []
@@ -72,6 +72,10 @@ def plot_heat(
         c = columns.index(panel.strategy) if rows != [None] else len(used)
         ax = grid[r][c]
         _panel(ax, panel, scene, extent, norm)
+        if not share or r == len(rows) - 1:
+            ax.set_xlabel("x [m]", fontsize=7)
+        if not share or c == 0:
+            ax.set_ylabel("y [m]", fontsize=7)
         used.append(ax)
     for ax in grid.flat:
         if ax not in used:
@@ -125,10 +129,6 @@ def _panel(
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")
     ax.set_title(panel.title, fontsize=8.5, loc="left")
-    if ax.get_subplotspec().is_last_row() or not ax.get_shared_x_axes().get_siblings(ax)[1:]:
-        ax.set_xlabel("x [m]", fontsize=7)
-    if ax.get_subplotspec().is_first_col() or not ax.get_shared_y_axes().get_siblings(ax)[1:]:
-        ax.set_ylabel("y [m]", fontsize=7)
     ax.tick_params(labelsize=6.5)
 
 
