@@ -21,7 +21,13 @@ BLOCKS = [(info.strip(), sql) for info, sql in BLOCK.findall(DOC.read_text(encod
 def test_the_page_has_its_questions() -> None:
     assert len(BLOCKS) >= 7
     text = DOC.read_text(encoding="utf-8")
-    for question in ("Throughput", "slowest workstation", "heat grid", "waited most"):
+    for question in (
+        "Throughput",
+        "slowest workstation",
+        "heat grid",
+        "waited most",
+        "Where carriers wait",
+    ):
         assert question in text
 
 
