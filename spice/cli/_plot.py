@@ -91,7 +91,8 @@ def _run(args: argparse.Namespace) -> int:
     save_plot(fig, out, args.dpi)
     inches = tuple(fig.get_size_inches()) if args.heat is not None else FIGSIZE
     if fmt == "png":
-        size = " x ".join(f"{round(side * args.dpi)}" for side in inches) + " px"
+        # as Agg sizes its canvas: truncated
+        size = " x ".join(f"{int(side * args.dpi)}" for side in inches) + " px"
     else:
         size = " x ".join(f"{side:g}" for side in inches) + " in"
     print(f"wrote {out} ({size}) in {time.perf_counter() - started:.2f} s")
