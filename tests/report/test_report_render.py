@@ -71,7 +71,7 @@ def test_html_renders_with_every_figure_and_no_error(report_dir: Path, tmp_path:
     page = report_dir / "report.html"
     html = page.read_text(encoding="utf-8")
     images = html.count("<img ")
-    assert images == 5 + len(EXTRA)  # one box plot per metric
+    assert images == 5 + len(EXTRA) + 1  # one box plot per metric, the heat map
     attrs, console = render(page, tmp_path)
     assert attrs["data-figures"] == f"loaded {images}/{images}"
     assert attrs["data-errors"] == ""
