@@ -15,6 +15,7 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib import colormaps
@@ -37,6 +38,9 @@ _CMAP = ListedColormap(colormaps["YlOrRd"](np.linspace(0.2, 1.0, 256)), "heat")
 _DECADES = 3
 _PANEL_W = 4.4  # inches per panel of a grid
 _ALONE_W = 7.5  # inches of a figure's only panel
+# Margins around the panels, inches: tick labels and axis label on the left and at the
+# bottom, the title and a panel title on top, the colour bar and its label on the right.
+_LEFT, _BOTTOM, _TOP, _RIGHT = 0.5, 0.45, 0.6, 1.05
 
 
 def plot_heat(
@@ -53,18 +57,9 @@ def plot_heat(
         columns, rows = [p.strategy for p in panels], [None]
     scenes = [floor(p) for p in panels]
     extents = [_extent(p, s) for p, s in zip(panels, scenes, strict=True)]
-    width = max(e[1] - e[0] for e in extents)
-    height = max(e[3] - e[2] for e in extents)
-    panel_w = _ALONE_W if len(panels) == 1 else _PANEL_W
-    panel_h = panel_w * height / width + 0.45
-    fig = Figure(
-        figsize=(panel_w * len(columns) + 1.3, panel_h * len(rows) + 0.5), layout="constrained"
-    )
-    FigureCanvasAgg(fig)
-    # One floor under every panel: shared axes label only the outer ones, which halves
-    # the text matplotlib lays out (most of the drawing time).
+    # One floor under every panel: shared axes label only the outer ones.
     share = len(set(extents)) == 1 and len(panels) == len(rows) * len(columns)
-    grid = fig.subplots(len(rows), len(columns), squeeze=False, sharex=share, sharey=share)
+    fig, grid = _grid(len(rows), len(columns), extents, share, len(panels) == 1)
     norm = _norm(panels, q)
     used: list[Axes] = []
     for panel, scene, extent in zip(panels, scenes, extents, strict=True):
@@ -80,13 +75,60 @@ def plot_heat(
     for ax in grid.flat:
         if ax not in used:
             ax.set_visible(False)
-    bar = fig.colorbar(ScalarMappable(norm, _CMAP), ax=used, shrink=0.85, pad=0.01)
+    bar = fig.colorbar(ScalarMappable(norm, _CMAP), cax=fig.add_axes(_bar_box(fig)))
     per_run = " per run" if any(p.per_run for p in panels) else ""
     unit = f" [{q.unit}{per_run}]" if q.unit else per_run
     bar.set_label(q.label + unit, fontsize=8)
     bar.ax.tick_params(labelsize=7)
-    fig.suptitle(title, fontsize=9, x=0.01, ha="left")
+    fig.suptitle(
+        title, fontsize=9, x=0.01, y=1 - 0.08 / fig.get_size_inches()[1], ha="left", va="top"
+    )
     return fig
+
+
+def _grid(
+    nrows: int,
+    ncols: int,
+    extents: list[tuple[float, float, float, float]],
+    share: bool,
+    alone: bool,
+) -> tuple[Figure, Any]:
+    """The figure and its panels, laid out in inches: panels as wide as `_PANEL_W` (or
+    `_ALONE_W`) and as tall as the floor's aspect makes them, room for titles, tick
+    labels and the colour bar around them. Fixed margins rather than matplotlib's
+    constrained layout, which drew the figure twice and took most of its time."""
+    width = max(e[1] - e[0] for e in extents)
+    height = max(e[3] - e[2] for e in extents)
+    panel_w = _ALONE_W if alone else _PANEL_W
+    panel_h = panel_w * height / width
+    gap_w, gap_h = (0.25, 0.35) if share else (0.65, 0.65)
+    fig_w = _LEFT + ncols * panel_w + (ncols - 1) * gap_w + _RIGHT
+    fig_h = _TOP + nrows * panel_h + (nrows - 1) * gap_h + _BOTTOM
+    fig = Figure(figsize=(fig_w, fig_h))
+    FigureCanvasAgg(fig)
+    grid = fig.subplots(
+        nrows,
+        ncols,
+        squeeze=False,
+        sharex=share,
+        sharey=share,
+        gridspec_kw={
+            "left": _LEFT / fig_w,
+            "right": 1 - _RIGHT / fig_w,
+            "bottom": _BOTTOM / fig_h,
+            "top": 1 - _TOP / fig_h,
+            "wspace": gap_w / panel_w,
+            "hspace": gap_h / panel_h,
+        },
+    )
+    return fig, grid
+
+
+def _bar_box(fig: Figure) -> tuple[float, float, float, float]:
+    """Where the colour bar goes: right of the panels, most of their height."""
+    fig_w, fig_h = fig.get_size_inches()
+    bottom, top = _BOTTOM / fig_h, 1 - _TOP / fig_h
+    return (1 - (_RIGHT - 0.15) / fig_w, bottom, 0.18 / fig_w, top - bottom)
 
 
 def heat_png(fig: Figure, dpi: float = 110.0) -> bytes:
