@@ -83,16 +83,19 @@ class LogReader(McapFile):
         return span[0] - origin, span[1] - origin
 
     def chunk_spans(self) -> list[tuple[int, int, int]]:
-        """(first time, last time, uncompressed bytes) of each chunk in run time, time order.
+        """(first time, last time, uncompressed bytes) of each chunk of events in run time, in
+        time order (the viewer channels' chunks left out).
 
         From the summary's chunk index: empty for a file without one (a crashed run).
         """
         if not self.report.clean:
             return []
         origin = self.clock_origin_ns
+        views = {c.id for c in self.channels.values() if c.view}
         return sorted(
             (i.message_start_time - origin, i.message_end_time - origin, i.uncompressed_size)
             for i in self._chunk_indexes
+            if not views or not views.issuperset(i.message_index_offsets)
         )
 
     @property
@@ -144,7 +147,7 @@ class LogReader(McapFile):
         Messages on topics without an event type are counted in
         `report.unknown`, payloads that fail to decode in `report.unreadable`.
         """
-        for batch in self._batches(topics, start_ns, end_ns):
+        for batch in self._batches(self._event_topics(topics), start_ns, end_ns):
             yield from self._decoder.decode(batch)[0]
 
     @guarded
@@ -159,7 +162,7 @@ class LogReader(McapFile):
         The payloads are the bytes as recorded, for checks that must be byte
         for byte (a replay's digest) without encoding every event again.
         """
-        for batch in self._batches(topics, start_ns, end_ns):
+        for batch in self._batches(self._event_topics(topics), start_ns, end_ns):
             yield self._decoder.decode(batch)
 
     @guarded
@@ -190,6 +193,16 @@ class LogReader(McapFile):
         self.close()
 
     # -- batches of messages -------------------------------------------------
+
+    def _event_topics(self, topics: list[str] | None) -> list[str] | None:
+        """`topics`, or for all of them in a closed file every one but the viewer channels,
+        whose chunks need not be read for events."""
+        if topics is not None or not self.report.clean:
+            return topics
+        channels = self.channels.values()
+        if not any(c.view for c in channels):
+            return None
+        return [c.topic for c in channels if not c.view]
 
     def _batches(
         self, topics: list[str] | None, start_ns: int | None, end_ns: int | None

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import os
 import time
-import zlib
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from struct import error as struct_error
@@ -36,7 +35,6 @@ import msgspec
 import zstandard
 from mcap.records import (
     Channel,
-    Chunk,
     ChunkIndex,
     DataEnd,
     Header,
@@ -49,7 +47,8 @@ from spice import __version__
 from spice.errors import LogError
 from spice.events import Event, EventType, schema_bytes
 from spice.log._checks import clock_origin, reject_non_finite, statistics, summary_and_footer
-from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_message_index, encode_record
+from spice.log._pending import Pending, encode_chunk
+from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_record
 from spice.log._types import LogObserver
 from spice.log.metadata import RUN, RunMetadata
 
@@ -96,6 +95,9 @@ class LogWriter:
         self._flush_wall_s = flush_wall_s
         self._compression = compression
         self._compress = zstandard.ZstdCompressor(level=3).compress if compression else bytes
+        # The scene's chunks are mostly transforms, numbers in one fixed frame: level 7 finds
+        # a quarter more of their repeats than 3 does, for 5 ms per minute of a run.
+        self._compress_side = zstandard.ZstdCompressor(level=7).compress if compression else bytes
         self._fsync = fsync
         self._wall = wall_clock
         self._encode = msgspec.json.Encoder().encode
@@ -112,9 +114,15 @@ class LogWriter:
         self._metadata_indexes: list[MetadataIndex] = []
         self._first_t: int | None = None
         self._last_t = 0
-        self._reset_chunk()
+        self._chunk = Pending()
+        """The open chunk of events."""
+        self._side = Pending()
+        """The open chunk of the `add_channel` channels."""
         self._origin = clock_origin(self.path, metadata)
         self._observer: LogObserver | None = None
+        self._seen: list[Event] = []
+        self._batch = 1
+        self._side_t = 0
         header = Header(profile=PROFILE, library=f"spice {__version__}")
         self._emit(MAGIC + encode_record(header))
         if metadata is not None:
@@ -135,7 +143,10 @@ class LogWriter:
                 f"{self.path}: {cls.__name__}.t_ns={t!r} is not a run time in ns (0..2**63)"
             )
         if self._observer is not None:
-            self._observer.observe(event)
+            seen = self._seen
+            seen.append(event)
+            if len(seen) >= self._batch:
+                self._feed()
         t += self._origin
         if t < self._last_t:
             raise LogError(
@@ -144,7 +155,8 @@ class LogWriter:
                 "log-time order"
             )
         data = self._encode_checked(event)
-        self._append(channel, t, data)
+        self._append(channel, t, data, self._chunk)
+        self._last_t = t
         self._events += 1
 
     def write_message(self, channel: int, t_ns: int, data: bytes) -> None:
@@ -152,46 +164,52 @@ class LogWriter:
         if channel not in self._own_channels:
             raise LogError(f"{self.path}: channel {channel} was not made by add_channel")
         t = t_ns + self._origin
-        if t < self._last_t:
+        if t < self._side_t:
             raise LogError(
                 f"{self.path}: a message on {self._channels[channel].topic} at t_ns={t_ns} is "
-                f"earlier than the last one at t_ns={self._last_t - self._origin}"
+                f"earlier than the last one at t_ns={self._side_t - self._origin}"
             )
-        self._append(channel, t, data)
+        self._append(channel, t, data, self._side)
+        self._side_t = t
 
     def add_channel(self, topic: str, schema_name: str, schema: bytes) -> int:
         """A channel of JSON messages that are no SPICE event (a viewer's scene, say), with
         their JSON Schema; returns its id for `write_message`."""
-        channel = self._new_channel(topic, schema_name, schema)
+        channel = self._new_channel(topic, schema_name, schema, self._side)
         self._own_channels.add(channel)
         return channel
 
-    def observe(self, observer: LogObserver | None) -> None:
-        """Let `observer` see every event just before it is written (None: stop)."""
+    def observe(self, observer: LogObserver | None, batch: int = 1) -> None:
+        """Let `observer` see the events written (None: stop): each as it is written with
+        `batch` 1, else `batch` at a time, and the rest at `flush` and `close`."""
         self._observer = observer
+        self._batch = batch
+
+    def _feed(self) -> None:
+        seen, self._seen = self._seen, []
+        if self._observer is not None:
+            observe = self._observer.observe
+            for event in seen:
+                observe(event)
 
     @property
     def clock_origin_ns(self) -> int:
         """Unix time of run time 0, ns: log times are run time plus it (0: none)."""
         return self._origin
 
-    def _append(self, channel: int, t: int, data: bytes) -> None:
-        if self._pending_t and (
-            t - self._pending_t[0] >= self._flush_run_ns or self._pending_size >= self._chunk_bytes
+    def _append(self, channel: int, t: int, data: bytes, pending: Pending) -> None:
+        if pending.times and (
+            t - pending.times[0] >= self._flush_run_ns or pending.size >= self._chunk_bytes
         ):
-            self._finish_chunk()
-        if not self._pending_t:
-            self._chunk_opened = self._wall()
-        self._pending_channel.append(channel)
-        self._pending_t.append(t)
-        self._pending_data.append(data)
-        self._pending_size += len(data) + MESSAGE_HEADER.size
-        self._last_t = t
-        if (
-            self._flush_wall_s is not None
-            and self._wall() - self._chunk_opened >= self._flush_wall_s
-        ):
-            self._finish_chunk()
+            self._finish_chunk(pending)
+        if not pending.times:
+            pending.opened = self._wall()
+        pending.channels.append(channel)
+        pending.times.append(t)
+        pending.data.append(data)
+        pending.size += len(data) + MESSAGE_HEADER.size
+        if self._flush_wall_s is not None and self._wall() - pending.opened >= self._flush_wall_s:
+            self._finish_chunk(pending)
 
     def write_all(self, events: Iterable[Event]) -> None:
         """Append events in order."""
@@ -199,17 +217,18 @@ class LogWriter:
             self.write(event)
 
     def poll(self) -> None:
-        """Finish the open chunk if it has waited `flush_wall_s`; call it when idle."""
-        if (
-            self._pending_t
-            and self._flush_wall_s is not None
-            and self._wall() - self._chunk_opened >= self._flush_wall_s
-        ):
-            self._finish_chunk()
+        """Finish an open chunk that has waited `flush_wall_s`; call it when idle."""
+        if self._flush_wall_s is None:
+            return
+        for pending in (self._chunk, self._side):
+            if pending.times and self._wall() - pending.opened >= self._flush_wall_s:
+                self._finish_chunk(pending)
 
     def flush(self) -> None:
-        """Finish the open chunk now and hand everything written to the OS."""
-        self._finish_chunk()
+        """Finish the open chunks now and hand everything written to the OS."""
+        self._feed()
+        self._finish_chunk(self._chunk)
+        self._finish_chunk(self._side)
 
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
         """Write a metadata record (string to string) outside the chunks."""
@@ -223,13 +242,15 @@ class LogWriter:
         self._emit(record)
 
     def close(self) -> None:
-        """Let the observer finish, finish the last chunk and write the summary and footer."""
+        """Let the observer finish, finish the last chunks and write the summary and footer."""
         if self._closed:
             return
         if self._observer is not None:
+            self._feed()
             observer, self._observer = self._observer, None
             observer.finish()
-        self._finish_chunk()
+        self._finish_chunk(self._chunk)
+        self._finish_chunk(self._side)
         self._closed = True
         # No data-section CRC (0: "not available", the mcap library's default):
         # it would cover the wall-clock metadata, so two runs of one config
@@ -237,7 +258,7 @@ class LogWriter:
         self._emit(encode_record(DataEnd(data_section_crc=0)))
         stats = statistics(
             self._counts, len(self._schemas), len(self._metadata_indexes),
-            len(self._chunk_indexes), self._first_t or 0, self._last_t,
+            len(self._chunk_indexes), self._first_t or 0, max(self._last_t, self._side_t),
         )  # fmt: skip
         groups: list[tuple[Opcode, bytes]] = [
             (Opcode.SCHEMA, b"".join(encode_record(s) for s in self._schemas)),
@@ -255,7 +276,7 @@ class LogWriter:
     @property
     def message_count(self) -> int:
         """Messages written so far (events and those of `add_channel`'s channels)."""
-        return sum(self._counts) + len(self._pending_t)
+        return sum(self._counts) + len(self._chunk.times) + len(self._side.times)
 
     @property
     def event_count(self) -> int:
@@ -290,20 +311,12 @@ class LogWriter:
             reject_non_finite(self.path, event)
         return data
 
-    def _reset_chunk(self) -> None:
-        self._pending_records: list[bytes] = []
-        self._pending_channel: list[int] = []
-        self._pending_t: list[int] = []
-        self._pending_data: list[bytes] = []
-        self._pending_size = 0
-        self._chunk_opened = 0.0
-
     def _add_channel(self, cls: EventType) -> int:
-        channel = self._new_channel(cls.topic, cls.schema_name, schema_bytes(cls))
+        channel = self._new_channel(cls.topic, cls.schema_name, schema_bytes(cls), self._chunk)
         self._channel_of[cls] = channel
         return channel
 
-    def _new_channel(self, topic: str, schema_name: str, data: bytes) -> int:
+    def _new_channel(self, topic: str, schema_name: str, data: bytes, pending: Pending) -> int:
         if self._closed:
             raise LogError(f"{self.path}: the log is closed")
         schema = Schema(
@@ -325,75 +338,29 @@ class LogWriter:
         self._counts.append(0)
         # Definitions travel in the chunk of their first message, so every
         # finished chunk can be decoded with what precedes it in the file.
-        self._pending_records.append(encode_record(schema) + encode_record(channel))
-        self._pending_size += len(self._pending_records[-1])
+        pending.records.append(encode_record(schema) + encode_record(channel))
+        pending.size += len(pending.records[-1])
         return channel.id
 
-    def _finish_chunk(self) -> None:
-        if not self._pending_t:
-            if self._pending_records:
-                # Channels without messages yet: keep them for the next chunk.
-                return
-            self._file.flush()
+    def _finish_chunk(self, pending: Pending) -> None:
+        if not pending.times:
+            if not pending.records:
+                # Channels without messages yet stay for the next chunk.
+                self._file.flush()
             return
-        head = b"".join(self._pending_records)
-        parts = [head]
-        offset = len(head)
-        index: dict[int, list[tuple[int, int]]] = {}
-        sequence, counts, pack = self._sequence, self._counts, MESSAGE_HEADER.pack
-        for channel, t, data in zip(
-            self._pending_channel, self._pending_t, self._pending_data, strict=True
-        ):
-            seq = sequence[channel]
-            sequence[channel] = seq + 1
-            counts[channel] += 1
-            parts.append(pack(Opcode.MESSAGE, 22 + len(data), channel, seq & 0xFFFFFFFF, t, t))
-            parts.append(data)
-            entries = index.get(channel)
-            if entries is None:
-                entries = index[channel] = []
-            entries.append((t, offset))
-            offset += MESSAGE_HEADER.size + len(data)
-        raw = b"".join(parts)
-        start, end = self._pending_t[0], self._pending_t[-1]
-        if self._first_t is None:
-            self._first_t = start
-        compressed = self._compress(raw)
-        chunk = encode_record(
-            Chunk(
-                compression=self._compression,
-                data=compressed,
-                message_start_time=start,
-                message_end_time=end,
-                uncompressed_crc=zlib.crc32(raw),
-                uncompressed_size=len(raw),
-            )
+        data, index = encode_chunk(
+            pending,
+            self._sequence,
+            self._counts,
+            self._compress if pending is self._chunk else self._compress_side,
+            self._compression,
+            self._offset,
         )
-        chunk_offset = self._offset
-        index_offsets: dict[int, int] = {}
-        index_records = []
-        position = chunk_offset + len(chunk)
-        for channel in sorted(index):
-            record = encode_message_index(channel, index[channel])
-            index_offsets[channel] = position
-            position += len(record)
-            index_records.append(record)
-        indexes = b"".join(index_records)
-        self._emit(chunk + indexes)
-        self._chunk_indexes.append(
-            ChunkIndex(
-                message_start_time=start,
-                message_end_time=end,
-                chunk_start_offset=chunk_offset,
-                chunk_length=len(chunk),
-                message_index_offsets=index_offsets,
-                message_index_length=len(indexes),
-                compression=self._compression,
-                compressed_size=len(compressed),
-                uncompressed_size=len(raw),
-            )
-        )
-        self._reset_chunk()
+        start = index.message_start_time
+        self._first_t = start if self._first_t is None else min(self._first_t, start)
+        self._emit(data)
+        self._chunk_indexes.append(index)
+        pending.clear()
         self._file.flush()
         if self._fsync:
             os.fsync(self._file.fileno())

@@ -107,7 +107,9 @@ def _write(
             flush_run_ns=_S if live else chunk_s * _S,
         ) as log:
             if painter is not None:
-                log.observe(painter(log))
+                # In virtual time the scene is drawn a thousand events at a time, in one tight
+                # loop, which halves what it costs (`bench/scene_cost.py`); live, each at once.
+                log.observe(painter(log), batch=1 if live else 1024)
             end_ns = run(log)
             for name, extra in (records() if records is not None else {}).items():
                 log.add_metadata(name, extra)

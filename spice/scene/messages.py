@@ -13,6 +13,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+import msgspec
 import numpy as np
 
 from spice.floor import OccupancyMap
@@ -24,7 +25,7 @@ __all__ = [
     "cylinder",
     "deletion",
     "entity",
-    "frame_transform",
+    "frame_transforms",
     "grid",
     "line",
     "sphere",
@@ -59,6 +60,10 @@ def _pose(x: float = 0.0, y: float = 0.0, yaw: float = 0.0, z: float = 0.0) -> J
     return {"position": _point(x, y, z), "orientation": _yaw(yaw)}
 
 
+_IDENTITY = {"position": {"x": 0.0, "y": 0.0, "z": 0.0},
+             "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}  # fmt: skip
+
+
 def _yaw(theta: float) -> Json:
     half = theta / 2
     return {"x": 0.0, "y": 0.0, "z": _r(math.sin(half)), "w": _r(math.cos(half))}
@@ -88,17 +93,44 @@ def grid(omap: OccupancyMap, unix_ns: int, frame: str = "map") -> Json:
     }
 
 
-def frame_transform(
-    unix_ns: int, child: str, x: float, y: float, theta: float, parent: str = "map"
-) -> Json:
-    """One foxglove.FrameTransform: `child`'s pose in `parent`, on the floor."""
-    return {
-        "timestamp": stamp(unix_ns),
-        "parent_frame_id": parent,
-        "child_frame_id": child,
-        "translation": _point(x, y),
-        "rotation": _yaw(theta),
-    }
+def frame_transforms(
+    unix_ns: int, poses: Sequence[tuple[str, float, float, float]], parent: str = "map"
+) -> bytes:
+    """A foxglove.FrameTransforms as JSON: each (child, x, y, theta) as `child`'s pose in
+    `parent` on the floor, to the millimetre and a tenth of a degree, all at one time.
+
+    Written straight to bytes with one format per message, not through dicts: a run has
+    one transform per carrier per pose (10 Hz), most of its viewer channels' bytes.
+    """
+    template = _TRANSFORMS.get(len(poses))
+    if template is None:
+        template = _TRANSFORMS[len(poses)] = (
+            b'{"transforms":[' + b",".join([_TRANSFORM] * len(poses)) + b"]}"
+        )
+    sec, nsec = divmod(unix_ns, _S)
+    frame = _name(parent)
+    values: list[object] = []
+    for child, x, y, theta in poses:
+        half = 0.5 * theta
+        values += (sec, nsec, frame, _name(child), x, y, math.sin(half), math.cos(half))
+    return template % tuple(values)
+
+
+_TRANSFORM = (
+    b'{"timestamp":{"sec":%d,"nsec":%d},"parent_frame_id":%s,"child_frame_id":%s,'
+    b'"translation":{"x":%.3f,"y":%.3f,"z":0},"rotation":{"x":0,"y":0,"z":%.3f,"w":%.3f}}'
+)
+_TRANSFORMS: dict[int, bytes] = {}
+_XYZ = b'{"x":%.3f,"y":%.3f,"z":%.3f}'
+_names: dict[str, bytes] = {}
+
+
+def _name(frame: str) -> bytes:
+    """A frame's name as a JSON string (a run names a handful, each thousands of times)."""
+    encoded = _names.get(frame)
+    if encoded is None:
+        encoded = _names[frame] = msgspec.json.encode(frame)
+    return encoded
 
 
 def entity(
@@ -191,10 +223,11 @@ def line(
     """A polyline (closed: a polygon) through `points` on the floor, `z` above it."""
     return {
         "type": _LINE_LOOP if closed else _LINE_STRIP,
-        "pose": _pose(),
+        "pose": _IDENTITY,
         "thickness": thickness,
         "scale_invariant": False,
-        "points": [_point(x, y, z) for x, y in points],
+        # Pre-encoded: a path planner's plan has hundreds of points.
+        "points": msgspec.Raw(b"[" + b",".join(_XYZ % (x, y, z) for x, y in points) + b"]"),
         "color": _rgba(colour),
         "colors": [],
         "indices": [],

@@ -99,26 +99,30 @@ class ScenePainter:
         self._channels: dict[str, int] = {}
         self._stations = {s.id: s for s in scenario.workstations} if scenario else {}
         self._states: dict[str, str] = {}
-        self._where: dict[str, tuple[float, float]] = {}
-        self._pending_t = -1
-        self._pending: list[dict[str, Any]] = []
+        self._where: dict[str, Pose | CarrierJoined] = {}
+        """Each carrier's latest pose (or where it joined), for the error markers."""
+        # What one instant changes, written as one message per channel when time moves on:
+        # the transforms of the carriers posed then, and the entities replaced or deleted.
+        self._instant = -1
+        self._frames: list[tuple[str, float, float, float]] = []
+        self._entities: dict[str, dict[str, Any]] = {}
+        self._deletions: dict[str, dict[str, Any]] = {}
         self._marks = 0
 
     # -- LogObserver -------------------------------------------------------
 
     def observe(self, event: Event) -> None:
         """Draw what `event` changes, just before it is written."""
-        t = event.t_ns
-        if self._pending and t > self._pending_t:
-            self._flush_frames()
+        if event.t_ns > self._instant:
+            self._flush()
+            self._instant = event.t_ns
         handler = _HANDLERS.get(type(event))
         if handler is not None:
             handler(self, event)
 
     def finish(self) -> None:
-        """Write the transforms still held for the last pose instant."""
-        if self._pending:
-            self._flush_frames()
+        """Write what the last instant changed."""
+        self._flush()
 
     # -- handlers --------------------------------------------------------
 
@@ -139,12 +143,11 @@ class ScenePainter:
         if e.carrier not in self._states:
             self._states[e.carrier] = "STARTUP"
             self._scene(e.t_ns, [self._carrier(self._unix(e.t_ns), e.carrier)])
-        self._where[e.carrier] = (e.x, e.y)
-        self._pending_t = e.t_ns
-        self._pending.append(m.frame_transform(self._unix(e.t_ns), e.carrier, e.x, e.y, e.theta))
+        self._where[e.carrier] = e
+        self._frames.append((e.carrier, e.x, e.y, e.theta))
 
     def _on_joined(self, e: CarrierJoined) -> None:
-        self._where[e.carrier] = (e.x, e.y)
+        self._where[e.carrier] = e
 
     def _on_state(self, e: StateChanged) -> None:
         unix = self._unix(e.t_ns)
@@ -229,7 +232,7 @@ class ScenePainter:
         where = self._where.get(carrier)
         if where is None:
             return
-        x, y = where
+        x, y = where.x, where.y
         self._marks += 1
         mark = m.entity(
             self._unix(t_ns), "map", f"error/{self._marks}", lifetime_ns=_MARK_NS,
@@ -244,24 +247,40 @@ class ScenePainter:
     def _unix(self, t_ns: int) -> int:
         return self._origin + t_ns
 
-    def _flush_frames(self) -> None:
-        self._write(FRAMES, "foxglove.FrameTransforms", self._pending_t,
-                    {"transforms": self._pending})  # fmt: skip
-        self._pending = []
+    def _flush(self) -> None:
+        t = self._instant
+        if self._frames:
+            frames = m.frame_transforms(self._unix(t), self._frames)
+            self._write_bytes(FRAMES, "foxglove.FrameTransforms", t, frames)
+            self._frames = []
+        if self._entities or self._deletions:
+            # Foxglove applies an update's deletions before its entities.
+            update = {"deletions": list(self._deletions.values()),
+                      "entities": list(self._entities.values())}  # fmt: skip
+            self._write(ENTITIES, "foxglove.SceneUpdate", t, update)
+            self._entities, self._deletions = {}, {}
 
     def _scene(
         self, t_ns: int, entities: Sequence[dict[str, Any]], deletions: Sequence[Any] = ()
     ) -> None:
-        update = {"deletions": list(deletions), "entities": list(entities)}
-        self._write(ENTITIES, "foxglove.SceneUpdate", t_ns, update)
+        """Replace `entities` and delete `deletions` (by id) at this instant, in this order."""
+        for gone in deletions:
+            self._entities.pop(gone["id"], None)  # made and deleted within the instant
+            self._deletions[gone["id"]] = gone
+        for entity in entities:
+            self._entities.pop(entity["id"], None)  # the later one of an id wins
+            self._entities[entity["id"]] = entity
 
     def _write(self, topic: str, schema: str, t_ns: int, message: dict[str, Any]) -> None:
+        self._write_bytes(topic, schema, t_ns, self._encode(message))
+
+    def _write_bytes(self, topic: str, schema: str, t_ns: int, data: bytes) -> None:
         channel = self._channels.get(topic)
         if channel is None:
             channel = self._channels[topic] = self._log.add_channel(
                 topic, schema, schema_bytes(schema)
             )
-        self._log.write_message(channel, t_ns, self._encode(message))
+        self._log.write_message(channel, t_ns, data)
 
 
 _HANDLERS: dict[type[Event], Any] = {

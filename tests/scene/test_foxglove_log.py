@@ -100,7 +100,7 @@ def test_frames_follow_every_pose_and_carriers_their_state(fpsp_dq: Path) -> Non
         states = [e for e in log.events(["/fleet/state_changed"]) if isinstance(e, StateChanged)]
     expected: dict[int, dict[str, tuple[float, float]]] = defaultdict(dict)
     for p in poses:
-        expected[p.t_ns][p.carrier] = (round(p.x, 4), round(p.y, 4))
+        expected[p.t_ns][p.carrier] = (round(p.x, 3), round(p.y, 3))
     seen: dict[int, dict[str, tuple[float, float]]] = {}
     last_state: dict[str, str] = {}
     for topic, _, _, log_time, body in _messages(fpsp_dq):
@@ -132,7 +132,8 @@ def test_the_scene_changes_no_decision(fpsp_dq: Path, tmp_path: Path) -> None:
     assert painted.digest == bare.digest
     with LogReader(fpsp_dq) as a, LogReader(plain) as b:
         assert list(a.events()) == list(b.events())
-        assert not a.report.unknown and a.report.views[ENTITIES] > 0
+        # The viewer channels are in chunks of their own, which reading events skips.
+        assert not a.report.unknown and not a.report.views
 
 
 def _unix(iso: str) -> int:
