@@ -7,7 +7,7 @@ with code 2; anything else is a bug and keeps its traceback.
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "LogError", "SpiceError", "UsageError"]
+__all__ = ["ConfigError", "LiveError", "LogError", "SpiceError", "UsageError"]
 
 
 class SpiceError(Exception):
@@ -24,3 +24,7 @@ class ConfigError(SpiceError):
 
 class UsageError(SpiceError):
     """A command was called with arguments that cannot work together."""
+
+
+class LiveError(SpiceError):
+    """A live view could not be served (the port is taken, the host cannot be bound)."""

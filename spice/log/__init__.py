@@ -6,6 +6,7 @@ any MCAP file cut short (a rosbag2 recording that stopped), for `spice.ros2`.
 """
 
 from spice.log.metadata import ORIGINS, RUN, RUN_END, Origin, RunMetadata
+from spice.log.observers import ObserverGroup, observers
 from spice.log.reader import DEFAULT_LIMIT, ChannelInfo, LogReader, ReadReport, read_events
 from spice.log.salvage import (
     SalvagedChannel,
@@ -27,6 +28,7 @@ __all__ = [
     "LogObserver",
     "LogReader",
     "LogWriter",
+    "ObserverGroup",
     "Origin",
     "ReadReport",
     "RunMetadata",
@@ -34,6 +36,7 @@ __all__ = [
     "SalvagedMessage",
     "SalvagedRecords",
     "mcap_is_cut",
+    "observers",
     "read_events",
     "salvage_records",
 ]

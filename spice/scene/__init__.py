@@ -7,6 +7,7 @@ Foxglove's own JSON Schemas of them.
 
 from spice.scene.painter import ENTITIES, FLOOR, FRAMES, ScenePainter, carrier_colour
 from spice.scene.schemas import SCHEMA_NAMES, schema_bytes, schema_of
+from spice.scene.sink import SceneSink
 
 __all__ = [
     "ENTITIES",
@@ -14,6 +15,7 @@ __all__ = [
     "FRAMES",
     "SCHEMA_NAMES",
     "ScenePainter",
+    "SceneSink",
     "carrier_colour",
     "schema_bytes",
     "schema_of",

@@ -41,10 +41,10 @@ from spice.events import (
     TaskAborted,
 )
 from spice.floor import CARRIER_RADIUS, OccupancyMap
-from spice.log import LogWriter
 from spice.scenario import Scenario, Workstation
 from spice.scene import messages as m
 from spice.scene.schemas import schema_bytes
+from spice.scene.sink import SceneSink
 
 __all__ = ["ENTITIES", "FLOOR", "FRAMES", "ScenePainter", "carrier_colour"]
 
@@ -85,12 +85,13 @@ def carrier_colour(state: str) -> m.Colour:
 class ScenePainter:
     """Write a run's viewer channels into `log` as its events go by (see the module).
 
+    `log` is a `LogWriter` or any `SceneSink` (a live server's, `spice.live`).
     `scenario` is the floor the run stands on (its workstations as the run has
     them); without one, the floor and workstations are left out and carriers,
     plans and errors are still drawn.
     """
 
-    def __init__(self, log: LogWriter, scenario: Scenario | None, omap: OccupancyMap | None):
+    def __init__(self, log: SceneSink, scenario: Scenario | None, omap: OccupancyMap | None):
         self._log = log
         self._origin = log.clock_origin_ns
         self._scenario = scenario
