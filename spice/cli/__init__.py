@@ -61,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
         _run,
         _sql,
         _state,
+        _view,
     )
 
     parser = _Parser(
@@ -98,6 +99,7 @@ def _parser() -> argparse.ArgumentParser:
         _campaign,
         _calibrate,
         _report,
+        _view,
     ):
         module.register(commands)
     return parser

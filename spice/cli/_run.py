@@ -1,12 +1,18 @@
-"""`spice run`: simulate a scenario and record the run to one MCAP log."""
+"""`spice run`: simulate a scenario and record the run to one MCAP log (`--live`: and serve
+it to Foxglove while it happens)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from spice.cli._types import seconds
+from spice.cli._types import address, seconds
+from spice.errors import UsageError
+
+if TYPE_CHECKING:
+    from spice.live import LiveServer
 from spice.kernel.choices import ALLOCATORS, QUEUES
 from spice.kernel.strategies import strategy_names
 
@@ -63,6 +69,14 @@ def register(commands: Any) -> None:
         action="store_false",
         help="leave out the viewer channels (/scene/...: floor, frames and scene for Foxglove)",
     )
+    parser.add_argument(
+        "--live",
+        type=address,
+        metavar="[HOST:]PORT",
+        help="with --pace realtime: serve the run while it happens over the Foxglove "
+        "WebSocket protocol (Foxglove: Open connection, ws://HOST:PORT); HOST defaults to "
+        "127.0.0.1, this machine only",
+    )
     parser.set_defaults(func=_run)
 
 
@@ -83,14 +97,42 @@ def _run(args: argparse.Namespace) -> int:
         profile=args.profile or load_scenario(args.scenario).profile or "ideal",
     )
     config.check()
+    if args.live is not None and args.pace != "realtime":
+        raise UsageError(
+            "run: --live serves a run as it happens and needs --pace realtime "
+            "(to watch a recorded run, use spice view RUN.mcap)"
+        )
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
-    result = simulate(
-        config, out, overwrite=args.force, realtime=args.pace == "realtime", scene=args.scene
-    )
+    server = None if args.live is None else _serve(*args.live)
+    try:
+        result = simulate(
+            config, out, overwrite=args.force, realtime=args.pace == "realtime",
+            scene=args.scene, serve=server,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        if server is None:
+            raise
+        print(f"stopped: the log {out} is closed and readable up to here", file=sys.stderr)
+        return 130
+    finally:
+        if server is not None:
+            server.stop()
     run_s = result.end_ns / 1e9
     print(
         f"wrote {result.events} events to {out}: {run_s:.1f} s of run time "
         f"in {result.wall_s:.2f} s ({run_s / max(result.wall_s, 1e-9):.0f}x real time)"
     )
     return 0
+
+
+def _serve(host: str, port: int) -> LiveServer:
+    from spice.live import LiveServer
+
+    server = LiveServer(host, port, name="spice run")
+    print(f"serving the run live at {server.url} (Foxglove: Open connection, Foxglove WebSocket)")
+    app = server.app_url()
+    if app is not None:
+        print(f"  or open {app}")
+    sys.stdout.flush()
+    return server

@@ -8,7 +8,15 @@ each carrier's poses over a span, and the floor at one instant.
 `spice.report.stats` holds the statistics of section 5.2.1 and appendix A.
 """
 
-from spice.report._runview import CarrierAt, Snapshot, Trace, read_snapshot, read_traces
+from spice.report._runview import (
+    CarrierAt,
+    Snapshot,
+    Trace,
+    read_header,
+    read_snapshot,
+    read_traces,
+    resolve_scenario,
+)
 from spice.report.floorplot import (
     FIGSIZE,
     FORMATS,
@@ -55,8 +63,10 @@ __all__ = [
     "holm",
     "plot_format",
     "plot_run",
+    "read_header",
     "read_snapshot",
     "read_traces",
     "render_run",
+    "resolve_scenario",
     "save_plot",
 ]

@@ -24,12 +24,16 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from spice.errors import LogError
 from spice.floor import load_map
-from spice.log import RUN_END, LogObserver, LogWriter, RunMetadata
+from spice.log import RUN_END, LogObserver, LogWriter, RunMetadata, observers
 from spice.scenario import Scenario
 from spice.scene import ScenePainter
+
+if TYPE_CHECKING:
+    from spice.live import LiveServer
 
 __all__ = ["RunResult", "record"]
 
@@ -58,6 +62,7 @@ def record(
     timed: bool = True,
     scene: bool = True,
     scenario: Scenario | None = None,
+    serve: LiveServer | None = None,
 ) -> RunResult:
     """Write a run's log to `out`: `run(log)` writes its events and returns the run's end.
 
@@ -68,21 +73,23 @@ def record(
     better, and their boundaries do not depend on the machine's speed).
     `records()`, called after the run, gives further metadata records by
     name; `timed` adds the wall time. `scene` adds the viewer channels
-    (`spice.scene`), drawn on `scenario`'s floor when one is given.
+    (`spice.scene`), drawn on `scenario`'s floor when one is given. `serve`
+    sends the events and the scene to a live server as they are written (the
+    log is written as ever), stamped with the log's times.
     """
     started = time.perf_counter()
     final = Path(out)
-    painter = _painter(scenario) if scene else None
+    watch = _observers(scenario, scene, serve)
     if final.exists() and not final.is_file():
         # A device or a pipe is written as it is, never replaced.
         return _write(final, final, metadata, run, overwrite, live, chunk_s, records, timed,
-                      started, painter)  # fmt: skip
+                      started, watch)  # fmt: skip
     with _claim(final):
         if final.exists() and not overwrite:
             raise LogError(f"{final}: file exists; choose another name, or replace it (--force)")
         path = final if live else final.with_name(f".{final.name}.{os.getpid()}.partial")
         return _write(final, path, metadata, run, overwrite, live, chunk_s, records, timed,
-                      started, painter)  # fmt: skip
+                      started, watch)  # fmt: skip
 
 
 def _write(
@@ -96,7 +103,7 @@ def _write(
     records: Callable[[], dict[str, dict[str, str]]] | None,
     timed: bool,
     started: float,
-    painter: Callable[[LogWriter], LogObserver] | None,
+    watch: Callable[[LogWriter], LogObserver | None] | None,
 ) -> RunResult:
     try:
         with LogWriter(
@@ -106,8 +113,8 @@ def _write(
             flush_wall_s=0.1 if live else None,
             flush_run_ns=_S if live else chunk_s * _S,
         ) as log:
-            if painter is not None:
-                log.observe(painter(log))
+            if watch is not None:
+                log.observe(watch(log))
             end_ns = run(log)
             for name, extra in (records() if records is not None else {}).items():
                 log.add_metadata(name, extra)
@@ -124,9 +131,23 @@ def _write(
     return RunResult(final, count, end_ns, wall)
 
 
-def _painter(scenario: Scenario | None) -> Callable[[LogWriter], LogObserver]:
+def _observers(
+    scenario: Scenario | None, scene: bool, serve: LiveServer | None
+) -> Callable[[LogWriter], LogObserver | None] | None:
+    """What observes the log: its own painter (`scene`), the live view (`serve`), both."""
+    if not scene and serve is None:
+        return None
     omap = None if scenario is None else load_map(scenario.floor)
-    return lambda log: ScenePainter(log, scenario, omap)
+
+    def attach(log: LogWriter) -> LogObserver | None:
+        live = None
+        if serve is not None:
+            from spice.live import LiveObserver  # foxglove-sdk, only for a live view
+
+            live = LiveObserver(serve, log.clock_origin_ns, scenario, omap)
+        return observers(ScenePainter(log, scenario, omap) if scene else None, live)
+
+    return attach
 
 
 @contextlib.contextmanager

@@ -11,6 +11,7 @@ import os
 import platform
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import msgspec
 import numpy as np
@@ -26,6 +27,9 @@ from spice.runtime.assemble import assemble, scenario_of
 from spice.runtime.record import RunResult, record
 from spice.scenario import Scenario, load_scenario
 from spice.scenario.embedded import RECORD, embed
+
+if TYPE_CHECKING:
+    from spice.live import LiveServer
 
 __all__ = [
     "INPUT_SOURCES",
@@ -113,9 +117,11 @@ def simulate(
     realtime: bool = False,
     progress: Callable[[int, int], None] | None = None,
     scene: bool = True,
+    serve: LiveServer | None = None,
 ) -> RunResult:
     """Run the live system on the config's scenario and write its log to `out`
-    (with the viewer channels of `spice.scene` unless `scene` is False)."""
+    (with the viewer channels of `spice.scene` unless `scene` is False); `serve`
+    also sends the run to a live server as it happens (`spice run --live`)."""
     config.check()
     scenario = load_scenario(config.scenario)
     system = assemble(config, scenario)
@@ -142,7 +148,7 @@ def simulate(
     return record(
         out, metadata, run, overwrite=overwrite, live=realtime,
         records=lambda: scenario_records(scenario), scene=scene,
-        scenario=scenario_of(config, scenario),
+        scenario=scenario_of(config, scenario), serve=serve,
     )  # fmt: skip
 
 
