@@ -55,4 +55,7 @@ def address(text: str) -> tuple[str, int]:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not [HOST:]PORT (an IPv6 host goes in brackets: [::1]:8765)"
         )
-    return host, port(tail)
+    try:
+        return host, port(tail)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not [HOST:]PORT") from None

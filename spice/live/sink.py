@@ -90,12 +90,13 @@ class LiveObserver:
     def observe(self, event: Event) -> None:
         """Send `event`, and what it changes in the scene, at its time."""
         t = event.t_ns
+        # The painter first: a new instant makes it send the last one's transforms.
+        self._painter.observe(event)
         if t > self._now:
             self._now = t
             if self._server.take_subscribed() & self._sink.topics:
                 self._sink.resend(t)
             self._server.time(self._origin + t)
-        self._painter.observe(event)
         cls = type(event)
         channel = self._channel_of.get(cls)
         if channel is None:

@@ -158,22 +158,25 @@ def test_view_draws_the_scene_of_a_log_without_viewer_channels(
 
 
 def test_view_at_speed_ends_or_loops(recorded: Path) -> None:
-    proc, client = _watch(recorded, "--speed", "50")
-    try:
-        client.messages(1.0)
-        assert [s["status"] for s in client.states if s["request_id"] == ""][-1:] == [_ENDED]
-    finally:
-        client.close()
-        interrupt(proc)
-    proc, client = _watch(recorded, "--speed", "50", "--loop")
-    try:
-        got = client.messages(1.5)
-        assert any(s["did_seek"] and s["status"] == _PLAYING for s in client.states)
+    for loop in ((), ("--loop",)):
+        proc, client = _watch(recorded, "--speed", "50", *loop)
+        try:
+            stamp = client.server_info["dataStartTime"]
+            # From the start again, whatever played before this client came: 18.5 s at 50x.
+            client.control(True, 50.0, stamp["sec"] * _S + stamp["nsec"], "go")
+            went, got = _state(client, "go")
+            got += client.messages(1.5)
+        finally:
+            client.close()
+            interrupt(proc)
+        later = client.states[client.states.index(went) + 1 :]
         floors = [m for m in got if m.topic == "/scene/floor"]
-        assert len(floors) >= 2  # sent again at each new start
-    finally:
-        client.close()
-        interrupt(proc)
+        if loop:  # each new start is a seek, with the scene sent again
+            assert later and all(s["did_seek"] and s["status"] == _PLAYING for s in later)
+            assert len(floors) >= 2
+        else:
+            assert [s["status"] for s in later] == [_ENDED]
+            assert len(floors) == 1
 
 
 def test_view_refuses_a_log_without_events_and_bad_options(tmp_path: Path) -> None:
