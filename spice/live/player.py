@@ -73,19 +73,20 @@ class Player:
     def control(self, request: PlaybackControlRequest) -> PlaybackState:
         """Apply a Foxglove playback control request; the state to answer it with."""
         with self._lock:
-            position = self._playhead()
+            playing = request.playback_command == PlaybackCommand.Play
+            ended = self._status == PlaybackStatus.Ended
             did_seek = request.seek_time is not None
             if request.seek_time is not None:
-                position = request.seek_time - self._origin
-            elif self._status == PlaybackStatus.Ended:
-                position = self._rec.start_ns  # play again from the start
-            if did_seek or self._status == PlaybackStatus.Ended:
-                self._seek(position)
+                self._seek(request.seek_time - self._origin)
+                ended = False
+            elif ended and playing:
+                self._seek(self._rec.start_ns)  # play again from the start
+                ended = False
             else:
-                self._position = position
+                self._position = self._playhead()
             self._speed = _clamp(request.playback_speed)
-            playing = request.playback_command == PlaybackCommand.Play
-            self._status = PlaybackStatus.Playing if playing else PlaybackStatus.Paused
+            if not ended:  # a pause at the end stays there
+                self._status = PlaybackStatus.Playing if playing else PlaybackStatus.Paused
             self._anchor = (self._clock(), self._position)
             self._lock.notify()
             return self._state(request.request_id, did_seek)

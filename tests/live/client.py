@@ -95,7 +95,13 @@ class Client:
         while True:
             try:
                 self.ws: ClientConnection = self._stack.enter_context(
-                    connect(url, subprotocols=[SUBPROTOCOL], max_size=None, open_timeout=2)
+                    connect(
+                        url,
+                        subprotocols=[SUBPROTOCOL],
+                        max_size=None,
+                        open_timeout=2,
+                        close_timeout=0.5,
+                    )
                 )
                 break
             except OSError:
