@@ -40,11 +40,12 @@ from spice.events import (
     StateChanged,
     TaskAborted,
 )
+from spice.events.kinds import CARRIER_STATES
 from spice.floor import CARRIER_RADIUS, OccupancyMap
-from spice.log import LogWriter
 from spice.scenario import Scenario, Workstation
 from spice.scene import messages as m
 from spice.scene.schemas import schema_bytes
+from spice.scene.sink import SceneSink
 
 __all__ = ["ENTITIES", "FLOOR", "FRAMES", "ScenePainter", "carrier_colour"]
 
@@ -85,12 +86,13 @@ def carrier_colour(state: str) -> m.Colour:
 class ScenePainter:
     """Write a run's viewer channels into `log` as its events go by (see the module).
 
+    `log` is a `LogWriter` or any `SceneSink` (a live server's, `spice.live`).
     `scenario` is the floor the run stands on (its workstations as the run has
     them); without one, the floor and workstations are left out and carriers,
     plans and errors are still drawn.
     """
 
-    def __init__(self, log: LogWriter, scenario: Scenario | None, omap: OccupancyMap | None):
+    def __init__(self, log: SceneSink, scenario: Scenario | None, omap: OccupancyMap | None):
         self._log = log
         self._origin = log.clock_origin_ns
         self._scenario = scenario
@@ -148,13 +150,17 @@ class ScenePainter:
 
     def _on_joined(self, e: CarrierJoined) -> None:
         self._where[e.carrier] = e
+        if e.carrier not in self._states:
+            self._states[e.carrier] = "STARTUP"
+            self._scene(e.t_ns, [self._carrier(self._unix(e.t_ns), e.carrier)])
 
     def _on_state(self, e: StateChanged) -> None:
         unix = self._unix(e.t_ns)
         station = self._stations.get(e.source)
         if station is not None:
             self._scene(e.t_ns, [self._station(unix, station, e.new)])
-        elif e.source in self._states:
+        elif e.source in self._states or e.new in CARRIER_STATES:
+            # A carrier's state may change before its first pose (a recording without joins).
             self._states[e.source] = e.new
             self._scene(e.t_ns, [self._carrier(unix, e.source)])
 

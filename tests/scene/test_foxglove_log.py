@@ -140,3 +140,23 @@ def _unix(iso: str) -> int:
     from datetime import datetime
 
     return int(datetime.fromisoformat(iso).timestamp())
+
+
+def test_each_carrier_is_drawn_in_the_state_it_is_in_then(fpsp_dq: Path) -> None:
+    with LogReader(fpsp_dq) as log:
+        origin = log.clock_origin_ns
+        states = [e for e in log.events(["/fleet/state_changed"]) if isinstance(e, StateChanged)]
+    drawn = 0
+    for topic, _, _, log_time, body in _messages(fpsp_dq):
+        if topic != ENTITIES:
+            continue
+        t = log_time - origin
+        for e in body["entities"]:
+            if not e["id"].startswith("carrier/"):
+                continue
+            carrier = e["frame_id"]
+            then = [s.new for s in states if s.source == carrier and s.t_ns <= t]
+            state = {kv["key"]: kv["value"] for kv in e["metadata"]}["state"]
+            assert state == (then[-1] if then else "STARTUP"), (carrier, t)
+            drawn += 1
+    assert drawn > 15
