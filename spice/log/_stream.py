@@ -77,6 +77,9 @@ def streamed_batches(
             try:
                 header = parse_chunk_header(body, reader._where(offset))
                 if header.start_ns >= end or header.end_ns < start:
+                    # Outside the window, but its channels' definitions may be in it (they
+                    # travel in the chunk of a channel's first message): read those.
+                    reader._split(body, offset, set(), start, end)
                     continue
                 batch = reader._split(body, offset, None, start, end)
             except LogError as err:
