@@ -187,7 +187,12 @@ class LogWriter:
 
     def _feed(self) -> None:
         seen, self._seen = self._seen, []
-        if self._observer is not None:
+        if self._observer is not None and seen:
+            # An observer may take a batch in one call (`ScenePainter.observe_all`).
+            observe_all = getattr(self._observer, "observe_all", None)
+            if observe_all is not None:
+                observe_all(seen)
+                return
             observe = self._observer.observe
             for event in seen:
                 observe(event)

@@ -122,6 +122,23 @@ class ScenePainter:
         if handler is not None:
             handler(self, event)
 
+    def observe_all(self, events: Sequence[Event]) -> None:
+        """`observe` each of `events` in turn, in one loop: a pose, nine events in ten, is
+        handled inline (what a run in virtual time calls, a thousand events at a time)."""
+        handlers, frames, where, states = _HANDLERS, self._frames, self._where, self._states
+        for event in events:
+            if event.t_ns > self._instant:
+                self._flush()
+                frames = self._frames
+                self._instant = event.t_ns
+            if type(event) is Pose and event.carrier in states:
+                where[event.carrier] = event
+                frames.append((event.carrier, event.x, event.y, event.theta))
+                continue
+            handler = handlers.get(type(event))
+            if handler is not None:
+                handler(self, event)
+
     def finish(self) -> None:
         """Write what the last instant changed."""
         self._flush()
