@@ -14,8 +14,9 @@ manifest of SHA-256 digests, one per output:
 names the versions; the digests hold for those): a change that means to alter
 runs records it anew and says in its commit what changed and why.
 
-Logs are hashed as whole files with their wall-clock values (`created_at`,
-`wall_s`, fixed width) blanked: everything else in them, chunking, indexes,
+Runs start at one fixed instant (`SOURCE_DATE_EPOCH`), so their clock origin and
+log times are the same in every checkout. Logs are hashed as whole files with their
+wall-clock values (`created_at`, `wall_s`, fixed width) blanked: everything else in them, chunking, indexes,
 schemas, CRCs, must match. Bags are hashed file by file; printed outputs as
 text, with the timings they print removed. A bag's times are the run clock
 plus the log's `created_at`, so `--reference A` exports A's copy of the log
@@ -93,7 +94,9 @@ class Golden:
         self, out: Path, root: Path | None, python: str, reference: Path | None = None
     ) -> None:
         self.out, self.python, self.reference = out, python, reference
-        self.env = dict(os.environ, SPICE_CACHE_DIR="")
+        # Every run starts at one instant (`spice.log.clock`): log times are epoch times, and
+        # the same instant makes two checkouts' logs comparable byte for byte.
+        self.env = dict(os.environ, SPICE_CACHE_DIR="", SOURCE_DATE_EPOCH="1798000000")
         if root is not None:
             self.env["PYTHONPATH"] = str(root)
         self.digests: dict[str, str] = {}

@@ -1,22 +1,48 @@
 """What the viewer channels cost: log size and run time with and without `/scene/...`.
 
     .venv/bin/python bench/scene_cost.py [--rounds 3] [--carriers 5] [--duration 600]
-        [--seed 1]
+        [--seed 1] [--against WORKTREE]
 
 Each round runs every strategy twice in one fresh process, with the viewer channels
 and with `scene=False` (the real `simulate` path, the log written to a temporary
 folder), alternating which goes first; the best wall time of the rounds and the log
 sizes are printed with their ratios. Issue 16's budget: at most +30% log size and
 +15% run time.
+
+`--against WORKTREE` also runs each strategy with another checkout's code (the commit
+before the viewer channels, say) in a second process, round by round in turn, and prints
+the new runs' ratio to those: what a user of the old code pays.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import sys
+from pathlib import Path
+
+_OLD = """
+import json, sys, tempfile, time
+from pathlib import Path
+from spice.kernel.config import RunConfig
+from spice.runtime.simulation import simulate
+strategies, carriers, duration, seed, first = json.loads(sys.argv[1])
+out = {}
+with tempfile.TemporaryDirectory() as tmp:
+    for name in strategies:
+        simulate(RunConfig(strategy=name, carriers=2, duration_s=10.0), Path(tmp) / "w.mcap",
+                 overwrite=True)
+    for name in strategies:
+        config = RunConfig(strategy=name, carriers=carriers, duration_s=duration, seed=seed)
+        path = Path(tmp) / f"{name}.mcap"
+        started = time.perf_counter()
+        simulate(config, path)
+        out[f"{name}/old"] = [time.perf_counter() - started, path.stat().st_size]
+print(json.dumps(out))
+"""
 
 _ROUND = """
 import json, sys, tempfile, time
@@ -49,16 +75,21 @@ def main() -> None:
     parser.add_argument("--carriers", type=int, default=5)
     parser.add_argument("--duration", type=float, default=600.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--against", type=Path, metavar="WORKTREE", help="old code to compare")
     args = parser.parse_args()
     best: dict[str, list[float]] = {}
     for r in range(args.rounds):
         spec = json.dumps([STRATEGIES, args.carriers, args.duration, args.seed, r % 2 == 0])
-        done = subprocess.run(
-            [sys.executable, "-c", _ROUND, spec], check=True, capture_output=True, text=True
-        )
-        for key, (wall, size) in json.loads(done.stdout).items():
-            was = best.get(key)
-            best[key] = [min(wall, was[0]) if was else wall, size]
+        runs = [(_ROUND, None)] + ([(_OLD, args.against)] if args.against else [])
+        for code, root in runs if r % 2 == 0 else runs[::-1]:
+            env = dict(os.environ, PYTHONPATH=str(root.resolve())) if root else None
+            done = subprocess.run(
+                [sys.executable, "-c", code, spec], check=True, capture_output=True, text=True,
+                env=env, cwd=root,  # `-c` puts the working folder first on the path
+            )  # fmt: skip
+            for key, (wall, size) in json.loads(done.stdout).items():
+                was = best.get(key)
+                best[key] = [min(wall, was[0]) if was else wall, size]
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
     print(f"# {platform.processor() or platform.machine()}, python {platform.python_version()}, "
           f"{args.carriers} carriers x {args.duration:g} s, seed {args.seed}, "
@@ -71,6 +102,13 @@ def main() -> None:
             f"{name:10} {wall:8.2f} {bare_wall:9.2f} {wall / bare_wall:6.3f}   "
             f"{size / 2**20:8.2f} {bare_size / 2**20:9.2f} {size / bare_size:6.3f}"
         )
+    if args.against:
+        print(f"against {args.against}: the run with viewer channels / the old code's run")
+        for name in STRATEGIES:
+            (wall, size), (old_wall, old_size) = best[f"{name}/True"], best[f"{name}/old"]
+            print(f"{name:10} wall {wall:6.2f} / {old_wall:6.2f} = {wall / old_wall:6.3f}   "
+                  f"log {size / 2**20:6.2f} / {old_size / 2**20:6.2f} MiB = "
+                  f"{size / old_size:6.3f}")  # fmt: skip
 
 
 if __name__ == "__main__":

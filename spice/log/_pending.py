@@ -10,13 +10,12 @@ in time, which MCAP allows and every indexed reader merges.
 from __future__ import annotations
 
 import zlib
-from collections.abc import Callable
 
 from mcap.records import Chunk, ChunkIndex
 
 from spice.log._records import MESSAGE_HEADER, Opcode, encode_message_index, encode_record
 
-__all__ = ["Pending", "encode_chunk"]
+__all__ = ["Packed", "Pending", "chunk_record", "pack_chunk"]
 
 
 class Pending:
@@ -37,16 +36,20 @@ class Pending:
         self.opened = 0.0
 
 
-def encode_chunk(
-    pending: Pending,
-    sequence: list[int],
-    counts: list[int],
-    compress: Callable[[bytes], bytes],
-    compression: str,
-    offset: int,
-) -> tuple[bytes, ChunkIndex]:
-    """The chunk record of `pending` followed by its message indexes, for byte `offset` of
-    the file, and its chunk index; `sequence` and `counts` per channel move on."""
+class Packed:
+    """A finished chunk's uncompressed data and message indexes, before compression."""
+
+    __slots__ = ("end", "index", "raw", "start")
+
+    def __init__(
+        self, raw: bytes, index: dict[int, list[tuple[int, int]]], start: int, end: int
+    ) -> None:
+        self.raw, self.index, self.start, self.end = raw, index, start, end
+
+
+def pack_chunk(pending: Pending, sequence: list[int], counts: list[int]) -> Packed:
+    """The records of `pending` as a chunk's uncompressed data, with where each message is
+    in it (per channel: log time, offset); `sequence` and `counts` per channel move on."""
     head = b"".join(pending.records)
     parts = [head]
     at = len(head)
@@ -63,15 +66,21 @@ def encode_chunk(
             entries = index[channel] = []
         entries.append((t, at))
         at += MESSAGE_HEADER.size + len(data)
-    raw = b"".join(parts)
-    start, end = pending.times[0], pending.times[-1]
-    compressed = compress(raw)
+    return Packed(b"".join(parts), index, pending.times[0], pending.times[-1])
+
+
+def chunk_record(
+    packed: Packed, compressed: bytes, compression: str, offset: int
+) -> tuple[bytes, ChunkIndex]:
+    """The chunk record of `packed` (its data `compressed`) followed by its message
+    indexes, for byte `offset` of the file, and its chunk index."""
+    raw = packed.raw
     chunk = encode_record(
         Chunk(
             compression=compression,
             data=compressed,
-            message_start_time=start,
-            message_end_time=end,
+            message_start_time=packed.start,
+            message_end_time=packed.end,
             uncompressed_crc=zlib.crc32(raw),
             uncompressed_size=len(raw),
         )
@@ -79,15 +88,15 @@ def encode_chunk(
     index_offsets: dict[int, int] = {}
     index_records = []
     position = offset + len(chunk)
-    for channel in sorted(index):
-        record = encode_message_index(channel, index[channel])
+    for channel in sorted(packed.index):
+        record = encode_message_index(channel, packed.index[channel])
         index_offsets[channel] = position
         position += len(record)
         index_records.append(record)
     indexes = b"".join(index_records)
     chunk_index = ChunkIndex(
-        message_start_time=start,
-        message_end_time=end,
+        message_start_time=packed.start,
+        message_end_time=packed.end,
         chunk_start_offset=offset,
         chunk_length=len(chunk),
         message_index_offsets=index_offsets,

@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import os
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from struct import error as struct_error
 from types import TracebackType
@@ -47,7 +49,7 @@ from spice import __version__
 from spice.errors import LogError
 from spice.events import Event, EventType, schema_bytes
 from spice.log._checks import clock_origin, reject_non_finite, statistics, summary_and_footer
-from spice.log._pending import Pending, encode_chunk
+from spice.log._pending import Packed, Pending, chunk_record, pack_chunk
 from spice.log._records import MAGIC, MESSAGE_HEADER, Opcode, encode_record
 from spice.log._types import LogObserver
 from spice.log.metadata import RUN, RunMetadata
@@ -57,6 +59,8 @@ __all__ = ["PROFILE", "LogObserver", "LogWriter"]
 PROFILE = "spice"
 RUN_METADATA = RUN
 _SECOND = 1_000_000_000
+#: Chunks compressing in the background before the writer waits for the oldest.
+_IN_FLIGHT = 4
 
 
 class LogWriter:
@@ -114,6 +118,13 @@ class LogWriter:
         self._metadata_indexes: list[MetadataIndex] = []
         self._first_t: int | None = None
         self._last_t = 0
+        # In virtual time (no wall-clock flushes) a chunk compresses while the next fills.
+        self._worker = (
+            ThreadPoolExecutor(1, thread_name_prefix="spice-log")
+            if flush_wall_s is None and compression
+            else None
+        )
+        self._inflight: deque[tuple[Packed, Future[bytes]]] = deque()
         self._chunk = Pending()
         """The open chunk of events."""
         self._side = Pending()
@@ -234,9 +245,11 @@ class LogWriter:
         self._feed()
         self._finish_chunk(self._chunk)
         self._finish_chunk(self._side)
+        self._drain()
 
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
         """Write a metadata record (string to string) outside the chunks."""
+        self._drain()
         try:
             record = encode_record(Metadata(name=name, metadata=dict(values)))
         except (TypeError, AttributeError, struct_error) as err:
@@ -256,6 +269,9 @@ class LogWriter:
             observer.finish()
         self._finish_chunk(self._chunk)
         self._finish_chunk(self._side)
+        self._drain()
+        if self._worker is not None:
+            self._worker.shutdown()
         self._closed = True
         # No data-section CRC (0: "not available", the mcap library's default):
         # it would cover the wall-clock metadata, so two runs of one config
@@ -353,19 +369,30 @@ class LogWriter:
                 # Channels without messages yet stay for the next chunk.
                 self._file.flush()
             return
-        data, index = encode_chunk(
-            pending,
-            self._sequence,
-            self._counts,
-            self._compress if pending is self._chunk else self._compress_side,
-            self._compression,
-            self._offset,
-        )
+        packed = pack_chunk(pending, self._sequence, self._counts)
+        compress = self._compress if pending is self._chunk else self._compress_side
+        pending.clear()
+        if self._worker is None:
+            self._write_chunk(packed, compress(packed.raw))
+            return
+        # zstd lets go of the GIL: chunks compress on another core while the run goes on,
+        # and are written in the order they were finished, so the file is the same.
+        self._inflight.append((packed, self._worker.submit(compress, packed.raw)))
+        self._drain(done_only=len(self._inflight) <= _IN_FLIGHT)
+
+    def _drain(self, done_only: bool = False) -> None:
+        """Write the chunks compressed in the background: all, or those done in order."""
+        inflight = self._inflight
+        while inflight and (not done_only or inflight[0][1].done()):
+            packed, compressed = inflight.popleft()
+            self._write_chunk(packed, compressed.result())
+
+    def _write_chunk(self, packed: Packed, compressed: bytes) -> None:
+        data, index = chunk_record(packed, compressed, self._compression, self._offset)
         start = index.message_start_time
         self._first_t = start if self._first_t is None else min(self._first_t, start)
         self._emit(data)
         self._chunk_indexes.append(index)
-        pending.clear()
         self._file.flush()
         if self._fsync:
             os.fsync(self._file.fileno())

@@ -204,9 +204,9 @@ def arrow(x: float, y: float, yaw: float, length: float, colour: Colour, z: floa
     """An arrow from (x, y) pointing along `yaw`, `length` long."""
     return {
         "pose": _pose(x, y, yaw, z),
-        "shaft_length": 0.7 * length,
+        "shaft_length": _r(0.7 * length),
         "shaft_diameter": 0.02,
-        "head_length": 0.3 * length,
+        "head_length": _r(0.3 * length),
         "head_diameter": 0.06,
         "color": _rgba(colour),
     }
