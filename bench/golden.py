@@ -16,8 +16,8 @@ runs records it anew and says in its commit what changed and why.
 
 Runs start at one fixed instant (`SOURCE_DATE_EPOCH`), so their clock origin and
 log times are the same in every checkout. Logs are hashed as whole files with their
-wall-clock values (`created_at`, `wall_s`, fixed width) blanked: everything else in them, chunking, indexes,
-schemas, CRCs, must match. Bags are hashed file by file; printed outputs as
+wall-clock values (`created_at`, `wall_s`, fixed width) blanked: everything else in
+them, chunking, indexes, schemas, CRCs, must match. Bags are hashed file by file; printed outputs as
 text, with the timings they print removed. A bag's times are the run clock
 plus the log's `created_at`, so `--reference A` exports A's copy of the log
 (made by the other checkout) instead of this run's. Outputs name absolute
