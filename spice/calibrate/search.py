@@ -244,7 +244,10 @@ def _evaluate(
     campaign = dataclasses.replace(design, profile=str(profile_path))
     plan = Plan(campaign, plan_runs(campaign, source=cal.file))
     runs = (out / "validation" if validating else folder) / cid
-    result = run_campaign(plan, runs, jobs, progress=False, executor=executor, scheduler=scheduler)
+    # Candidates are judged by their numbers alone: their logs go without viewer channels.
+    result = run_campaign(
+        plan, runs, jobs, progress=False, executor=executor, scheduler=scheduler, scene=False
+    )
     loss = target(groups_of(report_of(runs)))
     return Evaluation(
         index, cid, values, loss.loss, loss.errors, loss.metrics, loss.terms,

@@ -53,7 +53,9 @@ def connect(scheduler: str, out: Path, *, timeout_s: float = 10.0) -> Any:
     return client
 
 
-def run_dask(client: Any, todo: list[PlannedRun], out: Path, done: Done) -> None:
+def run_dask(
+    client: Any, todo: list[PlannedRun], out: Path, done: Done, scene: bool = True
+) -> None:
     """Run `todo` through `client` (from `connect`), logs into the shared folder `out`; the
     first failure cancels the rest and is raised as a CampaignError naming the run."""
     distributed = require_dask()
@@ -63,6 +65,7 @@ def run_dask(client: Any, todo: list[PlannedRun], out: Path, done: Done) -> None
             simulate_into,
             run.config,
             str(out / run.file_name),
+            scene,
             key=f"spice-{run.file_name}-{attempt}",
             pure=False,
         ): run

@@ -17,13 +17,14 @@ __all__ = ["run_local"]
 Done = Callable[[str, float, list[str]], None]
 
 
-def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done) -> None:
-    """Run `todo` into `out` in `jobs` processes (1: in this one); the first failure stops
-    the queued runs and is raised as a CampaignError naming the run."""
+def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done, scene: bool = True) -> None:
+    """Run `todo` into `out` in `jobs` processes (1: in this one), with the logs' viewer
+    channels unless `scene` is False; the first failure stops the queued runs and is
+    raised as a CampaignError naming the run."""
     if jobs == 1:
         for run in todo:
             try:
-                wall, broken = simulate_into(run.config, str(out / run.file_name))
+                wall, broken = simulate_into(run.config, str(out / run.file_name), scene)
             except Exception as err:
                 raise failure(run, err) from err
             done(run.file_name, wall, broken)
@@ -31,7 +32,8 @@ def run_local(todo: list[PlannedRun], out: Path, jobs: int, done: Done) -> None:
     pool = ProcessPoolExecutor(jobs, initializer=die_with_parent, initargs=(os.getpid(),))
     with pool:
         futures: dict[Future[tuple[float, list[str]]], PlannedRun] = {
-            pool.submit(simulate_into, run.config, str(out / run.file_name)): run for run in todo
+            pool.submit(simulate_into, run.config, str(out / run.file_name), scene): run
+            for run in todo
         }
         pending = set(futures)
         try:

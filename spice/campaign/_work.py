@@ -36,13 +36,14 @@ def partials_of(path: Path) -> list[Path]:
     return sorted(found)
 
 
-def simulate_into(config: RunConfig, path: str) -> tuple[float, list[str]]:
-    """Run `config` into the log `path` via a temporary file; the wall seconds it took and
-    the invariants it broke (`spice.checks`: a run that breaks one is kept and reported)."""
+def simulate_into(config: RunConfig, path: str, scene: bool = True) -> tuple[float, list[str]]:
+    """Run `config` into the log `path` via a temporary file (with its viewer channels
+    unless `scene` is False); the wall seconds it took and the invariants it broke
+    (`spice.checks`: a run that breaks one is kept and reported)."""
     final = Path(path)
     part = final.with_name(f".{final.name}.{uuid.uuid4().hex[:12]}{PART_SUFFIX}")
     try:
-        result = simulate(config, part, overwrite=True)
+        result = simulate(config, part, overwrite=True, scene=scene)
         broken = [str(v) for v in check_log(part)]
         os.replace(part, final)
     except BaseException:

@@ -84,13 +84,16 @@ def run_campaign(
     executor: str = "local",
     scheduler: str | None = None,
     connect_timeout_s: float = 10.0,
+    scene: bool = True,
 ) -> CampaignResult:
     """Simulate every run of `plan` not yet complete in `out_dir`, then ingest all its logs
     into `out_dir/runs.duckdb`.
 
     `executor="local"`: `jobs` processes (default: one per CPU). `executor="dask"`:
     the dask.distributed scheduler at `scheduler`, whose workers must see `out_dir`
-    at the same path; `jobs` does not apply (the cluster's threads decide).
+    at the same path; `jobs` does not apply (the cluster's threads decide). `scene`
+    False leaves the logs' viewer channels out (a calibration's candidates, which no one
+    looks at: 13-18% less run time, a quarter less disk).
     """
     from spice.analysis.ingest import ingest_runs  # duckdb only when it is needed
 
@@ -140,9 +143,10 @@ def run_campaign(
             if client is not None:
                 from spice.campaign._dask import run_dask
 
-                run_dask(client, todo, out, done)
+                run_dask(client, todo, out, done, scene)
             elif todo:
-                run_local(todo, out, max(1, min(jobs or os.cpu_count() or 1, len(todo))), done)
+                jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo)))
+                run_local(todo, out, jobs, done, scene)
     finally:
         if client is not None:
             client.close()

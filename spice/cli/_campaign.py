@@ -44,6 +44,12 @@ def register(commands: Any) -> None:
     )
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the logs' folder")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    parser.add_argument(
+        "--no-scene",
+        dest="scene",
+        action="store_false",
+        help="the logs without their viewer channels (/scene/...: for Foxglove)",
+    )
     parser.set_defaults(func=_run)
 
 
@@ -59,6 +65,7 @@ def _run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         executor=args.executor,
         scheduler=args.scheduler,
+        scene=args.scene,
     )
     assert result.ingest is not None
     report_failures(result.ingest)
