@@ -1,8 +1,8 @@
 """Foxglove's well-known messages as JSON-ready dicts: the floor, frames and scene entities.
 
 Every builder returns what Foxglove's JSON Schema of the type asks for, all the
-required fields included (`tests/scene/test_schemas.py` validates them against
-the schemas as shipped). Coordinates are rounded to a tenth of a millimetre: the
+required fields included (`tests/scene/test_foxglove_log.py` validates them against
+the schemas as shipped). Coordinates are rounded to the millimetre: the
 messages are for eyes, the events keep the exact values.
 """
 
@@ -49,7 +49,7 @@ def stamp(unix_ns: int) -> Json:
 
 
 def _r(value: float) -> float:
-    return round(value, 4)
+    return round(value, 3)
 
 
 def _point(x: float, y: float, z: float = 0.0) -> Json:
