@@ -7,7 +7,8 @@ next call a run whose log exists, was closed cleanly and was made with the
 planned config is skipped; everything else is (re)run, and the temporary files
 a killed attempt left are removed and counted. Runs depend only on their
 config, so the logs are the same whatever the executor and the number of
-processes (apart from the wall-clock metadata, `created_at` and `wall_s`).
+processes (apart from the wall clock: `created_at`, `wall_s` and the clock origin of
+the log times, which `SOURCE_DATE_EPOCH` fixes).
 
 Executors: `local` (processes on this machine, the default) and `dask` (an
 existing dask.distributed cluster, `spice.campaign._dask`).
