@@ -35,25 +35,13 @@ from spice.report._runview import CarrierAt
 from spice.report._snapshot import arrange_labels
 from spice.report.floorplot import _figure, carrier_colours
 from spice.scenario import Scenario
+from spice.scene.colours import STATE_COLOURS, UNKNOWN_STATE
 
 __all__ = ["STATE_COLOURS", "VIDEO_FIGSIZE", "FloorAnimation", "video_title"]
 
 #: Inches; smaller than a plot's so that labels stay legible at a video's few pixels.
 VIDEO_FIGSIZE = (8.0, 5.0)
-#: A carrier's fill per state (report 3.3.1): idle greys and blues, queueing yellow,
-#: at a workstation orange-green-purple, error red.
-STATE_COLOURS: dict[str, str] = {
-    "STARTUP": "#b0b0b0",
-    "READY_FOR_TASK": "#9ad0c2",
-    "FIND_WORKSTATION": "#64b5f6",
-    "REGISTER_WORK": "#1565c0",
-    "ENQUEUED": "#fdd835",
-    "ENTER_WORKSTATION": "#fb8c00",
-    "PROCESSING": "#2e7d32",
-    "EXIT_WORKSTATION": "#7b1fa2",
-    "ERROR": "#ff1a1a",
-}
-_UNKNOWN_STATE = "#ffffff"
+_UNKNOWN_STATE = UNKNOWN_STATE
 _DYNAMIC_QUEUE = "#1f5fa8"
 _FONT = 7.5
 

@@ -5,6 +5,7 @@
 Foxglove's own JSON Schemas of them.
 """
 
+from spice.scene.colours import STATE_COLOURS, UNKNOWN_STATE, rgba
 from spice.scene.painter import ENTITIES, FLOOR, FRAMES, ScenePainter, carrier_colour
 from spice.scene.schemas import SCHEMA_NAMES, schema_bytes, schema_of
 from spice.scene.sink import SceneSink
@@ -14,9 +15,12 @@ __all__ = [
     "FLOOR",
     "FRAMES",
     "SCHEMA_NAMES",
+    "STATE_COLOURS",
+    "UNKNOWN_STATE",
     "ScenePainter",
     "SceneSink",
     "carrier_colour",
+    "rgba",
     "schema_bytes",
     "schema_of",
 ]

@@ -44,6 +44,7 @@ from spice.events.kinds import CARRIER_STATES
 from spice.floor import CARRIER_RADIUS, OccupancyMap
 from spice.scenario import Scenario, Workstation
 from spice.scene import messages as m
+from spice.scene.colours import STATE_COLOURS, UNKNOWN_STATE, rgba
 from spice.scene.schemas import schema_bytes
 from spice.scene.sink import SceneSink
 
@@ -62,25 +63,14 @@ _STATION_EDGE: m.Colour = (0.55, 0.42, 0.07, 1.0)
 _QUEUE: m.Colour = (0.29, 0.44, 0.65, 0.45)
 _ERROR: m.Colour = (0.85, 0.10, 0.10, 0.9)
 _WHITE: m.Colour = (1.0, 1.0, 1.0, 1.0)
-#: The colour of each carrier state of report 3.3.1: moving towards work in blues, at a
-#: workstation in oranges, ready in green, the error red.
-_STATE_COLOURS: dict[str, m.Colour] = {
-    "STARTUP": (0.60, 0.60, 0.60, 1.0),
-    "READY_FOR_TASK": (0.30, 0.69, 0.29, 1.0),
-    "FIND_WORKSTATION": (0.55, 0.75, 0.90, 1.0),
-    "REGISTER_WORK": (0.40, 0.55, 0.85, 1.0),
-    "ENQUEUED": (0.12, 0.35, 0.75, 1.0),
-    "ENTER_WORKSTATION": (0.95, 0.65, 0.15, 1.0),
-    "PROCESSING": (0.85, 0.45, 0.05, 1.0),
-    "EXIT_WORKSTATION": (0.65, 0.40, 0.70, 1.0),
-    "ERROR": (0.85, 0.10, 0.10, 1.0),
-}
-_UNKNOWN_STATE: m.Colour = (0.2, 0.2, 0.2, 1.0)
+_STATE_RGBA: dict[str, m.Colour] = {state: rgba(c) for state, c in STATE_COLOURS.items()}
+_UNKNOWN_RGBA: m.Colour = rgba(UNKNOWN_STATE)
 
 
 def carrier_colour(state: str) -> m.Colour:
-    """The colour a carrier in `state` is drawn in (dark grey for a state not in 3.3.1)."""
-    return _STATE_COLOURS.get(state, _UNKNOWN_STATE)
+    """The colour a carrier in `state` is drawn in (`spice.scene.colours`; white for a
+    state not in 3.3.1)."""
+    return _STATE_RGBA.get(state, _UNKNOWN_RGBA)
 
 
 class ScenePainter:

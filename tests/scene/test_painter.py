@@ -45,3 +45,18 @@ def test_batches_and_single_events_draw_the_same(fpsp_dq: Path) -> None:
     assert len({topic for topic, _, _ in one.messages}) == 3
     times = [t for _, t, _ in one.messages]
     assert times == sorted(times)
+
+
+def test_every_state_has_one_colour_in_the_scene_and_the_animations() -> None:
+    from spice.events.kinds import CARRIER_STATES
+    from spice.report import _animation
+    from spice.scene import STATE_COLOURS, carrier_colour, rgba
+
+    assert set(STATE_COLOURS) == set(CARRIER_STATES)
+    assert _animation.STATE_COLOURS is STATE_COLOURS
+    assert len(set(STATE_COLOURS.values())) == len(STATE_COLOURS)  # told apart
+    for state, hex_colour in STATE_COLOURS.items():
+        r, g, b, a = carrier_colour(state)
+        assert "#" + "".join(f"{round(v * 255):02x}" for v in (r, g, b)) == hex_colour
+        assert a == 1.0
+    assert carrier_colour("DANCING") == rgba("#ffffff")
