@@ -94,7 +94,7 @@ def run_campaign(
     the dask.distributed scheduler at `scheduler`, whose workers must see `out_dir`
     at the same path; `jobs` does not apply (the cluster's threads decide). `scene`
     False leaves the logs' viewer channels out (a calibration's candidates, which no one
-    looks at: 13-18% less run time, a quarter less disk).
+    looks at: 13-21% less run time, a quarter less disk).
     """
     from spice.analysis.ingest import ingest_runs  # duckdb only when it is needed
 
