@@ -89,10 +89,12 @@ def load_recording(path: str | os.PathLike[str], scene_of: SceneOf) -> Recording
     event."""
     with LogReader(path) as log:
         recording = Recording(Path(path), log.clock_origin_ns)
+        log.topics()  # a crashed file's channels are known once it has been read through
         if any(c.view for c in log.channels.values()):
             _copy(log, recording)
         else:
             _paint(log, recording, scene_of)
+    _in_time_order(recording)
     if not recording.events:
         raise LiveError(f"{path}: the log holds no events; there is nothing to serve")
     return recording
@@ -135,8 +137,14 @@ def _paint(log: LogReader, into: Recording, scene_of: SceneOf) -> None:
     if painter is not None:
         painter.finish()
     into.painted = True
-    # The painter holds a pose instant's transforms back until the next instant:
-    # a stable sort puts each message in time order and keeps the rest as written.
+
+
+def _in_time_order(into: Recording) -> None:
+    """Sort the messages by time, keeping equal times as they came (a stable sort): the
+    painter holds an instant's messages back until the next, and a crashed log is read
+    in file order, where the scene's chunks follow the events' they overlap."""
+    if all(a <= b for a, b in zip(into.times, into.times[1:], strict=False)):
+        return
     order = sorted(range(len(into.times)), key=into.times.__getitem__)
     into.times = [into.times[i] for i in order]
     into.channels = [into.channels[i] for i in order]
