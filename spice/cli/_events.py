@@ -51,13 +51,9 @@ def _run(args: argparse.Namespace) -> int:
         with LogReader(args.log) as log:
             if args.topic:
                 log.require_topics(args.topic)
-            topics = args.topic
-            if not topics and log.clean:
-                # The viewer channels (the scene Foxglove draws) only when asked for by name;
-                # a closed file's index lets their chunks go unread.
-                views = {c.topic for c in log.channels.values() if c.view}
-                topics = [t for t in log.topics() if t not in views] if views else None
-            messages = log.raw(topics, start, end)
+            # The viewer channels (the scene Foxglove draws) only when asked for by name;
+            # a closed file's index lets their chunks go unread.
+            messages = log.raw(log.event_topics(args.topic or None), start, end)
             last, at_last = printer.print(messages, skip, views=not args.topic)
             done = log.clean or not args.follow or printer.full
             if done:

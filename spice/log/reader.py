@@ -147,7 +147,7 @@ class LogReader(McapFile):
         Messages on topics without an event type are counted in
         `report.unknown`, payloads that fail to decode in `report.unreadable`.
         """
-        for batch in self._batches(self._event_topics(topics), start_ns, end_ns):
+        for batch in self._batches(self.event_topics(topics), start_ns, end_ns):
             yield from self._decoder.decode(batch)[0]
 
     @guarded
@@ -162,7 +162,7 @@ class LogReader(McapFile):
         The payloads are the bytes as recorded, for checks that must be byte
         for byte (a replay's digest) without encoding every event again.
         """
-        for batch in self._batches(self._event_topics(topics), start_ns, end_ns):
+        for batch in self._batches(self.event_topics(topics), start_ns, end_ns):
             yield self._decoder.decode(batch)
 
     @guarded
@@ -194,9 +194,9 @@ class LogReader(McapFile):
 
     # -- batches of messages -------------------------------------------------
 
-    def _event_topics(self, topics: list[str] | None) -> list[str] | None:
+    def event_topics(self, topics: list[str] | None = None) -> list[str] | None:
         """`topics`, or for all of them in a closed file every one but the viewer channels,
-        whose chunks need not be read for events."""
+        whose chunks need not be read for events (None: all, nothing to leave out)."""
         if topics is not None or not self.report.clean:
             return topics
         channels = self.channels.values()
