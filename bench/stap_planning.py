@@ -5,7 +5,12 @@ random goals on an open 64 x 64 grid. This plans that scenario (seeded), one
 agent after another, each plan committed before the next, and prints ms per
 plan; then the same on a 19 x 13 lab-like grid with 5 and 20 agents, and a
 lifelong run on the lab grid (new goal on arrival, `advance` every step).
-Every scenario is checked with the independent oracle.
+Then the rolling-horizon planner for large fleets (`spice.traffic.stap.rolling`,
+issue 18) moves 100, 400 and 1000 agents on the open 64 x 64 grid to random
+goals: ok is how many stand on their goal at the end, mean the planning time
+per agent in ms (the whole solve over the agents), soc/lb the sum of costs
+over its lower bound (each agent's shortest path). Every scenario is checked
+with the independent oracle.
 
     .venv/bin/python bench/stap_planning.py [--seed N] [--repeat R]
 """
@@ -22,6 +27,7 @@ import numpy.typing as npt
 
 from spice.traffic import Plan, conflicts
 from spice.traffic.stap import Grid, Token, plan
+from spice.traffic.stap.rolling import solve_rolling
 
 
 def open_grid(size: int = 64) -> npt.NDArray[np.bool_]:
@@ -100,6 +106,22 @@ def lifelong(
     return summary
 
 
+def rolling(agents: int, seed: int) -> dict[str, float]:
+    """`agents` agents from random starts to random goals on the open grid, rolling horizon."""
+    blocked = open_grid()
+    cells = distinct_cells(np.random.default_rng(seed), blocked, 2 * agents)
+    result = solve_rolling(blocked, cells[:agents], cells[agents:])
+    return {
+        "plans": agents,
+        "ok": result.reached,
+        "mean": 1e3 * result.seconds / agents,
+        "steps": result.steps,
+        "soc_lb": result.sum_of_costs / max(result.lower_bound, 1),
+        "fallbacks": result.fallbacks,
+        "conflicts": len(conflicts(result.plans, blocked=blocked)),
+    }
+
+
 def _summary(
     times: list[float],
     plans: list[Plan],
@@ -144,6 +166,17 @@ def main() -> None:
                 f"{label:42s} seed={args.seed + r} plans={f['plans']:.0f} ok={f['ok']:.0f} "
                 f"mean={f['mean']:.3f} p50={f['p50']:.3f} p95={f['p95']:.3f} max={f['max']:.3f} "
                 f"conflicts={f['conflicts']:.0f}{extra}"
+            )
+    solve_rolling(open_grid(8), [(0, 0)], [(7, 7)])  # compile (or load) the kernels
+    print("rolling horizon: ok = agents at their goal; mean = planning ms per agent")
+    for agents in (100, 400, 1000):
+        for r in range(args.repeat):
+            f = rolling(agents, args.seed + r)
+            print(
+                f"{f'open 64x64, {agents} agents':42s} seed={args.seed + r} "
+                f"plans={f['plans']:.0f} ok={f['ok']:.0f} mean={f['mean']:.3f} "
+                f"steps={f['steps']:.0f} soc/lb={f['soc_lb']:.3f} "
+                f"fallbacks={f['fallbacks']:.0f} conflicts={f['conflicts']:.0f}"
             )
 
 

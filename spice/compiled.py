@@ -1,8 +1,9 @@
 """SPICE's compiled kernels (numba), compiled once per machine and cached.
 
-FPSP's searches (`spice.traffic.fpsp.kernel`) and the dynamic queue points
-(`spice.traffic.queues.kernel`, `lab_kernel`) run as loops compiled by numba
-(issue 21). numba compiles each the first time it runs, about 12 s for all of
+FPSP's searches (`spice.traffic.fpsp.kernel`), the dynamic queue points
+(`spice.traffic.queues.kernel`, `lab_kernel`; issue 21) and STAP's rolling-horizon
+planner for large fleets (`spice.traffic.stap.rolling_kernel`; issue 18) run as
+loops compiled by numba. numba compiles each the first time it runs, about 12 s for all of
 them on a 2-core machine, and keeps the machine code in `__pycache__` beside
 the source (or numba's user cache where that is read-only); every later
 process loads it in a fraction of a second. `warm` does that first run on
@@ -28,6 +29,7 @@ def warm() -> float:
     from spice.traffic.queues.dynamic import scenario_queue_floor
     from spice.traffic.queues.kernel import pairwise_sum
     from spice.traffic.queues.lab_field import LabQueueFloor
+    from spice.traffic.stap.rolling import solve_rolling
 
     started = time.perf_counter()
     pairwise_sum(np.ones(200), 200)
@@ -56,4 +58,6 @@ def warm() -> float:
     floor.step(floor.initial_points(), 0.3, {"c": (1.0, 1.0)}, lane)
     lab = LabQueueFloor(scenario.floor_map(), stations)
     lab.step(lab.initial_points(), 1.2, {"c": (1.0, 1.0)}, lane)
+    # Two agents swapping corners of an open 3 x 3 floor: the distances, searches, waits.
+    solve_rolling(np.zeros((3, 3), dtype=bool), [(0, 0), (2, 2)], [(2, 2), (0, 0)])
     return time.perf_counter() - started

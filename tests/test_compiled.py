@@ -12,10 +12,11 @@ import json
 from spice.compiled import warm
 from spice.traffic.fpsp import kernel, stamp_kernel
 from spice.traffic.queues import kernel as queues, lab_kernel
+from spice.traffic.stap import rolling_kernel
 warm()
 kernels = {
     f"{m.__name__}.{name}": getattr(m, name)
-    for m in (kernel, stamp_kernel, queues, lab_kernel)
+    for m in (kernel, stamp_kernel, queues, lab_kernel, rolling_kernel)
     for name in m.__all__
 }
 print(json.dumps({name: len(k.signatures) for name, k in kernels.items()}))
@@ -27,6 +28,6 @@ def test_warm_runs_every_kernel_of_every_kernel_module() -> None:
         [sys.executable, "-c", _CHECK], capture_output=True, text=True, check=True
     )
     signatures = json.loads(done.stdout.strip().splitlines()[-1])
-    assert len(signatures) == 11  # the helpers they call are compiled into them
+    assert len(signatures) == 13  # the helpers they call are compiled into them
     idle = sorted(name for name, count in signatures.items() if not count)
     assert not idle, f"kernels warm() does not run: {idle}"
