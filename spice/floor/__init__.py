@@ -1,6 +1,7 @@
 """The shop floor: occupancy maps, the planner grid, polygons and workstation geometry.
 
-`load_map` reads a ROS `map_server` map (YAML + PGM) into an `OccupancyMap`;
+`load_map` reads a ROS `map_server` map (YAML + PGM), or a MovingAI benchmark grid
+(`.map`, `load_movingai`), into an `OccupancyMap`;
 `inflate` and `planner_grid` derive the blocked cells and the space-time
 planner's 0.5 m grid from it; `point_in_polygon` and `free_space_polygon`
 answer "is this on the floor"; `workstation_geometry` places a workstation's
@@ -25,6 +26,7 @@ from spice.floor.grid import (
     planner_grid,
 )
 from spice.floor.layout import MIN_QUEUE_GAP, LayoutProblem, layout_problems
+from spice.floor.movingai import load_movingai
 from spice.floor.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map
 from spice.floor.polygon import free_space_polygon, outline, point_in_polygon, polygon_area
 from spice.floor.workstation_geometry import (
@@ -68,6 +70,7 @@ __all__ = [
     "inflate",
     "layout_problems",
     "load_map",
+    "load_movingai",
     "outline",
     "planner_grid",
     "point_in_polygon",

@@ -71,10 +71,16 @@ class OccupancyMap(RasterFrame):
 def load_map(yaml_path: str | Path) -> OccupancyMap:
     """Load a `map_server` map (YAML + PGM); the image path is relative to the YAML.
 
-    Every problem (missing file, missing or malformed key, bad PGM) raises one
-    ConfigError naming the file, the field and what was expected.
+    A `.map` file is read as a MovingAI benchmark grid instead
+    (`spice.floor.movingai`). Every problem (missing file, missing or malformed
+    key, bad PGM) raises one ConfigError naming the file, the field and what was
+    expected.
     """
     path = Path(yaml_path)
+    if path.suffix == ".map":
+        from spice.floor.movingai import load_movingai  # it imports this module
+
+        return load_movingai(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
