@@ -49,6 +49,7 @@ def _parser() -> argparse.ArgumentParser:
         _diff,
         _events,
         _export,
+        _floor,
         _import,
         _info,
         _ingest,
@@ -99,6 +100,7 @@ def _parser() -> argparse.ArgumentParser:
         _campaign,
         _calibrate,
         _report,
+        _floor,
         _view,
     ):
         module.register(commands)

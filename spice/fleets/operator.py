@@ -1,6 +1,7 @@
 """The test operator of report 5.1.1: carriers are switched on one after another.
 
-All carriers start from one shared pose. The report started the next robot
+All carriers start from one shared pose (or, on floors with a start pose per
+carrier, each from its own: the same rules, about its own pose). The report started the next robot
 once the last one "has a plan to enter the first workstation"; here the next
 carrier is switched on once the last one has registered (left STARTUP) and
 every carrier is at least `CLEAR_DISTANCE` from the start pose, so two
@@ -67,7 +68,7 @@ class Operator(Component):
     def __init__(
         self,
         carriers: tuple[str, ...],
-        start: Pose2D,
+        start: Pose2D | Sequence[Pose2D],
         duration_ns: int,
         rescue: tuple[tuple[float, float], ...] = (),
         recorded: Sequence[Event] | None = None,
@@ -82,7 +83,7 @@ class Operator(Component):
         stuck; `rescue_delay_ns`: how much later the tester has noticed, walked over and
         lifted it (the lab profile's operator); `join_delay_ns`: each carrier is switched
         on a uniform draw of up to this after the one before it (keyed by the seed and
-        its place in the order)."""
+        its place in the order). `start`: the shared start pose, or one per carrier."""
         self.to_join = carriers
         self.stuck_ns = stuck_ns
         self.rescue_delay_ns = rescue_delay_ns
@@ -113,7 +114,9 @@ class Operator(Component):
         self.goal: dict[str, bool] = {}
         self.still_since: dict[str, tuple[int, float, float]] = {}
         """Carrier -> (since when, x, y) it has stayed within 5 cm of (x, y)."""
-        self.start = start
+        self.starts = (start,) * len(carriers) if isinstance(start, Pose2D) else tuple(start)
+        if len(self.starts) != len(carriers):
+            raise ValueError(f"{len(self.starts)} start poses for {len(carriers)} carriers")
         self.duration_ns = duration_ns
         self.joined: list[str] = []
         self.states: dict[str, CarrierStateName] = {}
@@ -235,11 +238,11 @@ class Operator(Component):
             return ()
         if t_ns < self.last_join_ns + self.join_delays[len(self.joined)]:
             return ()
+        s = self.starts[len(self.joined)]
         for x, y in self.xy.values():
-            if math.hypot(x - self.start.x, y - self.start.y) < CLEAR_DISTANCE:
+            if math.hypot(x - s.x, y - s.y) < CLEAR_DISTANCE:
                 return ()
         carrier = self.to_join[len(self.joined)]
-        s = self.start
         return (
             CarrierJoined(
                 t_ns=t_ns, source=self.name, carrier=carrier, x=s.x, y=s.y, theta=s.theta

@@ -15,6 +15,7 @@ the entry of its own file that caused each.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -41,6 +42,8 @@ class LayoutProblem:
     index: int | None
     field: str
     message: str
+    start_index: int | None = None
+    """For a problem of one of several start poses: which."""
 
 
 def layout_problems(
@@ -50,14 +53,22 @@ def layout_problems(
     *,
     radius: float = CARRIER_RADIUS,
     min_queue_gap: float = MIN_QUEUE_GAP,
+    starts: Sequence[Pose2D] = (),
 ) -> list[LayoutProblem]:
-    """Every problem of placing `stations` (id, geometry) and `start` on `omap`."""
+    """Every problem of placing `stations` (id, geometry) and `start` on `omap`; the
+    problems of `starts` (more start poses, checked as `start` is) have `index` None and
+    their place in `starts` as `start_index`."""
     checker = _Checker(omap, inflate(omap, radius), radius)
     problems: list[LayoutProblem] = []
     for index, (name, geometry) in enumerate(stations):
         problems += checker.station(index, name, geometry, stations[:index])
         problems += checker.queue(index, name, geometry, stations, min_queue_gap)
     problems += checker.start(start, stations, min_queue_gap)
+    for k, pose in enumerate(starts):
+        problems += [
+            dataclasses.replace(p, start_index=k)
+            for p in checker.start(pose, stations, min_queue_gap)
+        ]
     return problems
 
 

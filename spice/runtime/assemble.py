@@ -131,6 +131,13 @@ def site_of(config: RunConfig, scenario: Scenario | None = None) -> Site:
         layout = stap_layout(dataclasses.replace(given, carriers=scenario.carriers))
         site.parking = _clear_of(tuple(layout.centre(c) for c in layout.parking), geometry)
     room = layout.token_grid.free_count
+    if scenario.starts and scenario.carriers.count > len(scenario.starts):
+        where = scenario.source.name if scenario.source else scenario.name
+        most = len(scenario.starts)
+        raise ConfigError(
+            f"--carriers {scenario.carriers.count}: the {where} floor holds at most {most} "
+            f"carriers (one per start pose); expected 1 to {most}"
+        )
     if scenario.carriers.count > room:
         where = scenario.source.name if scenario.source else scenario.name
         raise ConfigError(
@@ -181,7 +188,7 @@ def assemble(
     if operator is None:
         operator = Operator(
             carriers,
-            scenario.start,
+            scenario.start_poses(),
             round(config.duration_s * _S),
             site.parking if chosen.rescues else (),
             recorded,

@@ -142,7 +142,7 @@ class RecordedJoins(Operator):
 
     def __init__(self, joins: Sequence[Join], built: Operator) -> None:
         carriers = tuple(j.carrier for j in joins)
-        super().__init__(carriers, built.start, built.duration_ns, built.rescue)
+        super().__init__(carriers, built.starts[0], built.duration_ns, built.rescue)
         self.planned = sorted(joins, key=lambda j: (j.t_ns, j.carrier))
         self.joined_at: dict[str, int] = {}
 

@@ -96,6 +96,14 @@ class Scenario:
     profile: str | None = None
     """The run profile of this scenario's runs where the run or campaign names none
     (`spice.profiles`); None: `ideal`."""
+    starts: tuple[Pose2D, ...] = ()
+    """One start pose per carrier (`[[starts]]`, in carrier order) where the floor has
+    them spread over it; none: every carrier starts from `start`, one after another."""
+
+    def start_poses(self) -> tuple[Pose2D, ...]:
+        """Each carrier's start pose, in id order: its own of `starts`, else the shared one."""
+        count = self.carriers.count
+        return self.starts[:count] if self.starts else (self.start,) * count
 
     def with_original_layout(self) -> Scenario:
         """This scenario with the workstations of `original_layout` in their places."""

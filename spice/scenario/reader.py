@@ -40,8 +40,9 @@ _TOP = {
     "faults",
     "original_layout",
     "profile",
+    "starts",
 }
-_OPTIONAL = {"processing", "params", "faults", "original_layout", "profile"}
+_OPTIONAL = {"processing", "params", "faults", "original_layout", "profile", "starts"}
 
 
 def shipped_scenarios() -> tuple[str, ...]:
@@ -87,6 +88,7 @@ class _Reader:
         floor = (self.path.parent / self.string("floor", doc["floor"])).resolve()
         carriers = self.carriers(doc["carriers"])
         start = self.start(doc["start"])
+        starts = self.starts(doc.get("starts", []))
         processing = self.processing(doc.get("processing", {}))
         stations = self.workstations(doc["workstations"], processing)
         for i, station in enumerate(stations):
@@ -96,7 +98,7 @@ class _Reader:
             omap = load_map(floor)
         except ConfigError as err:
             raise self.fail("floor", str(err)) from err
-        self.check_layout(omap, stations, start)
+        self.check_layout(omap, stations, start, starts)
         params = self.table("params", doc.get("params", {}))
         faults = self.faults(doc.get("faults", []), carriers)
         original = self.original(doc.get("original_layout", []), stations)
@@ -115,6 +117,7 @@ class _Reader:
             faults=faults,
             original_layout=tuple(sorted(original, key=lambda s: s.id)),
             profile=profile,
+            starts=starts,
         )
 
     def profile(self, value: Any) -> str | None:
@@ -173,6 +176,24 @@ class _Reader:
         table = self.table("start", value)
         self.keys("start", table, required={"x", "y", "theta"}, optional={"x", "y", "theta"})
         return Pose2D(*(self.number(f"start.{k}", table[k]) for k in ("x", "y", "theta")))
+
+    def starts(self, value: Any) -> tuple[Pose2D, ...]:
+        """`[[starts]]`: a start pose per carrier, each in a 0.5 m cell of its own."""
+        if not isinstance(value, list):
+            raise self.fail("starts", f"{value!r} is not a list of [[starts]] tables.")
+        poses: list[Pose2D] = []
+        cells: dict[tuple[int, int], int] = {}
+        for i, item in enumerate(value):
+            at = f"starts[{i}]"
+            table = self.table(at, item)
+            self.keys(at, table, required={"x", "y", "theta"}, optional={"x", "y", "theta"})
+            pose = Pose2D(*(self.number(f"{at}.{k}", table[k]) for k in ("x", "y", "theta")))
+            cell = (math.floor(pose.x / 0.5), math.floor(pose.y / 0.5))
+            if cell in cells:
+                raise self.fail(at, f"shares a 0.5 m cell with starts[{cells[cell]}].")
+            cells[cell] = i
+            poses.append(pose)
+        return tuple(poses)
 
     def processing(self, value: Any) -> dict[str, float]:
         table = self.table("processing", value)
@@ -245,10 +266,17 @@ class _Reader:
             out.append(Fault(carrier, at_s, kind, for_s))
         return tuple(out)
 
-    def check_layout(self, omap: OccupancyMap, stations: list[Workstation], start: Pose2D) -> None:
+    def check_layout(
+        self,
+        omap: OccupancyMap,
+        stations: list[Workstation],
+        start: Pose2D,
+        starts: tuple[Pose2D, ...] = (),
+    ) -> None:
         placed = [(s.id, s.geometry()) for s in stations]
-        for problem in layout_problems(omap, placed, start):
-            base = "start" if problem.index is None else f"workstations[{problem.index}]"
+        for problem in layout_problems(omap, placed, start, starts=starts):
+            base = "start" if problem.start_index is None else f"starts[{problem.start_index}]"
+            base = base if problem.index is None else f"workstations[{problem.index}]"
             field = f"{base}.{problem.field}" if problem.field else base
             raise self.fail(field, problem.message)
 

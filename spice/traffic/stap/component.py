@@ -214,8 +214,9 @@ class StapTraffic(Traffic):
     def _grid_from(self, here: Cell) -> Grid:
         """The grid of an ordinary plan from `here`: out of a lane or the start if it is there."""
         layout = self.layout
-        if here == layout.start:
-            return layout.from_start
+        leaving = layout.leaving(here)
+        if leaving is not None:
+            return leaving
         for ws, station in sorted(layout.stations.items()):
             if here in station.lane:
                 # Out through the exit once processed, back through the entry before.

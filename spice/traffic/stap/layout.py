@@ -18,7 +18,9 @@ positions, to be valid"). The rules used here:
   after processing on one where it is open from there to the exit. The
   headings must be axis-aligned for this (0, 90, 180 or 270 degrees).
 - The shared start cell is closed to every plan but the one leaving it, so a
-  new carrier can always be switched on there once the last has left.
+  new carrier can always be switched on there once the last has left. On a
+  floor with a start pose per carrier (`Scenario.starts`) every start cell is
+  closed so, and a plan leaving one opens only that one.
 - Parking cells, where a carrier with nothing to do waits, are the free
   cells that are no entry, exit, queue or start cell, not next to an entry
   or exit, and more than 1 m from the start (the operator needs that clear
@@ -27,6 +29,7 @@ positions, to be valid"). The rules used here:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import weakref
 from dataclasses import dataclass
@@ -71,11 +74,25 @@ class StapLayout:
     stations: dict[str, StationCells]
     start: Cell
     parking: tuple[Cell, ...]
+    starts: tuple[Cell, ...] = ()
+    """Every start cell (the shared one alone, or one per carrier)."""
+    _from: dict[Cell, Grid] = dataclasses.field(default_factory=dict, compare=False)
+
+    def leaving(self, cell: Cell) -> Grid | None:
+        """The grid of a plan from start cell `cell` (that cell open), None for no start."""
+        if cell == self.start:
+            return self.from_start
+        if cell not in self.starts:
+            return None
+        grid = self._from.get(cell)
+        if grid is None:
+            grid = self._from[cell] = Grid(_opened(self.base.blocked, (cell,)))
+        return grid
 
     def forget(self) -> None:
         """Drop what every grid built on first use (`Grid.forget`)."""
         for grid in (self.token_grid, self.base, self.from_start, *self.enter.values(),
-                     *self.leave.values()):  # fmt: skip
+                     *self.leave.values(), *self._from.values()):  # fmt: skip
             grid.forget()
 
     def cell_of(self, x: float, y: float) -> Cell:
@@ -135,6 +152,7 @@ def _discretise(scenario: Scenario) -> StapLayout:
         lanes[ws.id] = StationCells(cells.entry, cells.processing, cells.exit, cells.lane, queue)
         footprint_walls |= inside
     start = probe.cell_of(scenario.start.x, scenario.start.y)
+    starts = tuple(probe.cell_of(p.x, p.y) for p in scenario.starts)
     token_blocked = blocked | footprint_walls
     for station in lanes.values():
         for cell in station.lane:
@@ -144,8 +162,12 @@ def _discretise(scenario: Scenario) -> StapLayout:
         for cell in station.lane:
             base_blocked[cell] = True
     _check_cells(name, base_blocked, lanes, start)
+    for k, cell in enumerate(starts):
+        _check_cells(f"{name}: starts[{k}]", base_blocked, lanes, cell)
     from_start = base_blocked.copy()
     base_blocked[start] = True
+    for cell in starts:
+        base_blocked[cell] = True
     enter, leave = {}, {}
     for ws_id, station in lanes.items():
         k = station.lane.index(station.processing)
@@ -162,7 +184,8 @@ def _discretise(scenario: Scenario) -> StapLayout:
         leave=leave,
         stations=lanes,
         start=start,
-        parking=_parking(base_blocked, lanes, start),
+        parking=_parking(base_blocked, lanes, start, starts),
+        starts=starts or (start,),
     )
 
 
@@ -235,8 +258,20 @@ def _lane_walls(station: StationCells, shape: tuple[int, ...]) -> list[tuple[Cel
     return walls
 
 
-def _parking(blocked: np.ndarray, lanes: dict[str, StationCells], start: Cell) -> tuple[Cell, ...]:
-    special = {(start[0] + dr, start[1] + dc) for dr in range(-2, 3) for dc in range(-2, 3)}
+def _parking(
+    blocked: np.ndarray,
+    lanes: dict[str, StationCells],
+    start: Cell,
+    starts: tuple[Cell, ...] = (),
+) -> tuple[Cell, ...]:
+    # The operator switches a carrier on only with 1 m round its start clear: nobody parks
+    # there (round every start pose, where a floor has one per carrier).
+    special = {
+        (row + dr, col + dc)
+        for row, col in (start, *starts)
+        for dr in range(-2, 3)
+        for dc in range(-2, 3)
+    }
     for station in lanes.values():
         special |= {station.entry, station.exit, *station.queue}
         for row, col in (station.entry, station.exit):
