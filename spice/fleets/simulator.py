@@ -44,7 +44,7 @@ from spice.kernel.component import Emitted, applies
 from spice.kernel.roles import Plant
 from spice.kernel.strategies import PlanKind
 from spice.profiles import Profile
-from spice.sim.contacts import resolve, slide
+from spice.sim.contacts import neighbours, resolve, slide
 from spice.sim.kinematics import POLYBOT, BodyState, Limits
 from spice.sim.localisation import Localiser
 
@@ -56,6 +56,8 @@ __all__ = ["LOCALISATION_SIGMA", "SLIP_SIGMA", "Simulator", "World"]
 LOCALISATION_SIGMA = (0.02, 0.02, 0.01)
 #: A contact ends when the carrier is this far clear of the wall or other carrier.
 _WALL_MARGIN = 0.01
+#: Slack on the reach of the neighbour search, far above float rounding (m).
+_REACH_MARGIN = 1e-6
 
 
 class Simulator(Plant):
@@ -257,8 +259,13 @@ class Simulator(Plant):
         out: list[Event] = []
         moved: list[BodyState] = []
         radius = self.limits.radius
+        # Only carriers nearer than two radii plus this tick's longest move can touch a
+        # move (`slide` and `resolve` skip the rest, whatever their order): the others
+        # of each are found through a grid, in the same order as the whole fleet.
+        step = max(math.hypot(p.x - b.x, p.y - b.y) for b, p in zip(before, proposed, strict=True))
+        near = neighbours(start_xy, 2.0 * radius + step + _REACH_MARGIN)
         for k, cid in enumerate(ids):
-            others = start_xy[:k] + start_xy[k + 1 :]
+            others = [start_xy[j] for j in near[k]]
             slid = slide(before[k], proposed[k], others, radius)
             # A contact with the static world is the drive pushing into it, even
             # where the carrier then slides along it.

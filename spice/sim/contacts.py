@@ -22,7 +22,7 @@ scratch, about ten times faster.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -35,6 +35,7 @@ __all__ = [
     "Resolution",
     "can_escape",
     "carrier_pairs_in_contact",
+    "neighbours",
     "relative_speed",
     "resolve",
     "slide",
@@ -65,6 +66,35 @@ def carrier_pairs_in_contact(
     dx, dy = x[i] - x[j], y[i] - y[j]
     close = dx * dx + dy * dy < (2.0 * radius) ** 2
     return list(zip(i[close].tolist(), j[close].tolist(), strict=True))
+
+
+def neighbours(points: Sequence[tuple[float, float]], reach: float) -> list[list[int]]:
+    """For each point, the indices of the others closer than `reach`, ascending.
+
+    Through a uniform grid of `reach` cells: each point is compared with the
+    points of its own and the eight cells round it only, so a fleet costs in
+    proportion to its size and its crowding, not to every pair.
+    """
+    cells: dict[tuple[int, int], list[int]] = {}
+    keys = []
+    for i, (x, y) in enumerate(points):
+        key = (math.floor(x / reach), math.floor(y / reach))
+        keys.append(key)
+        cells.setdefault(key, []).append(i)
+    limit = reach * reach
+    out: list[list[int]] = []
+    for i, (x, y) in enumerate(points):
+        cx, cy = keys[i]
+        near = [
+            j
+            for gx in (cx - 1, cx, cx + 1)
+            for gy in (cy - 1, cy, cy + 1)
+            for j in cells.get((gx, gy), ())
+            if j != i and (x - points[j][0]) ** 2 + (y - points[j][1]) ** 2 < limit
+        ]
+        near.sort()
+        out.append(near)
+    return out
 
 
 class Resolution(NamedTuple):

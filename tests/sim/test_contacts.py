@@ -302,3 +302,30 @@ def test_relative_speed_is_the_closing_speed() -> None:
     assert relative_speed(a, BodyState(-1.0, 0.0, math.pi, 0.3)) == pytest.approx(-0.7)
     assert relative_speed(a, BodyState(1.0, 0.0, math.pi / 2, 0.3)) == pytest.approx(0.4)
     assert relative_speed(a, BodyState(0.0, 0.0, math.pi / 2, 0.3)) == pytest.approx(0.5)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(-20, 20, allow_nan=False, allow_infinity=False),
+            st.floats(-20, 20, allow_nan=False, allow_infinity=False),
+        ),
+        max_size=60,
+    ),
+    st.floats(0.05, 5.0),
+)
+def test_the_grid_finds_exactly_the_neighbours_every_pair_would(
+    points: list[tuple[float, float]], reach: float
+) -> None:
+    from spice.sim.contacts import neighbours
+
+    brute = [
+        [
+            j
+            for j, (ox, oy) in enumerate(points)
+            if j != i and (x - ox) ** 2 + (y - oy) ** 2 < reach * reach
+        ]
+        for i, (x, y) in enumerate(points)
+    ]
+    assert neighbours(points, reach) == brute
