@@ -23,7 +23,7 @@ from spice.sim.kinematics import BodyState, Limits, step
 from spice.sim.localisation import Localiser
 from spice.sim.noise import NoiseSource, stream_id
 
-__all__ = ["SLIP_SIGMA", "Drives", "Motion", "motions"]
+__all__ = ["SLIP_SIGMA", "Drives", "Motion", "Nearby", "motions"]
 
 #: Actuation slip per tick: relative error of v, additive error of omega (rad/s).
 SLIP_SIGMA = (0.02, 0.01)
@@ -85,7 +85,7 @@ class Drives:
         path: tuple[tuple[float, float], ...] | None,
         progress: int,
         goal_theta: float | None,
-        others: Sequence[Motion],
+        others: Nearby | None,
         inside: str | None,
     ) -> BodyState:
         """Where the carrier's drive takes it this period, before contacts.
@@ -123,9 +123,9 @@ class Drives:
         path: tuple[tuple[float, float], ...],
         progress: int,
         goal_theta: float | None,
-        others: Sequence[Motion],
+        others: Nearby | None,
     ) -> tuple[float, float]:
-        near = [(x, y, vx, vy) for c, x, y, vx, vy in others if c != cid]
+        near = [] if others is None else others.around(cid, x, y)
         v, omega, _ = follow(x, y, theta, path, progress, goal_theta, self.follow)
         if blocked_ahead(x, y, theta, v, omega, near, self.follow):
             v = 0.0  # stop; turning on the spot towards the path cannot touch anyone
@@ -142,6 +142,38 @@ class Drives:
 
 Motion = tuple[str, float, float, float, float]
 """A carrier's id, position and velocity (x, y, vx, vy): what a follower sees of it."""
+
+
+class Nearby:
+    """The carriers' motions on a grid, to hand each follower the others it could meet.
+
+    `blocked_ahead` looks at another carrier only within (its own speed plus the
+    other's) x horizon + stop distance; the cells are that wide at the fastest
+    follower and the fastest carrier this period, so the others of a carrier's own
+    and the eight cells round it hold every one it would look at (its answer does
+    not depend on the others' order; they come in id order all the same).
+    """
+
+    def __init__(self, moving: Sequence[Motion], params: FollowParams) -> None:
+        fastest = max((math.hypot(vx, vy) for _, _, _, vx, vy in moving), default=0.0)
+        self.cell = (params.v_max + fastest) * params.horizon + params.stop_distance + 1e-6
+        self.moving = moving
+        self.cells: dict[tuple[int, int], list[int]] = {}
+        for k, (_, x, y, _, _) in enumerate(moving):
+            key = (math.floor(x / self.cell), math.floor(y / self.cell))
+            self.cells.setdefault(key, []).append(k)
+
+    def around(self, cid: str, x: float, y: float) -> list[tuple[float, float, float, float]]:
+        """(x, y, vx, vy) of every carrier but `cid` in the cells round (x, y), by id."""
+        cx, cy = math.floor(x / self.cell), math.floor(y / self.cell)
+        found = sorted(
+            k
+            for gx in (cx - 1, cx, cx + 1)
+            for gy in (cy - 1, cy, cy + 1)
+            for k in self.cells.get((gx, gy), ())
+        )
+        moving = self.moving
+        return [moving[k][1:] for k in found if moving[k][0] != cid]
 
 
 def motions(bodies: Mapping[str, BodyState]) -> list[Motion]:

@@ -212,15 +212,21 @@ class Operator(Component):
         others = [xy for c, xy in self.xy.items() if c != cid]
         # Somewhere else: lifted onto the spot it is stuck on, a carrier stays stuck and is
         # lifted again every 20 s (20 "unable to move" in one 3-carrier run).
-        free = [
-            s
-            for s in self.rescue
-            if all(math.hypot(s[0] - ox, s[1] - oy) > 0.8 for ox, oy in others)
-            and math.hypot(s[0] - x, s[1] - y) >= LIFT_MIN
-        ]
-        if not free:
+        # The nearest spot far enough and with nobody within 0.8 m: the spots nearest first
+        # (the order `min` would rank them in), each checked against the others until one
+        # is free, instead of every spot against every carrier.
+        ranked = sorted((math.hypot(s[0] - x, s[1] - y), s) for s in self.rescue)
+        spot = next(
+            (
+                s
+                for gap, s in ranked
+                if gap >= LIFT_MIN
+                and all(math.hypot(s[0] - ox, s[1] - oy) > 0.8 for ox, oy in others)
+            ),
+            None,
+        )
+        if spot is None:
             return ()
-        spot = min(free, key=lambda s: (math.hypot(s[0] - x, s[1] - y), s))
         note = f"stuck {self.stuck_ns // _S} s at ({x:.2f}, {y:.2f}); moved clear"
         if self.rescue_delay_ns:
             note += f" {self.rescue_delay_ns / _S:g} s later"

@@ -38,7 +38,7 @@ from spice.events import (
     StepAdvanced,
 )
 from spice.fleets.contact_events import new_contacts
-from spice.fleets.drive import SLIP_SIGMA, Drives, Motion, motions
+from spice.fleets.drive import SLIP_SIGMA, Drives, Nearby, motions
 from spice.fleets.obstacles import Obstacles, World
 from spice.kernel.component import Emitted, applies
 from spice.kernel.roles import Plant
@@ -251,7 +251,11 @@ class Simulator(Plant):
         tick = t_ns // self.period_ns
         ids = sorted(self.bodies)
         before = [self.bodies[c] for c in ids]
-        seen = motions(self.bodies) if any(self.following.values()) else []
+        seen = (
+            Nearby(motions(self.bodies), self.drives.follow)
+            if any(self.following.values())
+            else None
+        )
         proposed = [self._drive(c, b, tick, t_ns, seen) for c, b in zip(ids, before, strict=True)]
         if self.offset:  # contacts are of the bodies, whose centres are behind the axles
             before, proposed = [self._body(b) for b in before], [self._body(b) for b in proposed]
@@ -301,7 +305,7 @@ class Simulator(Plant):
         return [*poses, *out]
 
     def _drive(
-        self, cid: str, body: BodyState, tick: int, t_ns: int, seen: Sequence[Motion]
+        self, cid: str, body: BodyState, tick: int, t_ns: int, seen: Nearby | None
     ) -> BodyState:
         """Where the carrier's drive would take it this period, before contacts."""
         target = None if cid in self.offline else self._target(cid)
