@@ -44,12 +44,18 @@ _KEY_GREY = "#555555"
 
 
 def draw_snapshot(
-    ax: Axes, snapshot: Snapshot, colours: dict[str, str], scenario: Scenario
+    ax: Axes,
+    snapshot: Snapshot,
+    colours: dict[str, str],
+    scenario: Scenario,
+    *,
+    states: bool = True,
 ) -> list[Circle]:
     """Each carrier's disc, heading, trail, rest of plan and state; each workstation's state.
 
     Returns the discs, one per carrier on the floor; each disc's gid is its carrier id
-    and its label (an `Annotation`) is in `ax.texts` with gid `carrier:<id>`.
+    and its label (an `Annotation`) is in `ax.texts` with gid `carrier:<id>`. Without
+    `states` a label is the carrier's number alone (the colours say the states).
     """
     discs = []
     for at in snapshot.carriers:
@@ -58,7 +64,7 @@ def draw_snapshot(
         ax.plot(trail.x, trail.y, color=colour, linewidth=0.9, alpha=0.35, zorder=Z_RUN)
         if at.plan:
             _draw_plan(ax, at.plan, colour)
-        discs.append(_draw_carrier(ax, at, colour))
+        discs.append(_draw_carrier(ax, at, colour, states))
     labels = {t.get_gid(): t for t in ax.texts}
     for station in scenario.workstations:
         state = snapshot.stations.get(station.id) or "?"
@@ -101,7 +107,7 @@ def _draw_plan(ax: Axes, plan: tuple[tuple[float, float], ...], colour: str) -> 
     ax.plot(x[-1], y[-1], markeredgecolor=colour, zorder=Z_LABEL + 1, **_GOAL)
 
 
-def _draw_carrier(ax: Axes, at: CarrierAt, colour: str) -> Circle:
+def _draw_carrier(ax: Axes, at: CarrierAt, colour: str, state: bool = True) -> Circle:
     """The carrier's disc with a white tick the way it faces, and a label: number and state."""
     disc = Circle((at.x, at.y), CARRIER_RADIUS, facecolor=colour, zorder=Z_RUN + 2, **_DISC)
     disc.set_gid(at.carrier)
@@ -110,7 +116,7 @@ def _draw_carrier(ax: Axes, at: CarrierAt, colour: str) -> Circle:
     tip_y = at.y + CARRIER_RADIUS * math.sin(at.theta)
     ax.plot([at.x, tip_x], [at.y, tip_y], color="white", linewidth=1.6, zorder=Z_RUN + 3)
     label = ax.annotate(
-        f"{_short(at.carrier)} {at.state}".strip(),
+        f"{_short(at.carrier)} {at.state if state else ''}".strip(),
         (at.x, at.y),
         xytext=(0, 0),
         textcoords="offset points",

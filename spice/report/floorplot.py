@@ -43,6 +43,7 @@ from spice.report._runview import (
 )
 from spice.report._snapshot import arrange_labels, draw_snapshot, snapshot_keys
 from spice.scenario import Scenario
+from spice.scene.colours import STATE_COLOURS, UNKNOWN_STATE
 
 __all__ = [
     "FIGSIZE",
@@ -105,9 +106,17 @@ def plot_run(
         else:
             snapshot = read_snapshot(log, round(at_s * _S), {ws.id for ws in scene.workstations})
             seen = {c.carrier for c in snapshot.carriers}
-            colours = carrier_colours(carrier_order(scene, header, seen))
-            discs = draw_snapshot(ax, snapshot, colours, scene)
-            keys = snapshot_keys(colours) + _dynamic_queue_points(ax, log, round(at_s * _S))
+            if len(seen) > MANY:  # a fleet: coloured by state, the legend the states
+                colours = {
+                    c.carrier: STATE_COLOURS.get(c.state, UNKNOWN_STATE) for c in snapshot.carriers
+                }
+                discs = draw_snapshot(ax, snapshot, colours, scene, states=False)
+                keys = _state_keys({c.state for c in snapshot.carriers})
+            else:
+                colours = carrier_colours(carrier_order(scene, header, seen))
+                discs = draw_snapshot(ax, snapshot, colours, scene)
+                keys = snapshot_keys(colours)
+            keys += _dynamic_queue_points(ax, log, round(at_s * _S))
             stepped = header is not None and _stepped(header.strategy)
             when = f"t = {at_s:.1f} s" + (f" (STAP step {snapshot.step})" if stepped else "")
         ax.set_title(_title(header, log.path, when), fontsize=9, loc="left")
@@ -132,8 +141,24 @@ def _traces_layer(
     contacts = read_contacts(log, traces, start_ns, stop_ns)
     _draw_contacts(ax, contacts)
     keys: list[Artist] = [Line2D([], [], color=c, linewidth=2, label=k) for k, c in colours.items()]
+    if len(keys) > MANY:  # a fleet's ids would run off the figure: one key for them all
+        keys = [Line2D([], [], color="#777777", linewidth=2, label=f"{len(keys)} carriers' traces")]
     keys.append(Line2D([], [], label=f"contact ({len(contacts)})", **_CONTACT_MARK))
     return keys
+
+
+def _state_keys(states: set[str]) -> list[Artist]:
+    """One disc per carrier state on the floor, in the states' order of report 3.3.1."""
+    disc: dict[str, Any] = {"marker": "o", "markersize": 8, "linestyle": "none"}
+    return [
+        Line2D([], [], color=colour, markeredgecolor="black", label=state, **disc)
+        for state, colour in STATE_COLOURS.items()
+        if state in states
+    ]
+
+
+#: Above this many carriers a plot names states, not carriers: 100 ids fill no legend.
+MANY = 20
 
 
 def _stepped(name: str) -> bool:

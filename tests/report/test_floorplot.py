@@ -192,3 +192,19 @@ def test_a_log_without_run_started_is_one_line_unless_the_scenario_is_given(
     assert str(log) in err and "RunStarted" in err and "--scenario" in err
     assert main(["plot", str(log), "-o", str(out), "--scenario", "lab"]) == 0
     assert len(np.unique(png_pixels(out).reshape(-1, 3), axis=0)) > 20
+
+
+def test_a_fleet_is_drawn_by_state_with_its_numbers_and_one_trace_key(tmp_path: Path) -> None:
+    path = tmp_path / "fleet.mcap"
+    simulate(RunConfig(scenario="warehouse", carriers=30, duration_s=20), path, scene=False)
+    fig = plot_run(path, at_s=15)
+    ax = fig.axes[0]
+    keys = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert not any(k.startswith("carrier0") for k in keys)
+    assert set(keys) & {"FIND_WORKSTATION", "ENQUEUED", "READY_FOR_TASK", "REGISTER_WORK"}
+    discs = [p for p in ax.patches if (p.get_gid() or "").startswith("carrier")]
+    assert len(discs) == 30
+    labels = [t.get_text() for t in ax.texts if (t.get_gid() or "").startswith("carrier:")]
+    assert all(label.isdigit() for label in labels) and len(labels) == 30
+    traces = plot_run(path).axes[0]
+    assert [t.get_text() for t in traces.get_legend().get_texts()][0] == "30 carriers' traces"

@@ -23,7 +23,7 @@ positions, to be valid"). The rules used here:
   closed so, and a plan leaving one opens only that one.
 - Parking cells, where a carrier with nothing to do waits, are the free
   cells that are no entry, exit, queue or start cell, not next to an entry
-  or exit, and more than 1 m from the start (the operator needs that clear
+  or exit, and more than 1 m from every start (the operator needs that clear
   to switch on the next carrier).
 """
 
