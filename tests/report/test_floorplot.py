@@ -207,4 +207,4 @@ def test_a_fleet_is_drawn_by_state_with_its_numbers_and_one_trace_key(tmp_path: 
     labels = [t.get_text() for t in ax.texts if (t.get_gid() or "").startswith("carrier:")]
     assert all(label.isdigit() for label in labels) and len(labels) == 30
     traces = plot_run(path).axes[0]
-    assert [t.get_text() for t in traces.get_legend().get_texts()][0] == "30 carriers' traces"
+    assert traces.get_legend().get_texts()[0].get_text() == "30 carriers' traces"
