@@ -95,7 +95,7 @@ def main() -> None:
         fit = [(n, w) for n, w in points if n >= 30]
         if len(fit) >= 2:
             slope = np.polyfit(np.log([n for n, _ in fit]), np.log([w for _, w in fit]), 1)[0]
-            growth = "linear" if slope < 1.5 else "quadratic" if slope < 2.5 else "worse"
+            growth = "no worse than quadratic" if slope <= 2.0 else "worse than quadratic"
             print(f"{strategy}: wall time ~ carriers^{slope:.2f} from 30 up ({growth})")
     if args.plot:
         _plot(rows, args.plot)

@@ -190,3 +190,19 @@ def test_a_failed_run_is_one_line_naming_it(tmp_path: Path, jobs: int) -> None:
     assert "\n" not in message and "/no/such/floor.toml" in message
     assert any(message.startswith(f"run {run.file_name} failed: ConfigError") for run in plan.runs)
     assert not list((tmp_path / "out").iterdir())  # no log, no temporary file left
+
+
+def test_the_scale_campaign_plans_fleets_on_the_warehouse_and_a_small_one_runs(
+    tmp_path: Path,
+) -> None:
+    plan = load_plan(Path(__file__).parents[2] / "pipelines" / "scale.toml")
+    assert len(plan.runs) == 24
+    assert {r.config.scenario for r in plan.runs} == {"warehouse"}
+    assert sorted({r.config.carriers for r in plan.runs}) == [10, 30, 60, 100]
+    fleet = TINY.replace("duration_s = 20", 'duration_s = 20\nscenario = "warehouse"')
+    fleet = fleet.replace("carriers = [3]", "carriers = [8, 16]").replace('"fpsp-sq", ', "")
+    done = run_campaign(load_plan(write(tmp_path, fleet)), tmp_path / "out", jobs=2, progress=False)
+    assert len(done.ran) == 4
+    with duckdb.connect(str(tmp_path / "out" / "runs.duckdb"), read_only=True) as con:
+        fleets = con.execute("select carriers, count(*) from runs group by 1 order by 1").fetchall()
+    assert fleets == [(8, 2), (16, 2)]
