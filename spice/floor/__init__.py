@@ -26,8 +26,8 @@ from spice.floor.grid import (
     planner_grid,
 )
 from spice.floor.layout import MIN_QUEUE_GAP, LayoutProblem, layout_problems
-from spice.floor.movingai import load_movingai
-from spice.floor.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map
+from spice.floor.movingai import load_map, load_movingai
+from spice.floor.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, load_map_server
 from spice.floor.polygon import free_space_polygon, outline, point_in_polygon, polygon_area
 from spice.floor.workstation_geometry import (
     GANTRY_LENGTH,
@@ -70,6 +70,7 @@ __all__ = [
     "inflate",
     "layout_problems",
     "load_map",
+    "load_map_server",
     "load_movingai",
     "outline",
     "planner_grid",

@@ -27,12 +27,19 @@ from pathlib import Path
 import numpy as np
 
 from spice.errors import ConfigError
-from spice.floor.occupancy import FREE, OCCUPIED, OccupancyMap
+from spice.floor.occupancy import FREE, OCCUPIED, OccupancyMap, load_map_server
 
-__all__ = ["load_movingai"]
+__all__ = ["load_map", "load_movingai"]
 
 _PASSABLE = frozenset(".GS")
 _BLOCKED = frozenset("@OTW")
+
+
+def load_map(path: str | Path) -> OccupancyMap:
+    """A floor map: a MovingAI grid for a `.map` file, else a `map_server` YAML + PGM."""
+    if Path(path).suffix == ".map":
+        return load_movingai(path)
+    return load_map_server(path)
 
 
 def load_movingai(path: str | Path, cell_m: float = 0.5, resolution: float = 0.05) -> OccupancyMap:

@@ -22,7 +22,7 @@ from spice.floor._frame import BoolArray, RasterFrame
 from spice.floor._pgm import read_pgm
 from spice.floor._yaml import YamlValue, parse_flat_yaml
 
-__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyMap", "load_map"]
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyMap", "load_map_server"]
 
 #: Cell values as in nav_msgs/OccupancyGrid.
 FREE = 0
@@ -68,19 +68,14 @@ class OccupancyMap(RasterFrame):
         return self.sample(self.data == FREE, x, y)
 
 
-def load_map(yaml_path: str | Path) -> OccupancyMap:
+def load_map_server(yaml_path: str | Path) -> OccupancyMap:
     """Load a `map_server` map (YAML + PGM); the image path is relative to the YAML.
 
-    A `.map` file is read as a MovingAI benchmark grid instead
-    (`spice.floor.movingai`). Every problem (missing file, missing or malformed
-    key, bad PGM) raises one ConfigError naming the file, the field and what was
-    expected.
+    Every problem (missing file, missing or malformed key, bad PGM) raises one
+    ConfigError naming the file, the field and what was expected.
+    (`spice.floor.load_map` also reads MovingAI grids.)
     """
     path = Path(yaml_path)
-    if path.suffix == ".map":
-        from spice.floor.movingai import load_movingai  # it imports this module
-
-        return load_movingai(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
