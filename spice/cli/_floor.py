@@ -45,6 +45,13 @@ def register(commands: Any) -> None:
         metavar="N",
         help="the scenario's fleet (default 100, at most the floor's start poses)",
     )
+    generate.add_argument(
+        "--orders-per-min",
+        type=float,
+        metavar="R",
+        help="orders arriving at random, R a minute, the variants alike (default: none, "
+        "every ready carrier gets the next variant as in the lab)",
+    )
     generate.set_defaults(func=_generate)
 
 
@@ -53,7 +60,9 @@ def _generate(args: argparse.Namespace) -> int:
     from spice.floor.generate import WarehouseSpec, warehouse, write_floor
     from spice.scenario import load_scenario
 
-    spec = WarehouseSpec(args.width, args.stations, args.rack_rows, args.carriers, args.name)
+    spec = WarehouseSpec(
+        args.width, args.stations, args.rack_rows, args.carriers, args.name, args.orders_per_min
+    )
     if not args.name.isidentifier() or not args.name.islower():
         raise ConfigError(f"--name {args.name!r}: expected a lower-case name (a-z, 0-9, _)")
     floor = warehouse(spec)

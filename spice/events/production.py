@@ -10,6 +10,7 @@ __all__ = [
     "CarrierArrived",
     "CarrierCalled",
     "CarrierReady",
+    "OrderReceived",
     "ProcessingDone",
     "ProcessingStarted",
     "QueueAssigned",
@@ -22,6 +23,16 @@ __all__ = [
     "WorkstationRequested",
     "WorkstationUnavailable",
 ]
+
+
+class OrderReceived(Event, frozen=True, kw_only=True):
+    """An order of a product arrived (a scenario's `[orders]` stream); its task will have
+    `order_id` as its task id."""
+
+    topic: ClassVar[str] = "/production/order_received"
+
+    order_id: NonNegInt
+    variant: str
 
 
 class TaskAssigned(Event, frozen=True, kw_only=True):

@@ -57,6 +57,8 @@ class WarehouseSpec:
     carriers: int = 100
     """The scenario's default fleet (a run's `--carriers` may ask for up to `capacity`)."""
     name: str = "warehouse"
+    orders_per_min: float | None = None
+    """An order stream of this many orders a minute (`[orders]`); None: the lab's cycle."""
 
     def check(self) -> None:
         """ConfigError naming the first parameter out of range."""
@@ -68,6 +70,8 @@ class WarehouseSpec:
             raise ConfigError(f"--rack-rows {self.rack_rows}: expected 0 to 20")
         if self.carriers < 1:
             raise ConfigError(f"--carriers {self.carriers}: expected 1 or more")
+        if self.orders_per_min is not None and not 0 < self.orders_per_min <= 10_000:
+            raise ConfigError(f"--orders-per-min {self.orders_per_min:g}: expected 0 to 10000")
 
 
 @dataclass(frozen=True)
@@ -187,6 +191,14 @@ def _scenario_toml(floor: GeneratedFloor, map_path: str) -> str:
         f"y = {first.y}",
         f"theta = {first.theta!r}",
     ]
+    if spec.orders_per_min is not None:
+        at = lines.index("[start]") - 2
+        lines[at:at] = [
+            "# Orders arrive at random (Poisson), the four variants alike.",
+            "[orders]",
+            f"rate_per_min = {spec.orders_per_min!r}",
+            "",
+        ]
     for ident, kind, x, y in floor.workstations:
         lines += [
             "",

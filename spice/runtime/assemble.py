@@ -33,6 +33,7 @@ from spice.kernel.config import RunConfig
 from spice.kernel.roles import Traffic
 from spice.kernel.strategies import Site, Strategy, plan_kinds, strategy
 from spice.production.carrier import Carriers, StationPoses
+from spice.production.orders import OrderStream
 from spice.production.workstation import StationSpec, Workstations
 from spice.scenario import Scenario, load_scenario
 from spice.sim.localisation import Localiser
@@ -184,6 +185,7 @@ def assemble(
     chosen = strategy(config.strategy)
     scenario = site.scenario
     carriers = scenario.carriers.ids
+    where = scenario.source.name if scenario.source else scenario.name
     _check_faults(scenario, carriers, config.duration_s)
     if operator is None:
         operator = Operator(
@@ -208,7 +210,12 @@ def assemble(
     components: list[Component] = [
         operator,
         SwarmManager(),
-        TaskAllocator(fourth_ends_early=profile.defects.fourth_variant_three_steps),
+        TaskAllocator(
+            fourth_ends_early=profile.defects.fourth_variant_three_steps,
+            orders=None if scenario.orders is None else OrderStream.of(scenario.orders, where),
+            seed=config.seed,
+            period_ns=config.period_ms * 1_000_000,
+        ),
         WorkstationAllocator(
             [
                 Station(

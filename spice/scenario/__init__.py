@@ -51,6 +51,7 @@ from spice.scenario.model import (
     WORKSTATION_TYPES,
     Carriers,
     Fault,
+    OrderSpec,
     Scenario,
     Workstation,
 )
@@ -62,6 +63,7 @@ __all__ = [
     "WORKSTATION_TYPES",
     "Carriers",
     "Fault",
+    "OrderSpec",
     "Scenario",
     "Workstation",
     "load_scenario",

@@ -23,6 +23,7 @@ __all__ = [
     "WORKSTATION_TYPES",
     "Carriers",
     "Fault",
+    "OrderSpec",
     "Scenario",
     "Workstation",
 ]
@@ -78,6 +79,15 @@ class Fault:
     """With `disconnect`: the carrier reconnects this long after."""
 
 
+@dataclass(frozen=True, slots=True)
+class OrderSpec:
+    """`[orders]` as the file gives it: `rate_per_min` and the `mix` of variant weights
+    (None: all variants alike). `spice.production.orders.OrderStream` checks the names."""
+
+    rate_per_min: float
+    mix: tuple[tuple[str, float], ...] | None = None
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario; `floor` is the absolute path of the map YAML."""
@@ -96,6 +106,8 @@ class Scenario:
     profile: str | None = None
     """The run profile of this scenario's runs where the run or campaign names none
     (`spice.profiles`); None: `ideal`."""
+    orders: OrderSpec | None = None
+    """The order stream (`[orders]`); None: every ready carrier gets the next variant."""
     starts: tuple[Pose2D, ...] = ()
     """One start pose per carrier (`[[starts]]`, in carrier order) where the floor has
     them spread over it; none: every carrier starts from `start`, one after another."""

@@ -21,6 +21,7 @@ from spice.scenario.model import (
     WORKSTATION_TYPES,
     Carriers,
     Fault,
+    OrderSpec,
     Scenario,
     Workstation,
 )
@@ -41,8 +42,9 @@ _TOP = {
     "original_layout",
     "profile",
     "starts",
+    "orders",
 }
-_OPTIONAL = {"processing", "params", "faults", "original_layout", "profile", "starts"}
+_OPTIONAL = {"processing", "params", "faults", "original_layout", "profile", "starts", "orders"}
 
 
 def shipped_scenarios() -> tuple[str, ...]:
@@ -118,6 +120,7 @@ class _Reader:
             original_layout=tuple(sorted(original, key=lambda s: s.id)),
             profile=profile,
             starts=starts,
+            orders=self.orders(doc.get("orders")),
         )
 
     def profile(self, value: Any) -> str | None:
@@ -176,6 +179,28 @@ class _Reader:
         table = self.table("start", value)
         self.keys("start", table, required={"x", "y", "theta"}, optional={"x", "y", "theta"})
         return Pose2D(*(self.number(f"start.{k}", table[k]) for k in ("x", "y", "theta")))
+
+    def orders(self, value: Any) -> OrderSpec | None:
+        """`[orders]`: `rate_per_min` (> 0) and an optional `mix` of variant weights (the
+        variants' names are checked where the stream is built, `spice.production.orders`)."""
+        if value is None:
+            return None
+        table = self.table("orders", value)
+        self.keys("orders", table, required={"rate_per_min"}, optional={"rate_per_min", "mix"})
+        rate = self.number("orders.rate_per_min", table["rate_per_min"])
+        if not 0 < rate <= 10_000:
+            raise self.fail("orders.rate_per_min", f"{rate:g} is not 0 < rate <= 10000 a minute.")
+        if "mix" not in table:
+            return OrderSpec(rate)
+        weights = []
+        for name, weight in self.table("orders.mix", table["mix"]).items():
+            number = self.number(f"orders.mix.{name}", weight)
+            if number < 0:
+                raise self.fail(f"orders.mix.{name}", f"{number:g} is not a weight >= 0.")
+            weights.append((name, number))
+        if not any(w > 0 for _, w in weights):
+            raise self.fail("orders.mix", "needs a variant of weight above 0.")
+        return OrderSpec(rate, tuple(weights))
 
     def starts(self, value: Any) -> tuple[Pose2D, ...]:
         """`[[starts]]`: a start pose per carrier, each in a 0.5 m cell of its own."""

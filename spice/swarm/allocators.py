@@ -2,7 +2,9 @@
 
 The task allocator hands the four product variants out in a fixed cycle,
 every 10 s, one task to each carrier that is ready for one (sorted by id,
-so the order is the same on every run).
+so the order is the same on every run); with a scenario's order stream
+(`spice.production.orders`) it hands out the orders that have arrived
+instead, oldest first, and logs each arrival.
 
 The workstation allocator answers a carrier's request for a workstation of
 some types. Two strategies:
@@ -28,6 +30,7 @@ from dataclasses import dataclass
 
 from spice.events import (
     AgentLost,
+    OrderReceived,
     QueueReleased,
     Registered,
     StateChanged,
@@ -40,7 +43,8 @@ from spice.events import (
 )
 from spice.kernel.choices import ALLOCATORS
 from spice.kernel.component import Component, Emitted, applies, reacts
-from spice.production.products import variant
+from spice.production.orders import OrderStream
+from spice.production.products import VARIANTS, variant
 
 __all__ = ["ALLOCATORS", "TASK_PERIOD_NS", "Station", "TaskAllocator", "WorkstationAllocator"]
 
@@ -54,9 +58,29 @@ class TaskAllocator(Component):
 
     name = "task_allocator"
 
-    def __init__(self, *, fourth_ends_early: bool = False) -> None:
-        """`fourth_ends_early`: the lab's bug, the fourth variant without its last step."""
+    def __init__(
+        self,
+        *,
+        fourth_ends_early: bool = False,
+        orders: OrderStream | None = None,
+        seed: int = 0,
+        period_ns: int = 100_000_000,
+    ) -> None:
+        """`fourth_ends_early`: the lab's bug, the fourth variant without its last step.
+        `orders`: hand out the orders of this stream (drawn from `seed`, arriving on
+        control periods of `period_ns`) instead of cycling the variants."""
         self.fourth_ends_early = fourth_ends_early
+        self.orders = orders
+        self.period_ns = period_ns
+        self._draws = None if orders is None else orders.source(seed)
+        self.received = 0
+        """How many orders have arrived."""
+        self.due_ns = 0
+        """When the next order arrives."""
+        if orders is not None and self._draws is not None:
+            self.due_ns = orders.arrival_gap_ns(self._draws, 0, period_ns)
+        self.pending: list[tuple[int, str]] = []
+        """(order id, variant) of the orders no carrier has taken yet, oldest first."""
         self.states: dict[str, str] = {}
         self.carriers: set[str] = set()
         self.next_task = 0
@@ -77,7 +101,16 @@ class TaskAllocator(Component):
         self.states[event.source] = event.new
 
     @applies
+    def _order(self, event: OrderReceived) -> None:
+        assert self.orders is not None and self._draws is not None
+        self.pending.append((event.order_id, event.variant))
+        self.received = event.order_id + 1
+        self.due_ns += self.orders.arrival_gap_ns(self._draws, self.received, self.period_ns)
+
+    @applies
     def _assigned(self, event: TaskAssigned) -> None:
+        if self.orders is not None:
+            self.pending = [o for o in self.pending if o[0] != event.task_id]
         self.next_task = max(self.next_task, event.task_id + 1)
         # Until the carrier's own state change arrives it is no longer ready.
         self.states[event.carrier] = "TASK_ASSIGNED"
@@ -101,7 +134,10 @@ class TaskAllocator(Component):
         )  # fmt: skip
 
     def tick(self, t_ns: int) -> Emitted:
-        """On the 10 s timer, one task per ready carrier."""
+        """On the 10 s timer, one task per ready carrier (with an order stream: the orders
+        that have arrived, oldest first); an order's arrival when it is due."""
+        if self.orders is not None:
+            return self._orders_tick(t_ns)
         if t_ns % TASK_PERIOD_NS:
             return ()
         out = []
@@ -120,6 +156,26 @@ class TaskAllocator(Component):
                     )
                 )
                 task_id += 1
+        return out
+
+    def _orders_tick(self, t_ns: int) -> Emitted:
+        out: list[OrderReceived | TaskAssigned] = []
+        if t_ns >= self.due_ns:
+            assert self.orders is not None and self._draws is not None
+            name = self.orders.variant_of(self._draws, self.received)
+            out.append(
+                OrderReceived(t_ns=t_ns, source=self.name, order_id=self.received, variant=name)
+            )
+        if t_ns % TASK_PERIOD_NS:
+            return out
+        ready = [c for c in sorted(self.carriers) if self.states.get(c) == "READY_FOR_TASK"]
+        names = list(VARIANTS)
+        for carrier, (order_id, name) in zip(ready, self.pending, strict=False):
+            _, stages = variant(names.index(name), fourth_ends_early=self.fourth_ends_early)
+            out.append(
+                TaskAssigned(t_ns=t_ns, source=self.name, carrier=carrier, task_id=order_id,
+                             variant=name, stages=stages)
+            )  # fmt: skip
         return out
 
 
