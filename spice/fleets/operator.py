@@ -1,11 +1,14 @@
 """The test operator of report 5.1.1: carriers are switched on one after another.
 
-All carriers start from one shared pose (or, on floors with a start pose per
-carrier, each from its own: the same rules, about its own pose). The report started the next robot
+All carriers start from one shared pose. The report started the next robot
 once the last one "has a plan to enter the first workstation"; here the next
 carrier is switched on once the last one has registered (left STARTUP) and
 every carrier is at least `CLEAR_DISTANCE` from the start pose, so two
-carriers are never put on one spot. The ten minutes of the protocol are
+carriers are never put on one spot. On a floor with a start pose per carrier
+each is switched on at its own, once no carrier stands within `OWN_CLEARANCE`
+of it: a body's width, not the room a shared pose needs for the next carrier
+to be put down (1 m kept every next carrier waiting for the last to drive
+off, two minutes to switch on 100). The ten minutes of the protocol are
 timed from the moment the last carrier was switched on.
 
 A floor too full to clear the start pose would never let every carrier
@@ -47,9 +50,20 @@ from spice.kernel.component import Component, Emitted, applies
 from spice.scenario import Fault
 from spice.sim.noise import NoiseSource, stream_id
 
-__all__ = ["CLEAR_DISTANCE", "FAULTS", "JOIN_LIMIT_NS", "LIFT_MIN", "STUCK_NS", "Operator"]
+__all__ = [
+    "CLEAR_DISTANCE",
+    "FAULTS",
+    "JOIN_LIMIT_NS",
+    "LIFT_MIN",
+    "OWN_CLEARANCE",
+    "STUCK_NS",
+    "Operator",
+]
 
 CLEAR_DISTANCE = 1.0
+#: How far every other carrier must be from a carrier's own start pose to switch it on
+#: there: two PolyBot radii (0.44 m) and 6 cm of localisation and drift.
+OWN_CLEARANCE = 0.5
 JOIN_LIMIT_NS = 600_000_000_000
 STUCK_NS = 20_000_000_000
 #: A lift takes a carrier at least this far (m), off the spot it was stuck on.
@@ -117,6 +131,7 @@ class Operator(Component):
         self.starts = (start,) * len(carriers) if isinstance(start, Pose2D) else tuple(start)
         if len(self.starts) != len(carriers):
             raise ValueError(f"{len(self.starts)} start poses for {len(carriers)} carriers")
+        self.clearance = CLEAR_DISTANCE if len(set(self.starts)) <= 1 else OWN_CLEARANCE
         self.duration_ns = duration_ns
         self.joined: list[str] = []
         self.states: dict[str, CarrierStateName] = {}
@@ -246,7 +261,7 @@ class Operator(Component):
             return ()
         s = self.starts[len(self.joined)]
         for x, y in self.xy.values():
-            if math.hypot(x - s.x, y - s.y) < CLEAR_DISTANCE:
+            if math.hypot(x - s.x, y - s.y) < self.clearance:
                 return ()
         carrier = self.to_join[len(self.joined)]
         return (

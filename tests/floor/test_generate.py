@@ -94,3 +94,16 @@ def test_spice_floor_generate_writes_a_runnable_scenario(tmp_path: Path) -> None
     )  # fmt: skip
     assert bad.returncode == 2
     assert bad.stderr.strip() == "spice: error: --width 7: expected 12 to 500 m, in 0.5 m steps"
+
+
+def test_a_fleet_with_start_poses_of_its_own_is_switched_on_in_seconds(tmp_path: Path) -> None:
+    from spice.events import CarrierJoined
+    from spice.log import LogReader
+
+    path = tmp_path / "run.mcap"
+    simulate(RunConfig(scenario="warehouse", strategy="fpsp-sq", carriers=60, duration_s=5.0),
+             path, scene=False)  # fmt: skip
+    with LogReader(path) as log:
+        joins = [e.t_ns for e in log.events() if isinstance(e, CarrierJoined)]
+    assert len(joins) == 60
+    assert max(joins) <= 10_000_000_000  # one a period or so, not one per carrier gone
