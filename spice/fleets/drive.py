@@ -23,7 +23,11 @@ from spice.sim.kinematics import BodyState, Limits, step
 from spice.sim.localisation import Localiser
 from spice.sim.noise import NoiseSource, stream_id
 
-__all__ = ["SLIP_SIGMA", "Drives", "Motion", "Nearby", "motions"]
+__all__ = ["GRID_FROM", "SLIP_SIGMA", "Drives", "Motion", "Nearby", "motions"]
+
+#: Fleets larger than this find the carriers near each through a grid; a lab's few are
+#: quicker looked at all together (the same answers either way).
+GRID_FROM = 16
 
 #: Actuation slip per tick: relative error of v, additive error of omega (rad/s).
 SLIP_SIGMA = (0.02, 0.01)
@@ -155,16 +159,21 @@ class Nearby:
     """
 
     def __init__(self, moving: Sequence[Motion], params: FollowParams) -> None:
+        self.moving = moving
+        self.cells: dict[tuple[int, int], list[int]] | None = None
+        """None for a fleet of `GRID_FROM` or fewer: every carrier is handed over."""
         fastest = max((math.hypot(vx, vy) for _, _, _, vx, vy in moving), default=0.0)
         self.cell = (params.v_max + fastest) * params.horizon + params.stop_distance + 1e-6
-        self.moving = moving
-        self.cells: dict[tuple[int, int], list[int]] = {}
-        for k, (_, x, y, _, _) in enumerate(moving):
-            key = (math.floor(x / self.cell), math.floor(y / self.cell))
-            self.cells.setdefault(key, []).append(k)
+        if len(moving) > GRID_FROM:
+            self.cells = {}
+            for k, (_, x, y, _, _) in enumerate(moving):
+                key = (math.floor(x / self.cell), math.floor(y / self.cell))
+                self.cells.setdefault(key, []).append(k)
 
     def around(self, cid: str, x: float, y: float) -> list[tuple[float, float, float, float]]:
         """(x, y, vx, vy) of every carrier but `cid` in the cells round (x, y), by id."""
+        if self.cells is None:
+            return [(ox, oy, vx, vy) for c, ox, oy, vx, vy in self.moving if c != cid]
         cx, cy = math.floor(x / self.cell), math.floor(y / self.cell)
         found = sorted(
             k

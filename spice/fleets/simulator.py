@@ -38,7 +38,7 @@ from spice.events import (
     StepAdvanced,
 )
 from spice.fleets.contact_events import new_contacts
-from spice.fleets.drive import SLIP_SIGMA, Drives, Nearby, motions
+from spice.fleets.drive import GRID_FROM, SLIP_SIGMA, Drives, Nearby, motions
 from spice.fleets.obstacles import Obstacles, World
 from spice.kernel.component import Emitted, applies
 from spice.kernel.roles import Plant
@@ -266,10 +266,18 @@ class Simulator(Plant):
         # Only carriers nearer than two radii plus this tick's longest move can touch a
         # move (`slide` and `resolve` skip the rest, whatever their order): the others
         # of each are found through a grid, in the same order as the whole fleet.
-        step = max(math.hypot(p.x - b.x, p.y - b.y) for b, p in zip(before, proposed, strict=True))
-        near = neighbours(start_xy, 2.0 * radius + step + _REACH_MARGIN)
+        # A lab's few carriers are quicker taken all together than sorted into cells.
+        near = None
+        if len(ids) > GRID_FROM:
+            step = max(
+                math.hypot(p.x - b.x, p.y - b.y) for b, p in zip(before, proposed, strict=True)
+            )
+            near = neighbours(start_xy, 2.0 * radius + step + _REACH_MARGIN)
         for k, cid in enumerate(ids):
-            others = [start_xy[j] for j in near[k]]
+            if near is None:
+                others = start_xy[:k] + start_xy[k + 1 :]
+            else:
+                others = [start_xy[j] for j in near[k]]
             slid = slide(before[k], proposed[k], others, radius)
             # A contact with the static world is the drive pushing into it, even
             # where the carrier then slides along it.
