@@ -96,8 +96,9 @@ class GeneratedFloor:
         return (self.blocked.shape[1] * RESOLUTION, self.blocked.shape[0] * RESOLUTION)
 
 
-def warehouse(spec: WarehouseSpec = WarehouseSpec()) -> GeneratedFloor:
-    """The warehouse floor `spec` describes (module docstring)."""
+def warehouse(spec: WarehouseSpec | None = None) -> GeneratedFloor:
+    """The warehouse floor `spec` describes (module docstring); None: the defaults."""
+    spec = WarehouseSpec() if spec is None else spec
     spec.check()
     width = spec.width_m
     columns = int((width - 2 * _WALL - 2.0) // _STATION_PITCH_X)
@@ -105,8 +106,7 @@ def warehouse(spec: WarehouseSpec = WarehouseSpec()) -> GeneratedFloor:
     if columns < 1:
         raise ConfigError(f"--width {width:g}: too narrow for a workstation")
     production = rows * _STATION_PITCH_Y + 1.0
-    storage = _STORAGE_DEPTH if spec.rack_rows else 0.0
-    storage = max(storage, 3.0 * spec.rack_rows + 1.0) if spec.rack_rows else 0.0
+    storage = max(_STORAGE_DEPTH, 3.0 * spec.rack_rows + 1.0) if spec.rack_rows else 0.0
     depth = _WALL + _HOLDING_DEPTH + production + storage + _WALL
     blocked = np.zeros((round(depth / RESOLUTION), round(width / RESOLUTION)), dtype=bool)
     wall = round(_WALL / RESOLUTION)

@@ -11,8 +11,10 @@ import pytest
 
 from spice.analysis.metrics import metrics_of_log
 from spice.errors import ConfigError
+from spice.events import CarrierJoined
 from spice.floor.generate import WarehouseSpec, warehouse, write_floor
 from spice.kernel.config import RunConfig
+from spice.log import LogReader
 from spice.runtime.replay import replay
 from spice.runtime.simulation import simulate
 from spice.scenario import WORKSTATION_TYPES, load_scenario
@@ -97,9 +99,6 @@ def test_spice_floor_generate_writes_a_runnable_scenario(tmp_path: Path) -> None
 
 
 def test_a_fleet_with_start_poses_of_its_own_is_switched_on_in_seconds(tmp_path: Path) -> None:
-    from spice.events import CarrierJoined
-    from spice.log import LogReader
-
     path = tmp_path / "run.mcap"
     simulate(RunConfig(scenario="warehouse", strategy="fpsp-sq", carriers=60, duration_s=5.0),
              path, scene=False)  # fmt: skip
