@@ -184,6 +184,16 @@ def _scenario_toml(floor: GeneratedFloor, map_path: str) -> str:
         f"count = {carriers}",
         'prefix = "carrier"',
         "",
+        *(
+            [
+                "# Orders arrive at random (Poisson), the four variants alike.",
+                "[orders]",
+                f"rate_per_min = {spec.orders_per_min!r}",
+                "",
+            ]
+            if spec.orders_per_min is not None
+            else []
+        ),
         "# The shared start pose of protocols that switch carriers on one after another;",
         "# [[starts]] below gives each carrier its own.",
         "[start]",
@@ -191,14 +201,6 @@ def _scenario_toml(floor: GeneratedFloor, map_path: str) -> str:
         f"y = {first.y}",
         f"theta = {first.theta!r}",
     ]
-    if spec.orders_per_min is not None:
-        at = lines.index("[start]") - 2
-        lines[at:at] = [
-            "# Orders arrive at random (Poisson), the four variants alike.",
-            "[orders]",
-            f"rate_per_min = {spec.orders_per_min!r}",
-            "",
-        ]
     for ident, kind, x, y in floor.workstations:
         lines += [
             "",

@@ -13,7 +13,7 @@ from typing import Any
 
 from spice.errors import ConfigError
 from spice.events import MAX_SECONDS
-from spice.floor import OccupancyMap, Pose2D, layout_problems, load_map
+from spice.floor import PLANNER_CELL, OccupancyMap, Pose2D, layout_problems, load_map
 from spice.profiles import load_profile
 from spice.scenario.model import (
     DEFAULT_PROCESSING_S,
@@ -213,7 +213,7 @@ class _Reader:
             table = self.table(at, item)
             self.keys(at, table, required={"x", "y", "theta"}, optional={"x", "y", "theta"})
             pose = Pose2D(*(self.number(f"{at}.{k}", table[k]) for k in ("x", "y", "theta")))
-            cell = (math.floor(pose.x / 0.5), math.floor(pose.y / 0.5))
+            cell = (math.floor(pose.x / PLANNER_CELL), math.floor(pose.y / PLANNER_CELL))
             if cell in cells:
                 raise self.fail(at, f"shares a 0.5 m cell with starts[{cells[cell]}].")
             cells[cell] = i

@@ -161,9 +161,7 @@ def _discretise(scenario: Scenario) -> StapLayout:
     for station in lanes.values():
         for cell in station.lane:
             base_blocked[cell] = True
-    _check_cells(name, base_blocked, lanes, start)
-    for k, cell in enumerate(starts):
-        _check_cells(f"{name}: starts[{k}]", base_blocked, lanes, cell)
+    _check_cells(name, base_blocked, lanes, start, starts)
     from_start = base_blocked.copy()
     base_blocked[start] = True
     for cell in starts:
@@ -218,7 +216,11 @@ def _station_cells(
 
 
 def _check_cells(
-    name: str, blocked: np.ndarray, lanes: dict[str, StationCells], start: Cell
+    name: str,
+    blocked: np.ndarray,
+    lanes: dict[str, StationCells],
+    start: Cell,
+    starts: tuple[Cell, ...] = (),
 ) -> None:
     seen: dict[Cell, str] = {}
     for ws_id, station in sorted(lanes.items()):
@@ -235,8 +237,9 @@ def _check_cells(
                     f"{where}: cell {cell} is also {seen[cell]}; STAP goals need a cell each"
                 )
             seen[cell] = f"{ws_id} {what}"
-    if blocked[start] or start in seen:
-        raise ConfigError(f"{name}: start: cell {start} is blocked or taken on the 0.5 m grid")
+    for where, cell in (("start", start), *((f"starts[{k}]", c) for k, c in enumerate(starts))):
+        if blocked[cell] or cell in seen:
+            raise ConfigError(f"{name}: {where}: cell {cell} is blocked or taken on the 0.5 m grid")
 
 
 def _opened(blocked: np.ndarray, cells: tuple[Cell, ...]) -> np.ndarray:
