@@ -6,7 +6,8 @@
 Each round runs every strategy twice in one fresh process, with the viewer channels
 and with `scene=False` (the real `simulate` path, the log written to a temporary
 folder), alternating which goes first; the best wall time of the rounds and the log
-sizes are printed with their ratios. Issue 16's budget: at most +30% log size and
+sizes are printed with their ratios, then the median of the rounds' paired ratios
+(the steadier figure on a shared machine). Issue 16's budget: at most +30% log size and
 +15% run time.
 
 `--against WORKTREE` also runs each strategy with another checkout's code (the commit
@@ -20,6 +21,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -78,6 +80,7 @@ def main() -> None:
     parser.add_argument("--against", type=Path, metavar="WORKTREE", help="old code to compare")
     args = parser.parse_args()
     best: dict[str, list[float]] = {}
+    walls: dict[str, list[float]] = {}
     for r in range(args.rounds):
         spec = json.dumps([STRATEGIES, args.carriers, args.duration, args.seed, r % 2 == 0])
         runs = [(_ROUND, None)] + ([(_OLD, args.against)] if args.against else [])
@@ -88,6 +91,7 @@ def main() -> None:
                 env=env, cwd=root,  # `-c` puts the working folder first on the path
             )  # fmt: skip
             for key, (wall, size) in json.loads(done.stdout).items():
+                walls.setdefault(key, []).append(wall)
                 was = best.get(key)
                 best[key] = [min(wall, was[0]) if was else wall, size]
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
@@ -102,6 +106,14 @@ def main() -> None:
             f"{name:10} {wall:8.2f} {bare_wall:9.2f} {wall / bare_wall:6.3f}   "
             f"{size / 2**20:8.2f} {bare_size / 2**20:9.2f} {size / bare_size:6.3f}"
         )
+    # Each round's pair ran one after the other in one process: their ratio cancels what
+    # the machine's load did over minutes, which the best of each alone does not.
+    print("paired: each round's run with the channels / its run without, median [min, max]")
+    for name in STRATEGIES:
+        ratios = sorted(
+            a / b for a, b in zip(walls[f"{name}/True"], walls[f"{name}/False"], strict=True)
+        )
+        print(f"{name:10} {statistics.median(ratios):6.3f} [{ratios[0]:.3f}, {ratios[-1]:.3f}]")
     if args.against:
         print(f"against {args.against}: the run with viewer channels / the old code's run")
         for name in STRATEGIES:

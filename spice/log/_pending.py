@@ -21,9 +21,13 @@ __all__ = ["Packed", "Pending", "chunk_record", "pack_chunk"]
 class Pending:
     """The messages (channel, log time, payload) and definition records of an open chunk."""
 
-    __slots__ = ("channels", "data", "opened", "records", "size", "times")
+    __slots__ = ("channels", "data", "max_bytes", "opened", "records", "size", "span_ns", "times")
 
-    def __init__(self) -> None:
+    def __init__(self, span_ns: int, max_bytes: int) -> None:
+        self.span_ns = span_ns
+        """Run time a chunk may span before it is finished."""
+        self.max_bytes = max_bytes
+        """Bytes a chunk may hold before it is finished."""
         self.clear()
 
     def clear(self) -> None:

@@ -18,7 +18,9 @@ moment leaves a file whose finished chunks all read back, so it loses at most
 that window. The wall-time rule makes chunk boundaries depend on the machine's
 speed; pass `flush_wall_s=None` when byte-identical files matter more than
 durability in wall time (a simulation in virtual time, where 1 s of run time
-passes in milliseconds anyway).
+passes in milliseconds anyway). The `add_channel` channels' chunks may span
+longer (`side_run_ns`): their transforms compress better with more of their
+own past beside them.
 """
 
 from __future__ import annotations
@@ -78,6 +80,7 @@ class LogWriter:
         overwrite: bool = False,
         chunk_bytes: int = 1 << 20,
         flush_run_ns: int = _SECOND,
+        side_run_ns: int | None = None,
         flush_wall_s: float | None = 0.1,
         compression: str = "zstd",
         fsync: bool = False,
@@ -94,14 +97,12 @@ class LogWriter:
             ) from None
         except OSError as err:
             raise LogError(f"{self.path}: cannot create the log: {err.strerror}") from err
-        self._chunk_bytes = chunk_bytes
-        self._flush_run_ns = flush_run_ns
         self._flush_wall_s = flush_wall_s
         self._compression = compression
         self._compress = zstandard.ZstdCompressor(level=3).compress if compression else bytes
         # The scene's chunks are mostly transforms, numbers in one fixed frame: level 7 finds
         # a quarter more of their repeats than 3 does, for 5 ms per minute of a run.
-        self._compress_side = zstandard.ZstdCompressor(level=7).compress if compression else bytes
+        self._compress_side = zstandard.ZstdCompressor(level=9).compress if compression else bytes
         self._fsync = fsync
         self._wall = wall_clock
         self._encode = msgspec.json.Encoder().encode
@@ -125,9 +126,9 @@ class LogWriter:
             else None
         )
         self._inflight: deque[tuple[Packed, Future[bytes]]] = deque()
-        self._chunk = Pending()
+        self._chunk = Pending(flush_run_ns, chunk_bytes)
         """The open chunk of events."""
-        self._side = Pending()
+        self._side = Pending(flush_run_ns if side_run_ns is None else side_run_ns, chunk_bytes)
         """The open chunk of the `add_channel` channels."""
         self._origin = clock_origin(self.path, metadata)
         self._observer: LogObserver | None = None
@@ -215,7 +216,7 @@ class LogWriter:
 
     def _append(self, channel: int, t: int, data: bytes, pending: Pending) -> None:
         if pending.times and (
-            t - pending.times[0] >= self._flush_run_ns or pending.size >= self._chunk_bytes
+            t - pending.times[0] >= pending.span_ns or pending.size >= pending.max_bytes
         ):
             self._finish_chunk(pending)
         if not pending.times:

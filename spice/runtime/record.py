@@ -38,6 +38,8 @@ if TYPE_CHECKING:
 __all__ = ["RunResult", "record"]
 
 _S = 1_000_000_000
+#: Run time a chunk of the viewer channels spans in virtual time.
+_SCENE_CHUNK_S = 60
 
 
 @dataclass(frozen=True)
@@ -112,6 +114,9 @@ def _write(
             metadata=metadata,
             flush_wall_s=0.1 if live else None,
             flush_run_ns=_S if live else chunk_s * _S,
+            # The viewer's chunks: a minute's transforms compress a fifth smaller than 10 s's
+            # (`bench/scene_cost.py`); nothing replays from them.
+            side_run_ns=_S if live else max(chunk_s, _SCENE_CHUNK_S) * _S,
         ) as log:
             if watch is not None:
                 # In virtual time the scene is drawn a thousand events at a time, in one tight

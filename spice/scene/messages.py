@@ -31,6 +31,7 @@ __all__ = [
     "sphere",
     "stamp",
     "text",
+    "turns",
 ]
 
 Colour = tuple[float, float, float, float]
@@ -232,6 +233,25 @@ def line(
         "colors": [],
         "indices": [],
     }
+
+
+def turns(points: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+    """`points` without those that lie on the straight way between their neighbours: the
+    same polyline drawn, a grid planner's path in a quarter of the points."""
+    if len(points) < 3:
+        return list(points)
+    kept = [points[0]]
+    a, b = points[0], points[1]
+    for c in points[2:]:
+        # b is dropped when it lies on the way from a on to c: twice the triangle's area
+        # (m^2) under 1e-9, far below a millimetre's width, and no turn back.
+        ux, uy, vx, vy = b[0] - a[0], b[1] - a[1], c[0] - b[0], c[1] - b[1]
+        if abs(ux * vy - uy * vx) > 1e-9 or ux * vx + uy * vy <= 0.0:
+            kept.append(b)
+            a = b
+        b = c
+    kept.append(b)
+    return kept
 
 
 def text(x: float, y: float, z: float, words: str, colour: Colour, size: float = 14.0) -> Json:

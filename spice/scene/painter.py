@@ -5,11 +5,14 @@ beside the typed events, three channels of Foxglove's well-known types in JSON:
 
 - `/scene/floor` (`foxglove.Grid`): the occupancy map, once, at the start;
 - `/scene/tf` (`foxglove.FrameTransforms`): `map` -> each carrier's frame, one
-  message per pose instant holding every carrier posed then (the pose rate);
+  message per pose instant holding every carrier posed then (the pose rate), and
+  `map` -> each queue point's frame (`queue/<workstation>/<slot>`) at the start and
+  whenever it moves;
 - `/scene/entities` (`foxglove.SceneUpdate`): the workstations with their gantry and
-  state, the queue points (moved with the dynamic ones), each carrier's footprint
-  coloured by its state with its id (drawn in its own frame, so it moves with its
-  transform and is sent again only when its state changes), each carrier's current
+  state, the queue points, each carrier's footprint coloured by its state with its
+  id (carriers and queue points are drawn in their own frames, so they move with
+  their transforms and are sent once, a carrier again when its state changes: the
+  dynamic queue points move 4,000 times in ten minutes), each carrier's current
   plan as a line, and errors (contacts, aborted tasks, lost agents) as red markers
   that fade after a while.
 
@@ -90,13 +93,17 @@ class ScenePainter:
         self._encode = msgspec.json.Encoder().encode
         self._channels: dict[str, int] = {}
         self._stations = {s.id: s for s in scenario.workstations} if scenario else {}
+        self._station_parts: dict[str, tuple[list[Any], list[Any], list[Any]]] = {}
+        self._queues: set[tuple[str, int]] = set()
+        self._queue_frames: dict[tuple[str, int], str] = {}
         self._states: dict[str, str] = {}
         self._where: dict[str, Pose | CarrierJoined] = {}
         """Each carrier's latest pose (or where it joined), for the error markers."""
         # What one instant changes, written as one message per channel when time moves on:
         # the transforms of the carriers posed then, and the entities replaced or deleted.
         self._instant = -1
-        self._frames: list[tuple[str, float, float, float]] = []
+        self._frames: dict[str, tuple[str, float, float, float]] = {}
+        """The instant's transforms by frame: a frame's last place in an instant wins."""
         self._entities: dict[str, dict[str, Any]] = {}
         self._deletions: dict[str, dict[str, Any]] = {}
         self._marks = 0
@@ -123,7 +130,7 @@ class ScenePainter:
                 self._instant = event.t_ns
             if type(event) is Pose and event.carrier in states:
                 where[event.carrier] = event
-                frames.append((event.carrier, event.x, event.y, event.theta))
+                frames[event.carrier] = (event.carrier, event.x, event.y, event.theta)
                 continue
             handler = handlers.get(type(event))
             if handler is not None:
@@ -143,8 +150,9 @@ class ScenePainter:
         for station in self._stations.values():
             entities.append(self._station(unix, station, "STARTUP"))
             for slot, point in enumerate(station.geometry().queue_points):
-                entities.append(self._queue_point(unix, station.id, slot, point.x, point.y,
-                                                  point.theta))  # fmt: skip
+                entities.append(self._queue_point(unix, station.id, slot))
+                frame = self._queue_frame(station.id, slot)
+                self._frames[frame] = (frame, point.x, point.y, point.theta)
         if entities:
             self._scene(e.t_ns, entities)
 
@@ -153,7 +161,7 @@ class ScenePainter:
             self._states[e.carrier] = "STARTUP"
             self._scene(e.t_ns, [self._carrier(self._unix(e.t_ns), e.carrier)])
         self._where[e.carrier] = e
-        self._frames.append((e.carrier, e.x, e.y, e.theta))
+        self._frames[e.carrier] = (e.carrier, e.x, e.y, e.theta)
 
     def _on_joined(self, e: CarrierJoined) -> None:
         self._where[e.carrier] = e
@@ -173,7 +181,7 @@ class ScenePainter:
 
     def _on_plan(self, e: PlanEmitted) -> None:
         colour = carrier_colour(self._states.get(e.carrier, ""))
-        points = [(w.x, w.y) for w in e.waypoints]
+        points = m.turns([(w.x, w.y) for w in e.waypoints])
         plan = m.entity(
             self._unix(e.t_ns), "map", f"plan/{e.carrier}",
             metadata=[("carrier", e.carrier), ("planner", e.planner)],
@@ -185,8 +193,12 @@ class ScenePainter:
         self._scene(e.t_ns, [], [m.deletion(self._unix(e.t_ns), f"plan/{e.carrier}")])
 
     def _on_queue_moved(self, e: QueueMoved) -> None:
-        point = self._queue_point(self._unix(e.t_ns), e.workstation, e.slot, e.x, e.y, e.theta)
-        self._scene(e.t_ns, [point])
+        frame = self._queue_frame(e.workstation, e.slot)
+        if (e.workstation, e.slot) not in self._queues:
+            # A point no workstation of the floor has (a recording's): drawn when first seen.
+            self._queues.add((e.workstation, e.slot))
+            self._scene(e.t_ns, [self._queue_point(self._unix(e.t_ns), e.workstation, e.slot)])
+        self._frames[frame] = (frame, e.x, e.y, e.theta)
 
     def _on_left(self, e: CarrierLeft) -> None:
         unix = self._unix(e.t_ns)
@@ -218,28 +230,42 @@ class ScenePainter:
         )  # fmt: skip
 
     def _station(self, unix: int, station: Workstation, state: str) -> dict[str, Any]:
-        geometry = station.geometry()
-        corners = [(float(x), float(y)) for x, y in geometry.footprint]
-        entry, out = geometry.entry, geometry.exit
-        length = math.hypot(out.x - entry.x, out.y - entry.y)
+        parts = self._station_parts.get(station.id)
+        if parts is None:
+            # A workstation changes state a few hundred times a run; its drawing never moves.
+            geometry = station.geometry()
+            corners = [(float(x), float(y)) for x, y in geometry.footprint]
+            entry, out = geometry.entry, geometry.exit
+            length = math.hypot(out.x - entry.x, out.y - entry.y)
+            parts = self._station_parts[station.id] = (
+                [m.line(corners, _STATION_EDGE, closed=True, thickness=0.04)],
+                [m.cube(station.x, station.y, station.heading, (1.0, 1.0, 0.02), _STATION)],
+                [m.arrow(entry.x, entry.y, entry.theta, length, _STATION_EDGE, z=0.03)],
+            )
+        lines, cubes, arrows = parts
         return m.entity(
             unix, "map", f"station/{station.id}",
             metadata=[("workstation", station.id), ("type", station.type), ("state", state)],
-            lines=[m.line(corners, _STATION_EDGE, closed=True, thickness=0.04)],
-            cubes=[m.cube(station.x, station.y, station.heading, (1.0, 1.0, 0.02), _STATION)],
-            arrows=[m.arrow(entry.x, entry.y, entry.theta, length, _STATION_EDGE, z=0.03)],
+            lines=lines, cubes=cubes, arrows=arrows,
             texts=[m.text(station.x, station.y, 0.3, f"{station.id}\n{state}", _STATION_EDGE)],
         )  # fmt: skip
 
-    def _queue_point(
-        self, unix: int, station: str, slot: int, x: float, y: float, theta: float
-    ) -> dict[str, Any]:
+    def _queue_point(self, unix: int, station: str, slot: int) -> dict[str, Any]:
+        self._queues.add((station, slot))
+        frame = self._queue_frame(station, slot)
         return m.entity(
-            unix, "map", f"queue/{station}/{slot}",
+            unix, frame, frame,
             metadata=[("workstation", station), ("slot", str(slot))],
-            cylinders=[m.cylinder(x, y, CARRIER_RADIUS, 0.01, _QUEUE)],
-            arrows=[m.arrow(x, y, theta, 0.2, _QUEUE, z=0.02)],
+            cylinders=[m.cylinder(0.0, 0.0, CARRIER_RADIUS, 0.01, _QUEUE)],
+            arrows=[m.arrow(0.0, 0.0, 0.0, 0.2, _QUEUE, z=0.02)],
         )  # fmt: skip
+
+    def _queue_frame(self, station: str, slot: int) -> str:
+        """The frame (and entity id) of a queue point: `queue/<workstation>/<slot>`."""
+        name = self._queue_frames.get((station, slot))
+        if name is None:
+            name = self._queue_frames[station, slot] = f"queue/{station}/{slot}"
+        return name
 
     def _mark(self, t_ns: int, carrier: str, words: str) -> None:
         where = self._where.get(carrier)
@@ -263,9 +289,9 @@ class ScenePainter:
     def _flush(self) -> None:
         t = self._instant
         if self._frames:
-            frames = m.frame_transforms(self._unix(t), self._frames)
+            frames = m.frame_transforms(self._unix(t), list(self._frames.values()))
             self._write_bytes(FRAMES, "foxglove.FrameTransforms", t, frames)
-            self._frames = []
+            self._frames = {}
         if self._entities or self._deletions:
             # Foxglove applies an update's deletions before its entities.
             update = {"deletions": list(self._deletions.values()),

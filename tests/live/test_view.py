@@ -101,15 +101,23 @@ def test_view_plays_pauses_and_seeks_with_the_scene_right_at_the_seek(recorded: 
 
 
 def _check_scene_at(messages: list[Message], t_ns: int, raw: list[Any], poses: list[Pose]) -> None:
-    """The transforms sent at a seek are each carrier's latest pose before `t_ns`, and the
-    entities those the log's scene updates before `t_ns` left standing."""
+    """The transforms sent at a seek are each frame's latest before `t_ns` (a carrier's its
+    latest pose), and the entities those the log's scene updates before `t_ns` left
+    standing."""
     latest: dict[str, Pose] = {}
     for pose in poses:
         if pose.t_ns < t_ns:
             latest[pose.carrier] = pose
     frames = {tf["child_frame_id"]: tf for m in messages if m.topic == "/scene/tf"
               for tf in m.json()["transforms"]}  # fmt: skip
-    assert set(frames) == set(latest) and latest
+    logged: dict[str, Any] = {}  # each frame's last transform in the log before t_ns
+    for topic, t, payload in raw:
+        if topic == "/scene/tf" and t < t_ns:
+            logged.update({tf["child_frame_id"]: tf for tf in json.loads(payload)["transforms"]})
+    assert set(frames) == set(logged) and set(latest) <= set(frames) and latest
+    assert any(frame.startswith("queue/") for frame in frames)  # the queue points' frames
+    for frame, tf in logged.items():
+        assert frames[frame]["translation"] == tf["translation"]
     for carrier, pose in latest.items():
         at = frames[carrier]["translation"]
         assert (at["x"], at["y"]) == (round(pose.x, 3), round(pose.y, 3))

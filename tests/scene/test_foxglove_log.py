@@ -12,9 +12,10 @@ import jsonschema
 import pytest
 from mcap.reader import make_reader
 
-from spice.events import Pose, StateChanged
+from spice.events import Pose, QueueMoved, StateChanged
 from spice.kernel.config import RunConfig
 from spice.log import LogReader
+from spice.runtime.assemble import scenario_of
 from spice.runtime.replay import replay
 from spice.runtime.simulation import simulate
 from spice.scene import ENTITIES, FLOOR, FRAMES, SCHEMA_NAMES, schema_bytes
@@ -93,18 +94,28 @@ def test_log_times_are_epoch_times_and_events_keep_run_time(fpsp_dq: Path) -> No
             assert log_time == origin + body["t_ns"], topic
 
 
-def test_frames_follow_every_pose_and_carriers_their_state(fpsp_dq: Path) -> None:
+def test_frames_follow_every_pose_and_queue_move_and_carriers_their_state(fpsp_dq: Path) -> None:
     with LogReader(fpsp_dq) as log:
         origin = log.clock_origin_ns
         poses = [e for e in log.events(["/fleet/pose"]) if isinstance(e, Pose)]
         states = [e for e in log.events(["/fleet/state_changed"]) if isinstance(e, StateChanged)]
+        moves = [e for e in log.events(["/production/queue_moved"]) if isinstance(e, QueueMoved)]
+    stations = scenario_of(RunConfig(strategy="fpsp-dq")).workstations
     expected: dict[int, dict[str, tuple[float, float]]] = defaultdict(dict)
+    for station in stations:
+        for slot, point in enumerate(station.geometry().queue_points):
+            expected[0][f"queue/{station.id}/{slot}"] = (round(point.x, 3), round(point.y, 3))
     for p in poses:
         expected[p.t_ns][p.carrier] = (round(p.x, 3), round(p.y, 3))
+    for q in moves:
+        expected[q.t_ns][f"queue/{q.workstation}/{q.slot}"] = (round(q.x, 3), round(q.y, 3))
+    assert any(q.t_ns > 0 for q in moves)  # the dynamic points moved during the run
     seen: dict[int, dict[str, tuple[float, float]]] = {}
     last_state: dict[str, str] = {}
     for topic, _, _, log_time, body in _messages(fpsp_dq):
         if topic == FRAMES:
+            children = [t["child_frame_id"] for t in body["transforms"]]
+            assert len(children) == len(set(children))  # one pose per frame and instant
             seen[log_time - origin] = {
                 t["child_frame_id"]: (t["translation"]["x"], t["translation"]["y"])
                 for t in body["transforms"]

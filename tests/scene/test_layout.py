@@ -6,6 +6,8 @@ import json
 import re
 from pathlib import Path
 
+from mcap.reader import make_reader
+
 from spice.log import LogReader
 
 LAYOUT = Path(__file__).resolve().parents[2] / "docs" / "foxglove-layout.json"
@@ -41,3 +43,17 @@ def test_the_layout_tiles_every_panel_it_configures() -> None:
         return leaves(node["first"]) | leaves(node["second"])
 
     assert leaves(layout["layout"]) == set(layout["configById"])
+
+
+def test_the_frames_the_layout_hides_are_the_labs_queue_points(fpsp_dq: Path) -> None:
+    # Their axes would clutter the floor: each is drawn as a disc with an arrow instead.
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    hidden = layout["configById"]["3D!spicefloor"]["transforms"]
+    with open(fpsp_dq, "rb") as f:
+        frames = {
+            t["child_frame_id"]
+            for _, channel, message in make_reader(f).iter_messages(topics=["/scene/tf"])
+            for t in json.loads(message.data)["transforms"]
+        }
+    queues = {frame for frame in frames if frame.startswith("queue/")}
+    assert queues and hidden == {f"frame:{q}": {"visible": False} for q in queues}
