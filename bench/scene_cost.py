@@ -7,8 +7,11 @@ Each round runs every strategy twice in one fresh process, with the viewer chann
 and with `scene=False` (the real `simulate` path, the log written to a temporary
 folder), alternating which goes first; the best wall time of the rounds and the log
 sizes are printed with their ratios, then the median of the rounds' paired ratios
-(the steadier figure on a shared machine). Issue 16's budget: at most +30% log size and
-+15% run time.
+(the steadier figure on a shared machine), and what the painter's calls take inside
+the run with the channels, over the rest of that run: the steadiest figure, a share
+of one run's time, which the machine's speed changing between runs does not move.
+It leaves out the compression of the viewer's chunks, done on another thread. Issue
+16's budget: at most +30% log size and +15% run time.
 
 `--against WORKTREE` also runs each strategy with another checkout's code (the commit
 before the viewer channels, say) in a second process, round by round in turn, and prints
@@ -51,8 +54,22 @@ import json, sys, tempfile, time
 from pathlib import Path
 from spice.kernel.config import RunConfig
 from spice.runtime.simulation import simulate
+from spice.scene import ScenePainter
 strategies, carriers, duration, seed, first = json.loads(sys.argv[1])
 out = {}
+inside = [0.0]
+def timed(method):
+    def call(*args):
+        started = time.perf_counter()
+        try:
+            return method(*args)
+        finally:
+            inside[0] += time.perf_counter() - started
+    return call
+# The painter's calls with the writes they make (a run in virtual time calls them about
+# forty times): what the channels cost the run's own thread, measured within the run.
+ScenePainter.observe_all = timed(ScenePainter.observe_all)
+ScenePainter.finish = timed(ScenePainter.finish)
 with tempfile.TemporaryDirectory() as tmp:
     for name in strategies:  # imports, and the compiled kernels loaded
         simulate(RunConfig(strategy=name, carriers=2, duration_s=10.0), Path(tmp) / "w.mcap",
@@ -61,9 +78,13 @@ with tempfile.TemporaryDirectory() as tmp:
         config = RunConfig(strategy=name, carriers=carriers, duration_s=duration, seed=seed)
         for scene in ((True, False) if first else (False, True)):
             path = Path(tmp) / f"{name}-{scene}.mcap"
+            inside[0] = 0.0
             started = time.perf_counter()
             simulate(config, path, scene=scene)
-            out[f"{name}/{scene}"] = [time.perf_counter() - started, path.stat().st_size]
+            wall = time.perf_counter() - started
+            out[f"{name}/{scene}"] = [wall, path.stat().st_size]
+            if scene:
+                out[f"{name}/inside"] = [inside[0] / (wall - inside[0]), 0]
 print(json.dumps(out))
 """
 
@@ -114,6 +135,11 @@ def main() -> None:
             a / b for a, b in zip(walls[f"{name}/True"], walls[f"{name}/False"], strict=True)
         )
         print(f"{name:10} {statistics.median(ratios):6.3f} [{ratios[0]:.3f}, {ratios[-1]:.3f}]")
+    print("inside the run: the painter's time with its writes / the rest of the run, "
+          "median [min, max]")  # fmt: skip
+    for name in STRATEGIES:
+        shares = sorted(walls[f"{name}/inside"])
+        print(f"{name:10} {statistics.median(shares):6.3f} [{shares[0]:.3f}, {shares[-1]:.3f}]")
     if args.against:
         print(f"against {args.against}: the run with viewer channels / the old code's run")
         for name in STRATEGIES:
