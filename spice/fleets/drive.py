@@ -104,19 +104,37 @@ class Drives:
             x, y, theta = body.x + nx, body.y + ny, body.theta + nt
             if self.localiser is not None:
                 x, y = self.localiser.seen(cid, x, y, t_ns)
-            if path is not None:
-                v_cmd, omega_cmd = self._follow(
-                    cid, x, y, theta, path, progress, goal_theta, others
-                )
-                if self.slow_within and self._near_gantry(x, y, inside):
-                    v_cmd *= self.slow_factor
-            else:
-                v_cmd, omega_cmd = track(x, y, theta, target[0], target[1], target[2])
+            v_cmd, omega_cmd = self.command(
+                cid, x, y, theta, target, path, progress, goal_theta, others, inside
+            )
         sv, sw = self._slip[cid].draw(tick)
         gv, gw = self.gains.get(cid, (1.0, 1.0))
         if gv != 1.0 or gw != 1.0:
             v_cmd, omega_cmd = v_cmd * gv, omega_cmd * gw
         return step(body, v_cmd, omega_cmd, self.dt, self.limits, (sv, sw))
+
+    def command(
+        self,
+        cid: str,
+        x: float,
+        y: float,
+        theta: float,
+        target: tuple[float, float, float | None],
+        path: tuple[tuple[float, float], ...] | None,
+        progress: int,
+        goal_theta: float | None,
+        others: Nearby | None,
+        inside: str | None,
+    ) -> tuple[float, float]:
+        """The controller's (v, omega) for a carrier seen at (x, y, theta): the follower's
+        along `path` (see `move`), else the tracking controller's towards `target`. A
+        real robot is sent this (`spice.robots.plant`); the simulator moves by it."""
+        if path is not None:
+            v_cmd, omega_cmd = self._follow(cid, x, y, theta, path, progress, goal_theta, others)
+            if self.slow_within and self._near_gantry(x, y, inside):
+                v_cmd *= self.slow_factor
+            return v_cmd, omega_cmd
+        return track(x, y, theta, target[0], target[1], target[2])
 
     def _follow(
         self,
