@@ -146,3 +146,20 @@ def test_spice_run_with_a_bad_fault_exits_2_with_one_line(tmp_path: Path) -> Non
     assert done.returncode == 2
     assert done.stderr.strip().count("\n") == 0 and "faults[0].kind" in done.stderr
     assert "Traceback" not in done.stderr and not out.exists()
+
+
+def test_stap_goes_on_without_a_carrier_lost_on_its_way(tmp_path: Path) -> None:
+    from spice.events import StepAdvanced
+
+    # polybot03 goes silent at 40.3 s and never comes back. Lost mid-plan, it stood short of
+    # its cell; STAP's steps waited for it for ever before they left it out.
+    lost = "[[faults]]\ncarrier = \"polybot03\"\nat_s = 40.3\nkind = \"disconnect\"\n"
+    config = RunConfig(scenario=str(_scenario(tmp_path, lost)), duration_s=140.0, seed=1)
+    out = tmp_path / "run.mcap"
+    simulate(config, out)
+    events = load_recording(out).events
+    gone = next(e for e in events if isinstance(e, AgentLost) and e.agent == "polybot03")
+    steps = [e.t_ns for e in events if isinstance(e, StepAdvanced)]
+    after = [t for t in steps if t > gone.t_ns]
+    assert len(after) > 20  # the others went on stepping
+    assert replay(out).complete

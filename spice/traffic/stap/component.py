@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from spice.events import (
+    AgentLost,
     CarrierJoined,
     Event,
     GoalReached,
@@ -34,7 +35,7 @@ from spice.events import (
 from spice.kernel.component import Emitted, applies, reacts
 from spice.kernel.roles import Traffic
 from spice.sim.localisation import Localiser
-from spice.traffic.errors import GoalTakenError
+from spice.traffic.errors import GoalTakenError, TrafficError
 from spice.traffic.model import Cell, Plan
 from spice.traffic.stap.grid import UNREACHABLE, Grid
 from spice.traffic.stap.layout import StapLayout
@@ -125,6 +126,23 @@ class StapTraffic(Traffic):
         self.reached.add(event.carrier)
         self.plans.pop(event.carrier, None)
         self._watch = None
+
+    @applies
+    def _lost(self, event: AgentLost) -> None:
+        # A lost carrier no longer moves: the others' steps must not wait for it (they
+        # would wait for ever). It stays in the token where its plan had it now.
+        carrier = event.agent
+        held = self.plans.pop(carrier, None)
+        self.pending.pop(carrier, None)
+        if held is None:
+            return
+        self.reached.add(carrier)
+        self._watch = None
+        here = self.token.position(carrier, self.step)
+        try:
+            self.token.commit(Plan(agent=carrier, t0=self.step, cells=(here,)))
+        except TrafficError:
+            pass  # its cell is another's goal: its old reservations stand, still safe
 
     # -- reacting ------------------------------------------------------------
 
