@@ -148,12 +148,16 @@ class _Tasks:
     def __init__(self) -> None:
         self.open: dict[str, TaskAssigned] = {}
         self.seen: set[int] = set()
+        self.redo: set[int] = set()
+        """Tasks aborted, which may be assigned once more (a live run hands them on)."""
         self.violations: list[Violation] = []
 
     def see(self, e: TaskAssigned | TaskCompleted | TaskAborted) -> None:
         held = self.open.get(e.carrier)
         if isinstance(e, TaskAssigned):
-            if e.task_id in self.seen:
+            if e.task_id in self.redo:
+                self.redo.discard(e.task_id)
+            elif e.task_id in self.seen:
                 self._bad(e, f"task {e.task_id} assigned again, to {e.carrier}")
             if held is not None:
                 self._bad(e, f"{e.carrier} given task {e.task_id} with task {held.task_id} open")
@@ -167,6 +171,8 @@ class _Tasks:
             return
         if held.variant != e.variant:
             self._bad(e, f"task {e.task_id} {ended} as {e.variant!r}, assigned {held.variant!r}")
+        if isinstance(e, TaskAborted):
+            self.redo.add(e.task_id)
         del self.open[e.carrier]
 
     def _bad(self, e: Event, detail: str) -> None:

@@ -134,3 +134,17 @@ def test_spice_check_exits_1_on_a_broken_run(run: Path, tmp_path: Path) -> None:
     assert done.returncode == 1, done.stderr
     assert f"{run}: ok" in done.stdout and "2 violation(s)" in done.stdout
     assert subprocess.run([*command, str(run)], capture_output=True).returncode == 0
+
+
+def test_an_aborted_task_may_be_handed_on_once() -> None:
+    from spice.events import TaskAborted
+
+    def given(t: int, carrier: str) -> TaskAssigned:
+        return TaskAssigned(t_ns=t, source="task_allocator", carrier=carrier, task_id=7,
+                            variant="lid_only", stages=(("lid",),))  # fmt: skip
+
+    lost = TaskAborted(t_ns=2, source="task_allocator", carrier="c1", task_id=7,
+                       variant="lid_only", reason="carrier lost")  # fmt: skip
+    assert check_events([given(1, "c1"), lost, given(3, "c2")]) == []
+    found = check_events([given(1, "c1"), lost, given(3, "c2"), given(4, "c3")])
+    assert [v.detail for v in found] == ["task 7 assigned again, to c3"]

@@ -65,11 +65,17 @@ class TaskAllocator(Component):
         orders: OrderStream | None = None,
         seed: int = 0,
         period_ns: int = 100_000_000,
+        redo_lost: bool = False,
     ) -> None:
         """`fourth_ends_early`: the lab's bug, the fourth variant without its last step.
         `orders`: hand out the orders of this stream (drawn from `seed`, arriving on
-        control periods of `period_ns`) instead of cycling the variants."""
+        control periods of `period_ns`) instead of cycling the variants. `redo_lost`:
+        a lost carrier's task is handed to the next ready carrier, from its first step
+        (a live run's robots; the report's system wrote it off)."""
         self.fourth_ends_early = fourth_ends_early
+        self.redo_lost = redo_lost
+        self.redo: list[tuple[int, str]] = []
+        """(task id, variant) of lost carriers' tasks waiting for another carrier."""
         self.orders = orders
         self.period_ns = period_ns
         self._draws = None if orders is None else orders.source(seed)
@@ -112,6 +118,7 @@ class TaskAllocator(Component):
         if self.orders is not None:
             self.pending = [o for o in self.pending if o[0] != event.task_id]
         self.next_task = max(self.next_task, event.task_id + 1)
+        self.redo = [t for t in self.redo if t[0] != event.task_id]
         # Until the carrier's own state change arrives it is no longer ready.
         self.states[event.carrier] = "TASK_ASSIGNED"
         self.tasks[event.carrier] = (event.task_id, event.variant)
@@ -119,6 +126,11 @@ class TaskAllocator(Component):
     @applies
     def _ended(self, event: TaskCompleted | TaskAborted) -> None:
         self.tasks.pop(event.carrier, None)
+        if self.redo_lost and isinstance(event, TaskAborted) and event.source == self.name:
+            if self.orders is None:
+                self.redo.append((event.task_id, event.variant))
+            else:  # back among the orders waiting, in its place by age
+                self.pending = sorted([*self.pending, (event.task_id, event.variant)])
 
     @reacts
     def _write_off(self, event: AgentLost) -> Emitted:
@@ -142,20 +154,24 @@ class TaskAllocator(Component):
             return ()
         out = []
         task_id = self.next_task
+        redo = iter(self.redo)
         for carrier in sorted(self.carriers):
             if self.states.get(carrier) == "READY_FOR_TASK":
-                name, stages = variant(task_id, fourth_ends_early=self.fourth_ends_early)
+                again = next(redo, None)  # a lost carrier's task first, oldest first
+                this = task_id if again is None else again[0]
+                name, stages = variant(this, fourth_ends_early=self.fourth_ends_early)
                 out.append(
                     TaskAssigned(
                         t_ns=t_ns,
                         source=self.name,
                         carrier=carrier,
-                        task_id=task_id,
+                        task_id=this,
                         variant=name,
                         stages=stages,
                     )
                 )
-                task_id += 1
+                if again is None:
+                    task_id += 1
         return out
 
     def _orders_tick(self, t_ns: int) -> Emitted:

@@ -118,3 +118,30 @@ def test_a_waiting_carrier_that_gives_up_is_forgotten() -> None:
 def test_an_unknown_strategy_is_refused() -> None:
     with pytest.raises(ValueError, match="shortest-wait"):
         WorkstationAllocator(STATIONS, "random")
+
+
+@pytest.mark.parametrize("redo", [True, False])
+def test_a_lost_carriers_task_goes_to_the_next_ready_carrier_when_asked(redo: bool) -> None:
+    from spice.events import AgentLost, TaskAborted
+
+    h = Harness([TaskAllocator(redo_lost=redo)])
+    for c in ("polybot01", "polybot02"):
+        ready(h, c)
+    h.run_until(1)
+    assert [(e.carrier, e.task_id) for e in h.of(TaskAssigned)] == [("polybot01", 0),
+                                                                    ("polybot02", 1)]  # fmt: skip
+    h.emit(AgentLost(t_ns=3 * _S, source="swarm_manager", agent="polybot02", silent_ns=11 * _S))
+    (aborted,) = h.of(TaskAborted)
+    assert (aborted.carrier, aborted.task_id) == ("polybot02", 1)
+    h.emit(StateChanged(t_ns=5 * _S, source="polybot01", old="EXIT_WORKSTATION",
+                        new="READY_FOR_TASK"))  # fmt: skip
+    h.run_until(10 * _S + 1)
+    last = h.of(TaskAssigned)[-1]
+    # Redone from its first step by the carrier that is free, else the next new task.
+    names = list(VARIANTS)
+    expected = (1, names[1]) if redo else (2, names[2])
+    assert (last.carrier, last.task_id, last.variant) == ("polybot01", *expected)
+    h.emit(StateChanged(t_ns=15 * _S, source="polybot01", old="EXIT_WORKSTATION",
+                        new="READY_FOR_TASK"))  # fmt: skip
+    h.run_until(20 * _S + 1)
+    assert h.of(TaskAssigned)[-1].task_id == (2 if redo else 3)  # the redone task once only
