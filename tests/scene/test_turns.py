@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 from hypothesis import given
@@ -40,7 +41,7 @@ def test_every_point_left_out_lies_on_the_way_between_the_kept_ones(
     # Kept points are the path's own, in order; the points between two lie on their segment.
     at = [next(i for i in range(len(points)) if points[i] is p) for p in kept]
     assert at == sorted(at) and len(set(at)) == len(at)
-    for i, j in zip(at, at[1:], strict=False):
+    for i, j in itertools.pairwise(at):
         assert all(_on_segment(p, points[i], points[j]) for p in points[i : j + 1])
     # and nothing kept inside lies on the straight way on between its neighbours
     for a, b, c in zip(kept, kept[1:], kept[2:], strict=False):
