@@ -16,6 +16,7 @@ rebuilds exactly the planner the run had.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -139,10 +140,9 @@ class StapTraffic(Traffic):
         self.reached.add(carrier)
         self._watch = None
         here = self.token.position(carrier, self.step)
-        try:
+        # Refused when its cell is another's goal: its old reservations stand, still safe.
+        with contextlib.suppress(TrafficError):
             self.token.commit(Plan(agent=carrier, t0=self.step, cells=(here,)))
-        except TrafficError:
-            pass  # its cell is another's goal: its old reservations stand, still safe
 
     # -- reacting ------------------------------------------------------------
 
