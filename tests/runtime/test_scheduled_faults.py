@@ -153,7 +153,7 @@ def test_stap_goes_on_without_a_carrier_lost_on_its_way(tmp_path: Path) -> None:
 
     # polybot03 goes silent at 40.3 s and never comes back. Lost mid-plan, it stood short of
     # its cell; STAP's steps waited for it for ever before they left it out.
-    lost = "[[faults]]\ncarrier = \"polybot03\"\nat_s = 40.3\nkind = \"disconnect\"\n"
+    lost = '[[faults]]\ncarrier = "polybot03"\nat_s = 40.3\nkind = "disconnect"\n'
     config = RunConfig(scenario=str(_scenario(tmp_path, lost)), duration_s=140.0, seed=1)
     out = tmp_path / "run.mcap"
     simulate(config, out)
