@@ -71,6 +71,7 @@ SLOW_MODULES = frozenset(
         "tests/report/test_report_cli.py",
         "tests/report/test_report_replication_files.py",
         "tests/report/test_stats.py",
+        "tests/robots/test_live_run.py",
         "tests/ros2/test_export.py",
         "tests/ros2/test_fork_real.py",
         "tests/ros2/test_replan_real.py",

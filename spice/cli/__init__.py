@@ -59,6 +59,7 @@ def _parser() -> argparse.ArgumentParser:
         _replan,
         _replay,
         _report,
+        _robots,
         _run,
         _sql,
         _state,
@@ -102,6 +103,7 @@ def _parser() -> argparse.ArgumentParser:
         _report,
         _floor,
         _view,
+        _robots,
     ):
         module.register(commands)
     return parser

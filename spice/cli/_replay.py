@@ -56,6 +56,8 @@ def _run(args: argparse.Namespace) -> int:
         return 1
     wall = time.perf_counter() - started
     what = "" if result.scope == "all" else ", the simulator's taken as recorded"
+    if result.live:
+        what = ", from the robots' poses as recorded (a live run)"
     if result.segments > 1:
         what += f"; {result.segments} segments at once"
     print(

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from spice.cli._robots import add_robot_options, domain_of, robot_map
 from spice.cli._types import address, seconds
 from spice.errors import UsageError
 
@@ -17,6 +18,10 @@ from spice.kernel.choices import ALLOCATORS, QUEUES
 from spice.kernel.strategies import strategy_names
 
 __all__ = ["register"]
+
+#: A live run's control period: poses come at 10 Hz per robot, each at its own phase, and
+#: one waits at most a period to be acted on.
+_ROBOT_PERIOD_MS = 20
 
 
 def register(commands: Any) -> None:
@@ -77,6 +82,22 @@ def register(commands: Any) -> None:
         "WebSocket protocol (Foxglove: Open connection, ws://HOST:PORT); HOST defaults to "
         "127.0.0.1, this machine only",
     )
+    parser.add_argument(
+        "--fleet", choices=("sim", "ros2"), default="sim",
+        help="sim: the diff-drive simulator; ros2: real (or virtual, spice robots serve) "
+        "PolyBots over DDS, their poses from /tf, commands on /<robot>/cmd_vel, in real time",
+    )  # fmt: skip
+    add_robot_options(parser)
+    parser.add_argument(
+        "--period-ms", type=int, metavar="MS",
+        help="the control period (default 100 ms; with --fleet ros2, 20 ms: a pose is acted "
+        "on within 20 ms of its arrival, at most)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--pose-topic", default="/tf", metavar="TOPIC",
+        help="with --fleet ros2: the tf2_msgs/TFMessage topic of the robots' poses "
+        "(map -> <robot>_base_link; default /tf)",
+    )  # fmt: skip
     parser.set_defaults(func=_run)
 
 
@@ -95,8 +116,11 @@ def _run(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         seed=args.seed,
         profile=args.profile or load_scenario(args.scenario).profile or "ideal",
+        period_ms=args.period_ms or (_ROBOT_PERIOD_MS if args.fleet == "ros2" else 100),
     )
     config.check()
+    if args.fleet == "ros2":
+        return _run_robots(args, config)
     if args.live is not None and args.pace != "realtime":
         raise UsageError(
             "run: --live serves a run as it happens and needs --pace realtime "
@@ -136,3 +160,34 @@ def _serve(host: str, port: int) -> LiveServer:
         print(f"  or open {app}")
     sys.stdout.flush()
     return server
+
+
+def _run_robots(args: argparse.Namespace, config: Any) -> int:
+    """`spice run --fleet ros2`: the live system on robots over DDS."""
+    import dataclasses
+
+    from spice.robots.bridge import RobotBridge
+    from spice.runtime.assemble import scenario_of
+    from spice.runtime.robots import run_robots
+
+    if args.live is not None:
+        raise UsageError("run: --live is for simulated runs; watch a robot run in Foxglove "
+                         "through the robots' own topics")  # fmt: skip
+    config = dataclasses.replace(config, fleet="ros2")
+    if args.carriers is None and args.robots is not None:
+        count = len([r for r in args.robots.split(",") if r.strip()])
+        config = dataclasses.replace(config, carriers=count)
+    ids = scenario_of(config).carriers.ids
+    names = robot_map(ids, args.robots)
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    bridge = RobotBridge(names, domain_of(args), interface=args.interface,
+                         pose_topic=args.pose_topic)  # fmt: skip
+    print(f"driving {len(names)} robots ({', '.join(names.values())}) on DDS domain "
+          f"{domain_of(args)} for {config.duration_s:g} s; Ctrl-C stops", flush=True)  # fmt: skip
+    result = run_robots(config, out, bridge, overwrite=args.force, scene=args.scene)
+    print(
+        f"wrote {result.events} events to {out}: {result.end_ns / 1e9:.1f} s with the robots, "
+        f"{bridge.commands} commands sent, {bridge.ignored} other transforms ignored"
+    )
+    return 0

@@ -11,10 +11,12 @@ from typing import Literal, get_args
 
 __all__ = [
     "ALLOCATORS",
+    "FLEETS",
     "QUEUES",
     "SCHEMES",
     "SCOPES",
     "AllocatorName",
+    "FleetName",
     "QueueKind",
     "ReplayScope",
     "SchemeName",
@@ -26,10 +28,13 @@ AllocatorName = Literal["nearest", "shortest-wait"]
 QueueKind = Literal["static", "dynamic"]
 #: FPSP's priority schemes (report 4.4.4): by id, shortest remaining path, promote on failure.
 SchemeName = Literal["fixed", "shortest-remaining", "promote-on-fail"]
+#: What moves the carriers: the simulator, or ROS 2 robots over DDS (`spice.robots`).
+FleetName = Literal["sim", "ros2"]
 #: What a replay re-derives: everything, or the control system against the recorded plant.
 ReplayScope = Literal["all", "control"]
 
 ALLOCATORS: tuple[AllocatorName, ...] = get_args(AllocatorName)
+FLEETS: tuple[FleetName, ...] = get_args(FleetName)
 QUEUES: tuple[QueueKind, ...] = get_args(QueueKind)
 SCHEMES: tuple[SchemeName, ...] = get_args(SchemeName)
 SCOPES: tuple[ReplayScope, ...] = get_args(ReplayScope)

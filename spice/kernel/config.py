@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from spice.errors import ConfigError, LogError, UsageError
 from spice.events import MAX_SECONDS
-from spice.kernel.choices import ALLOCATORS, QUEUES, SCHEMES
+from spice.kernel.choices import ALLOCATORS, FLEETS, QUEUES, SCHEMES
 from spice.kernel.strategies import strategy, strategy_names
 from spice.profiles import Profile, load_profile, profile_of
 
@@ -44,6 +44,9 @@ class RunConfig:
     set, the run is rebuilt with exactly these, whatever `profile` names today. Replays and
     counterfactuals of a log set it, so a log made before a shipped profile changed still
     replays as it was made; empty (and left out of `canonical`) for a new run."""
+    fleet: str = "sim"
+    """What moves the carriers: `sim`, the simulator, or `ros2`, robots over DDS
+    (`spice.robots`); left out of `canonical` for `sim`, as in logs before it."""
 
     def __post_init__(self) -> None:
         if not self.queues:
@@ -76,8 +79,10 @@ class RunConfig:
             )
         if self.seed < 0:
             raise UsageError(f"--seed {self.seed}: expected a seed of 0 or more")
+        if self.fleet not in FLEETS:
+            raise UsageError(f"--fleet {self.fleet!r}: expected one of {', '.join(FLEETS)}")
         if not 10 <= self.period_ms <= 1000:
-            raise UsageError(f"period {self.period_ms} ms: expected 10 to 1000 ms")
+            raise UsageError(f"--period-ms {self.period_ms}: expected 10 to 1000 ms")
         self.run_profile()  # ConfigError naming the file and the field
 
     def run_profile(self) -> Profile:
@@ -107,8 +112,11 @@ class RunConfig:
             raise LogError(f"{where}: not a run configuration: {err}") from err
 
     def canonical(self) -> str:
-        """The config as canonical JSON (sorted keys, compact); `profile_values` only if set."""
+        """The config as canonical JSON (sorted keys, compact); `profile_values` only if set,
+        `fleet` only if not `sim`."""
         fields = dataclasses.asdict(self)
         if not self.profile_values:
             del fields["profile_values"]
+        if self.fleet == "sim":
+            del fields["fleet"]
         return json.dumps(fields, sort_keys=True, separators=(",", ":"))

@@ -26,8 +26,8 @@ RUN = "spice.run"
 #: The record written when the run's log is closed: its wall time.
 RUN_END = "spice.run.end"
 
-Origin = Literal["sim", "real"]
-ORIGINS: tuple[Origin, ...] = ("sim", "real")
+Origin = Literal["sim", "real", "live"]
+ORIGINS: tuple[Origin, ...] = ("sim", "real", "live")
 
 #: What a log without an `inputs` key took as its inputs (logs before the key existed).
 _DEFAULT_INPUTS = ("operator", "faults")
@@ -38,7 +38,8 @@ class RunMetadata(msgspec.Struct, frozen=True, kw_only=True):
 
     run_id: str
     origin: str | None = None
-    """`real` for an imported recording; absent (`sim`) for a simulated run."""
+    """`real` for an imported recording, `live` for a run on ROS 2 robots; absent (`sim`)
+    for a simulated run."""
     imported_from: str | None = None
     t0_unix_ns: int | None = None
     """Bag time of run time 0, for an imported recording."""
@@ -122,7 +123,8 @@ class RunMetadata(msgspec.Struct, frozen=True, kw_only=True):
         return frozenset(_DEFAULT_INPUTS if self.inputs is None else self.inputs)
 
     def run_origin(self, where: object = "log") -> Origin:
-        """`real` for an imported recording, `sim` otherwise; LogError for another value."""
+        """`real` for an imported recording, `live` for a run on ROS 2 robots
+        (`spice run --fleet ros2`), `sim` otherwise; LogError for another value."""
         origin = self.origin or ("real" if self.imported_from else "sim")
         if origin not in ORIGINS:
             raise LogError(

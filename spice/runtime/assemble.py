@@ -42,7 +42,15 @@ from spice.swarm.allocators import Station
 from spice.traffic.stap import stap_layout
 from spice.traffic.stap.strategy import layout_of
 
-__all__ = ["System", "assemble", "layout_turned", "obstacles_of", "scenario_of", "site_of"]
+__all__ = [
+    "System",
+    "assemble",
+    "layout_turned",
+    "obstacles_of",
+    "scenario_of",
+    "site_of",
+    "world_of",
+]
 
 _S = 1_000_000_000
 
@@ -215,6 +223,8 @@ def assemble(
             orders=None if scenario.orders is None else OrderStream.of(scenario.orders, where),
             seed=config.seed,
             period_ns=config.period_ms * 1_000_000,
+            # A robot lost in a live run leaves an order someone must still make.
+            redo_lost=config.fleet == "ros2",
         ),
         WorkstationAllocator(
             [
@@ -267,17 +277,21 @@ def obstacles_of(config: RunConfig, site: Site) -> Obstacles:
     return _simulator(config, site, ()).obstacles
 
 
-def _simulator(config: RunConfig, site: Site, carriers: Sequence[str]) -> Simulator:
-    """The simulated floor and carriers."""
+def world_of(site: Site) -> World:
+    """The floor's walls and the workstations' gantries, as the plant sees them."""
     omap = site.floor_map
-    world = World(
+    return World(
         blocked=np.asarray(omap.data) != FREE,
         resolution=omap.resolution,
         origin=(omap.origin[0], omap.origin[1]),
         footprints=tuple((ws, np.asarray(g.footprint)) for ws, g in sorted(site.geometry.items())),
     )
+
+
+def _simulator(config: RunConfig, site: Site, carriers: Sequence[str]) -> Simulator:
+    """The simulated floor and carriers."""
     return Simulator(
-        world,
+        world_of(site),
         carriers,
         seed=config.seed,
         period_ns=config.period_ms * 1_000_000,

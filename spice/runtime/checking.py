@@ -60,6 +60,8 @@ class ReplayResult:
     """In how many time segments (processes) the run was checked."""
     end_reason: str = ""
     """Why the log ends before the run did, when it does (`complete` is False)."""
+    live: bool = False
+    """A run on ROS 2 robots: the plant's events are the robots' poses, its inputs."""
 
 
 class End(Exception):

@@ -11,6 +11,10 @@ queues) is re-derived and checked against that recorded world. It checks
 less (not the simulator's own physics) and runs several times faster, since
 simulating is most of a run's work.
 
+A live run (`spice run --fleet ros2`, origin `live`) is checked in scope
+`control` whatever is asked: the robots were its plant, their poses its logged
+inputs (`spice.robots.inputs`), and every decision is re-derived from them.
+
 A forked run (`spice replan --from T`) is replayed as it was made: its
 parent's configuration up to the fork, its own from there on.
 
@@ -54,7 +58,12 @@ def replay(
         raise SpiceError(f"replay scope {scope!r}: expected one of {', '.join(SCOPES)}")
     path = log.path if isinstance(log, Recording) else Path(log)
     with LogReader(path) as reader:
-        if reader.run_metadata().run_origin(path) == "real":
+        origin = reader.run_metadata().run_origin(path)
+        if origin == "live":
+            # The robots were the plant: their poses are the logged inputs, and every
+            # decision is checked against them, as scope `control` checks a simulated run.
+            scope, segmenter = "control", None
+        if origin == "real":
             raise UsageError(
                 f"{path} is a real recording (spice import): there are no simulator decisions "
                 "in it to re-derive; re-run it in the simulator with spice replan --strategy S "
@@ -149,6 +158,7 @@ def _result(
         scope,
         1,
         recording.end_reason,
+        recording.run.run_origin(recording.path) == "live",
     )
 
 
