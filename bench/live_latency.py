@@ -44,7 +44,7 @@ def measure(robots: int, duration: float, domain: int) -> dict[str, float]:
     assert serve.stdout is not None and serve.stdout.readline().startswith("serving")
     try:
         config = RunConfig(strategy="stap", carriers=robots, duration_s=duration,
-                           period_ms=_PERIOD_MS, fleet="ros2")  # fmt: skip
+                           period_ms=_PERIOD_MS, fleet="ros2", redo_lost=True)  # fmt: skip
         ids = scenario_of(config).carriers.ids
         bridge = RobotBridge({c: c for c in ids}, domain, interface="lo")
         with tempfile.TemporaryDirectory() as tmp:

@@ -173,7 +173,7 @@ def _run_robots(args: argparse.Namespace, config: Any) -> int:
     if args.live is not None:
         raise UsageError("run: --live is for simulated runs; watch a robot run in Foxglove "
                          "through the robots' own topics")  # fmt: skip
-    config = dataclasses.replace(config, fleet="ros2")
+    config = dataclasses.replace(config, fleet="ros2", redo_lost=True)
     if args.carriers is None and args.robots is not None:
         count = len([r for r in args.robots.split(",") if r.strip()])
         config = dataclasses.replace(config, carriers=count)

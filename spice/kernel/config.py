@@ -47,6 +47,9 @@ class RunConfig:
     fleet: str = "sim"
     """What moves the carriers: `sim`, the simulator, or `ros2`, robots over DDS
     (`spice.robots`); left out of `canonical` for `sim`, as in logs before it."""
+    redo_lost: bool = False
+    """Hand a lost carrier's task to the next ready carrier (a live run's robots do; the
+    report's system wrote it off); left out of `canonical` when False."""
 
     def __post_init__(self) -> None:
         if not self.queues:
@@ -113,10 +116,12 @@ class RunConfig:
 
     def canonical(self) -> str:
         """The config as canonical JSON (sorted keys, compact); `profile_values` only if set,
-        `fleet` only if not `sim`."""
+        `fleet` only if not `sim`, `redo_lost` only if True."""
         fields = dataclasses.asdict(self)
         if not self.profile_values:
             del fields["profile_values"]
         if self.fleet == "sim":
             del fields["fleet"]
+        if not self.redo_lost:
+            del fields["redo_lost"]
         return json.dumps(fields, sort_keys=True, separators=(",", ":"))

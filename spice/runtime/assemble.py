@@ -224,7 +224,7 @@ def assemble(
             seed=config.seed,
             period_ns=config.period_ms * 1_000_000,
             # A robot lost in a live run leaves an order someone must still make.
-            redo_lost=config.fleet == "ros2",
+            redo_lost=config.redo_lost,
         ),
         WorkstationAllocator(
             [

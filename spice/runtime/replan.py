@@ -8,8 +8,10 @@ with that history folded in, goes on from there; without one the swapped
 system runs from the start. The new log's metadata names its parent, the
 parent's decision digest, the fork time and what was swapped.
 
-`replan_log` takes a log of either origin: an imported recording has no
-simulator config to keep, and `spice.runtime.replan_real` derives one.
+`replan_log` takes a log of any origin: an imported recording has no
+simulator config to keep, and `spice.runtime.replan_real` derives one; a live
+run's (`spice run --fleet ros2`) is re-run in the simulator from its start, with
+the robots' joins and losses as its inputs (`simulated_inputs`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import os
 import msgspec
 
 from spice.errors import UsageError
-from spice.events import Event, RunEnded
+from spice.events import CarrierJoined, Event, FaultInjected, RunEnded
 from spice.kernel.loop import Loop
 from spice.log import LogReader, LogWriter
 from spice.runtime.assemble import scenario_of
@@ -32,7 +34,7 @@ from spice.runtime.resume import counterfactual_system, later, resume
 from spice.runtime.simulation import run_header, run_metadata, scenario_records
 from spice.scenario import load_scenario
 
-__all__ = ["replan", "replan_log"]
+__all__ = ["replan", "replan_log", "simulated_inputs"]
 
 
 def replan(
@@ -48,7 +50,15 @@ def replan(
     (with the viewer channels unless `scene` is False)."""
     check_swap(swap)
     parent = recording.config
-    changes = dict(swap)
+    live = recording.run.run_origin(recording.path) == "live"
+    changes: dict[str, object] = dict(swap)
+    if live:
+        if from_s is not None:
+            raise UsageError(
+                f"--from {from_s}: a live run's counterfactual starts at its beginning (the "
+                "robots' run up to T cannot be re-derived in the simulator); leave out --from"
+            )
+        changes["fleet"] = "sim"  # the same robots' joins and losses, in the simulator
     if "strategy" in swap and "queues" not in swap:
         changes["queues"] = ""  # the new strategy's own queue points
     config = dataclasses.replace(parent, **changes)  # type: ignore[arg-type]
@@ -64,6 +74,8 @@ def replan(
     inputs = [
         e for e in recording.events[1:] if recording.is_input(e) and not isinstance(e, RunEnded)
     ]
+    if live:
+        inputs = simulated_inputs(inputs)
     metadata = with_parent(
         run_metadata(config, header, scenario.name),
         run=recording.header.run_id,
@@ -101,6 +113,19 @@ def replan(
     )  # fmt: skip
 
 
+def simulated_inputs(events: list[Event]) -> list[Event]:
+    """A live run's inputs as a simulated run's: each robot's join (where it stood, when)
+    from the operator, each loss and return as a fault; the poses are left to the
+    simulator, which makes its own."""
+    out: list[Event] = []
+    for e in events:
+        if isinstance(e, CarrierJoined):
+            out.append(msgspec.structs.replace(e, source="operator"))
+        elif isinstance(e, FaultInjected):
+            out.append(msgspec.structs.replace(e, source="faults"))
+    return out
+
+
 def replan_log(
     path: str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -117,10 +142,10 @@ def replan_log(
     the seed it was recorded with (its noise and order stream are its inputs)."""
     with LogReader(path) as log:
         origin = log.run_metadata().run_origin(path)
-    if origin == "sim":
+    if origin in ("sim", "live"):
         if seed is not None:
             raise UsageError(
-                f"--seed {seed}: {path} is a simulated run; its counterfactual keeps the seed it "
+                f"--seed {seed}: {path} is a {origin} run; its counterfactual keeps the seed it "
                 "was recorded with"
             )
         return replan(

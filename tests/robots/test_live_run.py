@@ -21,6 +21,7 @@ from cyclonedds.topic import Topic
 from spice.events import (
     AgentLost,
     CarrierJoined,
+    Event,
     FaultInjected,
     Pose,
     ProcessingStarted,
@@ -28,6 +29,7 @@ from spice.events import (
     TaskAssigned,
 )
 from spice.log import LogReader
+from spice.runtime.replan import replan_log
 from spice.runtime.replay import replay
 
 _S = 1_000_000_000
@@ -137,6 +139,23 @@ def test_a_live_run_drives_virtual_polybots_loses_one_and_replays(
 
     result = replay(out)
     assert result.live and result.complete and result.events == len(events)
+
+    # The same robots' start and losses, with another planner, in the simulator.
+    other = tmp_path / "fpsp-sq.mcap"
+    replan_log(out, other, swap={"strategy": "fpsp-sq"})
+    with LogReader(other) as log:
+        counter = list(log.events())
+        assert log.run_metadata().run_origin(other) == "sim"
+
+    def joins(evs: list[Event]) -> list[tuple[int, str, float, float]]:
+        return [(e.t_ns, e.carrier, e.x, e.y) for e in evs if isinstance(e, CarrierJoined)]
+
+    assert joins(counter) == joins(events)
+    assert [(e.t_ns, e.target, e.kind) for e in counter if isinstance(e, FaultInjected)] == [
+        (e.t_ns, e.target, e.kind) for e in gone
+    ]
+    assert any(isinstance(e, Pose) and e.source == "sim" for e in counter)
+    assert replay(other).complete
 
     # The commands as any DDS reader sees them: moving ones, and zero at the end for all.
     assert any(v > 0.05 for v, _ in watcher.seen["polybot01"])
