@@ -122,8 +122,10 @@ class RobotBridge:
                 at = tf.transform.translation
                 pose = Received(at.x, at.y, yaw_of(tf.transform.rotation), stamp, now)
                 with self._lock:
-                    was = self._arrived.get(cid) or self._latest.get(cid)
-                    if was is None or stamp >= was.stamp_ns:  # late ones are dropped
+                    # Of the poses since the last poll, the latest stamp wins. Not held to
+                    # the poses before: a robot that restarts may start its clock again.
+                    was = self._arrived.get(cid)
+                    if was is None or stamp >= was.stamp_ns:
                         self._arrived[cid] = pose
 
     def poll(self) -> dict[str, Received]:

@@ -161,3 +161,35 @@ def test_a_live_run_drives_virtual_polybots_loses_one_and_replays(
     assert any(v > 0.05 for v, _ in watcher.seen["polybot01"])
     for robot in _ROBOTS:
         assert watcher.seen[robot] and watcher.seen[robot][-1] == (0.0, 0.0), robot
+
+
+def test_ctrl_c_ends_a_live_run_whole_and_stops_the_robot(domain: int, tmp_path: Path) -> None:
+    import signal
+
+    from spice.events import RunEnded
+
+    out = tmp_path / "stopped.mcap"
+    robot = _spice("robots", "serve", "--carriers", "1", "--domain", str(domain),
+                   "--interface", "lo")  # fmt: skip
+    assert robot.stdout is not None and robot.stdout.readline().startswith("serving")
+    watcher = _Watcher(domain)
+    try:
+        run = _spice("run", "--fleet", "ros2", "--carriers", "1", "--duration", "120",
+                     "--domain", str(domain), "--interface", "lo", "-o", str(out))  # fmt: skip
+        time.sleep(7.0)
+        started = time.monotonic()
+        run.send_signal(signal.SIGINT)
+        _, stderr = run.communicate(timeout=30)
+        assert run.returncode == 0, stderr
+        assert time.monotonic() - started < 5.0  # at the end of a period, not of the run
+    finally:
+        watcher.stop()
+        robot.kill()
+        robot.wait()
+    with LogReader(out) as log:
+        ended = [e for e in log.events() if isinstance(e, RunEnded)]
+        assert log.report.clean
+    assert [(e.reason, e.detail) for e in ended] == [("interrupted", "SIGINT")]
+    assert replay(out).complete
+    assert any(v != 0.0 for v, _ in watcher.seen["polybot01"])
+    assert watcher.seen["polybot01"][-1] == (0.0, 0.0)
