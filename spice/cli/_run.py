@@ -188,6 +188,7 @@ def _run_robots(args: argparse.Namespace, config: Any) -> int:
     result = run_robots(config, out, bridge, overwrite=args.force, scene=args.scene)
     print(
         f"wrote {result.events} events to {out}: {result.end_ns / 1e9:.1f} s with the robots, "
-        f"{bridge.commands} commands sent, {bridge.ignored} other transforms ignored"
+        f"{bridge.commands} commands sent, {bridge.ignored} other transforms ignored, "
+        f"{bridge.superseded} poses superseded within a period"
     )
     return 0

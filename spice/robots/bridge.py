@@ -89,6 +89,8 @@ class RobotBridge:
         """When the loop beat (once a control period), on the bridge's clock."""
         self.ignored = 0
         """Transforms of frames that are no robot's of this run (other frames of `/tf`)."""
+        self.superseded = 0
+        """Poses that a later one of the same robot replaced before a period consumed it."""
         self.commands = 0
         self._domain, self._participant = open_domain(domain_id, interface)
         topic = TF_TOPIC if pose_topic == "/tf" else "rt" + pose_topic
@@ -125,6 +127,8 @@ class RobotBridge:
                     # Of the poses since the last poll, the latest stamp wins. Not held to
                     # the poses before: a robot that restarts may start its clock again.
                     was = self._arrived.get(cid)
+                    if was is not None:
+                        self.superseded += 1
                     if was is None or stamp >= was.stamp_ns:
                         self._arrived[cid] = pose
 
