@@ -57,6 +57,11 @@ def run_robots(
     scenario = load_scenario(config.scenario)
     carriers = tuple(bridge.robots)
     site = site_of(config, scenario)
+    if carriers != site.scenario.carriers.ids:
+        raise UsageError(
+            f"run_robots: the bridge drives carriers {', '.join(carriers)}; the run has "
+            f"{', '.join(site.scenario.carriers.ids)}: expected the same, in order"
+        )
     period_ns = config.period_ms * 1_000_000
     inputs = RobotInputs(bridge.poll, carriers)
     plant = RobotPlant(bridge, world_of(site), carriers, seed=config.seed, period_ns=period_ns,

@@ -170,6 +170,9 @@ def test_view_at_speed_ends_or_loops(recorded: Path) -> None:
         proc, client = _watch(recorded, "--speed", "50", *loop)
         try:
             stamp = client.server_info["dataStartTime"]
+            # What the server sent this client on joining (the scene as it stood) first, so
+            # that the floors counted below are the seek's alone.
+            client.messages(0.5)
             # From the start again, whatever played before this client came: 18.5 s at 50x.
             client.control(True, 50.0, stamp["sec"] * _S + stamp["nsec"], "go")
             went, got = _state(client, "go")

@@ -132,7 +132,10 @@ def test_a_live_run_drives_virtual_polybots_loses_one_and_replays(
     # The lost robot: disconnected once its poses stopped, lost on the heartbeat timeout,
     # its task written off (and kept for the next free carrier: tests/swarm).
     gone = [e for e in events if isinstance(e, FaultInjected) and e.target == "polybot03"]
-    assert [e.kind for e in gone] == ["disconnect"] and 8 * _S < gone[0].t_ns < 14 * _S
+    last = max(e.t_ns for e in poses if e.carrier == "polybot03")
+    # (Run time starts when the run process is up, so the kill's time in it varies.)
+    assert [e.kind for e in gone] == ["disconnect"]
+    assert 2 * _S < gone[0].t_ns - last <= 2 * _S + 200_000_000
     assert any(isinstance(e, AgentLost) and e.agent == "polybot03" for e in events)
     if any(isinstance(e, TaskAssigned) and e.carrier == "polybot03" for e in events):
         assert any(isinstance(e, TaskAborted) and e.carrier == "polybot03" for e in events)
