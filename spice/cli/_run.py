@@ -19,6 +19,8 @@ from spice.kernel.strategies import strategy_names
 
 __all__ = ["register"]
 
+#: When a live run says which robots it has not heard from.
+_WAIT_NS = 5_000_000_000
 #: A live run's control period: poses come at 10 Hz per robot, each at its own phase, and
 #: one waits at most a period to be acted on.
 _ROBOT_PERIOD_MS = 20
@@ -185,7 +187,26 @@ def _run_robots(args: argparse.Namespace, config: Any) -> int:
                          pose_topic=args.pose_topic)  # fmt: skip
     print(f"driving {len(names)} robots ({', '.join(names.values())}) on DDS domain "
           f"{domain_of(args)} for {config.duration_s:g} s; Ctrl-C stops", flush=True)  # fmt: skip
-    result = run_robots(config, out, bridge, overwrite=args.force, scene=args.scene)
+    warned: list[int] = []
+
+    def progress(t_ns: int, end_ns: int) -> None:
+        # Once, 5 s in: a robot not heard from is most often on another domain or network.
+        if warned or t_ns < _WAIT_NS:
+            return
+        warned.append(t_ns)
+        missing = [names[c] for c in names if c not in bridge.seen()]
+        if missing:
+            print(f"no pose yet from {', '.join(missing)} (map -> <robot>_base_link on "
+                  f"{args.pose_topic}, DDS domain {domain_of(args)}); still waiting",
+                  file=sys.stderr, flush=True)  # fmt: skip
+
+    result = run_robots(
+        config, out, bridge, overwrite=args.force, scene=args.scene, progress=progress
+    )
+    heard = len(bridge.seen())
+    if heard < len(names):
+        print(f"note: {len(names) - heard} of {len(names)} robots never sent a pose",
+              file=sys.stderr)  # fmt: skip
     print(
         f"wrote {result.events} events to {out}: {result.end_ns / 1e9:.1f} s with the robots, "
         f"{bridge.commands} commands sent, {bridge.ignored} other transforms ignored, "

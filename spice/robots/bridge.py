@@ -141,6 +141,11 @@ class RobotBridge:
                 self._unsent[cid] = pose.taken_s
         return got
 
+    def seen(self) -> set[str]:
+        """The carriers whose robot has sent a pose so far."""
+        with self._lock:
+            return set(self._latest)
+
     def fresh(self, cid: str) -> bool:
         """Whether the robot's latest pose is younger than `stale_s`."""
         latest = self._latest.get(cid)

@@ -52,3 +52,13 @@ def test_commands_stay_within_the_polybots_speeds_and_accelerations(
     # Where the limits allow the command, it goes out as asked.
     if abs(v - last[0]) <= POLYBOT.a_max * dt and abs(v) <= POLYBOT.v_max:
         assert got_v == v
+
+
+def test_a_robot_never_heard_from_is_said(domain: int, tmp_path: Path) -> None:
+    out = tmp_path / "alone.mcap"
+    result = spice("run", "--fleet", "ros2", "--carriers", "2", "--duration", "6",
+                   "--domain", str(domain), "--interface", "lo", "-o", str(out))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "no pose yet from polybot01, polybot02" in result.stderr
+    assert "2 of 2 robots never sent a pose" in result.stderr
+    assert "0 commands sent" in result.stdout
