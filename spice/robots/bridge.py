@@ -180,9 +180,14 @@ class RobotBridge:
         self._stop.set()
         self._watchdog.join(timeout=1.0)
         self.stop_all()
-        # Reliable writers deliver what was written before they go: give them the time.
+        # Reliable writers deliver what was written before they go: give them the time,
+        # a second in all (a robot gone but not yet noticed would hold each writer).
+        deadline = time.monotonic() + 1.0
         for writer in self._writers.values():
-            writer.wait_for_acks(int(0.5 * _S))
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            writer.wait_for_acks(int(left * _S))
 
     def __enter__(self) -> RobotBridge:
         return self

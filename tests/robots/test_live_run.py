@@ -179,7 +179,12 @@ def test_ctrl_c_ends_a_live_run_whole_and_stops_the_robot(domain: int, tmp_path:
     try:
         run = _spice("run", "--fleet", "ros2", "--carriers", "1", "--duration", "120",
                      "--domain", str(domain), "--interface", "lo", "-o", str(out))  # fmt: skip
-        time.sleep(7.0)
+        # Interrupted once the robot is being driven (its first moving command).
+        deadline = time.monotonic() + 60.0
+        while not any(v or w for v, w in watcher.seen["polybot01"]):
+            assert time.monotonic() < deadline and run.poll() is None
+            time.sleep(0.1)
+        time.sleep(1.0)
         started = time.monotonic()
         run.send_signal(signal.SIGINT)
         _, stderr = run.communicate(timeout=30)
@@ -194,5 +199,4 @@ def test_ctrl_c_ends_a_live_run_whole_and_stops_the_robot(domain: int, tmp_path:
         assert log.report.clean
     assert [(e.reason, e.detail) for e in ended] == [("interrupted", "SIGINT")]
     assert replay(out).complete
-    assert any(v != 0.0 for v, _ in watcher.seen["polybot01"])
     assert watcher.seen["polybot01"][-1] == (0.0, 0.0)
