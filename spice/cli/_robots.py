@@ -12,7 +12,7 @@ from typing import Any
 
 from spice.errors import UsageError
 
-__all__ = ["add_robot_options", "register", "robot_map"]
+__all__ = ["add_robot_options", "domain_of", "names_of", "register", "robot_map"]
 
 
 def register(commands: Any) -> None:
@@ -73,11 +73,16 @@ def domain_of(args: argparse.Namespace) -> int:
         raise UsageError(f"ROS_DOMAIN_ID={value!r}: expected a whole number") from None
 
 
+def names_of(text: str) -> list[str]:
+    """The names of a comma-separated option (`--robots`, `--only`), blanks left out."""
+    return [name.strip() for name in text.split(",") if name.strip()]
+
+
 def robot_map(carrier_ids: tuple[str, ...], robots: str | None) -> dict[str, str]:
     """Carrier id -> robot name: `robots` (comma-separated) in order, else the ids."""
     if robots is None:
         return {cid: cid for cid in carrier_ids}
-    names = [r.strip() for r in robots.split(",") if r.strip()]
+    names = names_of(robots)
     if len(names) != len(carrier_ids):
         raise UsageError(
             f"--robots names {len(names)} robots for {len(carrier_ids)} carriers; expected "
@@ -99,7 +104,7 @@ def _serve(args: argparse.Namespace) -> int:
 
     count = args.carriers
     if count is None and args.robots is not None:
-        count = len([r for r in args.robots.split(",") if r.strip()])
+        count = len(names_of(args.robots))
     scenario = load_scenario(args.scenario)
     site = site_of(RunConfig(scenario=args.scenario, carriers=count or scenario.carriers.count))
     ids = site.scenario.carriers.ids
@@ -110,7 +115,7 @@ def _serve(args: argparse.Namespace) -> int:
         raise UsageError(f"--carriers {len(ids)}: the floor has room to start {len(spots)}")
     robots = {names[cid]: (x, y, start.theta) for cid, (x, y) in zip(ids, spots, strict=True)}
     if args.only is not None:
-        only = [r.strip() for r in args.only.split(",") if r.strip()]
+        only = names_of(args.only)
         unknown = sorted(set(only) - set(robots))
         if unknown or not only:
             raise UsageError(

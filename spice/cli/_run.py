@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from spice.cli._robots import add_robot_options, domain_of, robot_map
+from spice.cli._robots import add_robot_options, domain_of, names_of, robot_map
 from spice.cli._types import address, seconds
 from spice.errors import UsageError
 
@@ -177,8 +177,7 @@ def _run_robots(args: argparse.Namespace, config: Any) -> int:
                          "through the robots' own topics")  # fmt: skip
     config = dataclasses.replace(config, fleet="ros2", redo_lost=True)
     if args.carriers is None and args.robots is not None:
-        count = len([r for r in args.robots.split(",") if r.strip()])
-        config = dataclasses.replace(config, carriers=count)
+        config = dataclasses.replace(config, carriers=len(names_of(args.robots)))
     ids = scenario_of(config).carriers.ids
     names = robot_map(ids, args.robots)
     out = Path(args.output)

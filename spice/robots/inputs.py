@@ -20,6 +20,7 @@ from collections.abc import Callable, Mapping, Sequence
 from spice.events import CarrierJoined, FaultInjected, Pose
 from spice.kernel.component import Component, Emitted
 from spice.robots.bridge import Received
+from spice.sim.kinematics import wrap_angle
 
 __all__ = ["SOURCE", "RobotInputs"]
 
@@ -87,5 +88,5 @@ def _velocity(before: Received | None, now: Received) -> tuple[float, float]:
     dt = (now.stamp_ns - before.stamp_ns) / _S
     dx, dy = now.x - before.x, now.y - before.y
     ahead = dx * math.cos(before.theta) + dy * math.sin(before.theta)  # backwards is negative
-    turn = math.remainder(now.theta - before.theta, 2 * math.pi)
+    turn = wrap_angle(now.theta - before.theta)
     return ahead / dt, turn / dt

@@ -94,8 +94,8 @@ class ScenePainter:
         self._channels: dict[str, int] = {}
         self._stations = {s.id: s for s in scenario.workstations} if scenario else {}
         self._station_parts: dict[str, tuple[list[Any], list[Any], list[Any]]] = {}
-        self._queues: set[tuple[str, int]] = set()
         self._queue_frames: dict[tuple[str, int], str] = {}
+        """Each queue point drawn so far: its frame's name."""
         self._states: dict[str, str] = {}
         self._where: dict[str, Pose | CarrierJoined] = {}
         """Each carrier's latest pose (or where it joined), for the error markers."""
@@ -193,11 +193,10 @@ class ScenePainter:
         self._scene(e.t_ns, [], [m.deletion(self._unix(e.t_ns), f"plan/{e.carrier}")])
 
     def _on_queue_moved(self, e: QueueMoved) -> None:
-        frame = self._queue_frame(e.workstation, e.slot)
-        if (e.workstation, e.slot) not in self._queues:
+        if (e.workstation, e.slot) not in self._queue_frames:
             # A point no workstation of the floor has (a recording's): drawn when first seen.
-            self._queues.add((e.workstation, e.slot))
             self._scene(e.t_ns, [self._queue_point(self._unix(e.t_ns), e.workstation, e.slot)])
+        frame = self._queue_frame(e.workstation, e.slot)
         self._frames[frame] = (frame, e.x, e.y, e.theta)
 
     def _on_left(self, e: CarrierLeft) -> None:
@@ -251,7 +250,6 @@ class ScenePainter:
         )  # fmt: skip
 
     def _queue_point(self, unix: int, station: str, slot: int) -> dict[str, Any]:
-        self._queues.add((station, slot))
         frame = self._queue_frame(station, slot)
         return m.entity(
             unix, frame, frame,
