@@ -144,7 +144,13 @@ class Defects:
     instead of as the report's text describes them (Choset's potentials, summed,
     at 3 Hz). The lab's points jump every 1.2 s by up to 0.6 m, and FPSP-DQ's drive
     from its queue point into the workstation takes longer, as the report
-    found its queue points made it (5.3).
+    found its queue points made it (5.3). `stap_ready_at_queue_point`: a STAP
+    carrier tells its workstation it is ready only once it stands on its queue
+    point, not within 1 m of it as an FPSP one does: the lab's robot code sent
+    that 1 m readiness from Nav2's feedback, which STAP's navigator never gave
+    (`robot_state.py`, `EnqueuedState.on_nav_feedback`, a stub marked "TODO: NAV"
+    from the first STAP navigator of 2023-05-18 to the tests), so a STAP robot
+    was called in, and its cycle timed (5.2.1), from its queue point.
     """
 
     straight_line_skips_entry_dq: float = 0.0
@@ -152,6 +158,7 @@ class Defects:
     fourth_variant_three_steps: bool = False
     stap_layout_turned: bool = False
     queues_as_lab_code: bool = False
+    stap_ready_at_queue_point: bool = False
 
 
 @dataclass(frozen=True, slots=True)

@@ -44,6 +44,10 @@ def test_without_a_section_it_is_back_at_ideal_values() -> None:
         ('name = "x"\n[localisation]\ndrift_m = -0.1\n', "localisation.drift_m"),
         ('name = "x"\n[body]\nradius_m = "big"\n', "body.radius_m"),
         ('name = "x"\n[defects]\nfourth_variant_three_steps = 1\n', "defects.fourth_variant"),
+        (
+            'name = "x"\n[defects]\nstap_ready_at_queue_point = "yes"\n',
+            "defects.stap_ready_at_queue_point: 'yes' is not true or false",
+        ),
         ('name = "x"\n[spread]\nspeeds = 0.1\n', "spread.speeds"),
         ('name = "x"\n[weather]\nrain = 1\n', "weather"),
         ('name = ""\n', "name"),

@@ -247,10 +247,11 @@ class Carriers(CarrierFolds):
 
     # -- helpers -------------------------------------------------------------
 
-    @staticmethod
-    def _ready_in_queue(c: CarrierState) -> bool:
+    def _ready_in_queue(self, c: CarrierState) -> bool:
         if c.state != "ENQUEUED" or c.ready_sent or c.queue is None or c.workstation is None:
             return False
+        if self.ready_on_point:  # its navigator's goal, the queue point, reached
+            return c.goal is None
         return math.hypot(c.x - c.queue.x, c.y - c.queue.y) <= READY_DISTANCE
 
     def _to(self, t_ns: int, cid: str, new: CarrierStateName, reason: str = "") -> StateChanged:

@@ -93,10 +93,18 @@ class CarrierFolds(Component):
 
     memos = ("_due_ns", "_waiting")
 
-    def __init__(self, stations: Mapping[str, StationPoses], seen: Localiser | None = None) -> None:
-        """`seen`: the localisation error the carriers see in their poses (the lab profile)."""
+    def __init__(
+        self,
+        stations: Mapping[str, StationPoses],
+        seen: Localiser | None = None,
+        ready_on_point: bool = False,
+    ) -> None:
+        """`seen`: the localisation error the carriers see in their poses (the lab profile).
+        `ready_on_point`: a queued carrier is ready once it has reached its queue point,
+        not within `READY_DISTANCE` of it (the lab's STAP robots)."""
         self.stations = dict(stations)
         self.seen = seen
+        self.ready_on_point = ready_on_point
         self.carriers: dict[str, CarrierState] = {}
         self._by_id: tuple[tuple[str, CarrierState], ...] = ()
         """`carriers` sorted by id, for `tick`: it changes only when one joins."""

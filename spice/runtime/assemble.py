@@ -249,6 +249,7 @@ def assemble(
         Carriers(
             {ws: StationPoses(g.processing, g.exit) for ws, g in geometry.items()},
             seen=site.localiser,
+            ready_on_point=profile.defects.stap_ready_at_queue_point and chosen.stepped,
         ),
         traffic,
         plant,

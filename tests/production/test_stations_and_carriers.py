@@ -103,3 +103,35 @@ def test_a_link_blip_is_no_restart_and_a_long_one_is_no_rescue() -> None:
     assert lifts == []
     aborted = [e for e in h.of(TaskAborted) if e.carrier == victim]  # type: ignore[attr-defined]
     assert len(aborted) <= 1 and all(e.source == "task_allocator" for e in aborted)
+
+
+def _readiness(log: Path) -> list[bool]:
+    """For each CarrierReady of a run: whether its carrier had reached its queue point."""
+    from spice.events import CarrierReady, GoalReached, GoalSet
+
+    on_point: dict[str, bool] = {}
+    out = []
+    for e in read_events(log):
+        if isinstance(e, GoalSet):
+            on_point[e.carrier] = False
+        elif isinstance(e, GoalReached) and e.purpose == "queue":
+            on_point[e.carrier] = True
+        elif isinstance(e, CarrierReady):
+            out.append(on_point[e.carrier])
+    return out
+
+
+def test_the_lab_stap_robots_are_ready_only_on_their_queue_point(tmp_path: Path) -> None:
+    # The lab's STAP navigator never sent the 1 m readiness (profiles.Defects): with the
+    # switch a STAP carrier says it is ready once on its point; FPSP's still say so
+    # within 1 m of theirs, and without the switch STAP's do too.
+    on = tmp_path / "on.toml"
+    on.write_text('name = "on"\n[defects]\nstap_ready_at_queue_point = true\n')
+    seen = {}
+    for strategy, profile in (("stap", str(on)), ("stap", "ideal"), ("fpsp-sq", str(on))):
+        log = tmp_path / f"{strategy}-{Path(profile).stem}.mcap"
+        simulate(RunConfig(strategy=strategy, carriers=3, duration_s=150, profile=profile), log)
+        seen[strategy, Path(profile).stem] = _readiness(log)
+    assert seen["stap", "on"] and all(seen["stap", "on"])
+    assert not all(seen["stap", "ideal"])
+    assert not all(seen["fpsp-sq", "on"])
