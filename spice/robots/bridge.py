@@ -1,7 +1,7 @@
 """The live run's end of the wire: the robots' poses in, their velocity commands out.
 
-`RobotBridge` reads `map` -> `<robot>_base_link` transforms from `/tf` (or another
-topic of `tf2_msgs/TFMessage`) and writes `geometry_msgs/Twist` on
+`RobotBridge` reads `map` -> `<robot>_base_link` (or `<robot>/base_link`) transforms
+from `/tf` (or another topic of `tf2_msgs/TFMessage`) and writes `geometry_msgs/Twist` on
 `/<robot>/cmd_vel`. The run loop `poll`s it once a control period and sends each
 robot's command through it; a watchdog thread zeroes every robot's command when
 the loop has not beaten for `stall_s`, and a robot's whose pose is older than
@@ -22,15 +22,14 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
+from spice.floor.frames import base_robot, yaw
 from spice.robots.dds import COMMANDS, POSES_IN, open_domain
 from spice.robots.messages import (
     TF_TOPIC,
     TFMessage,
     Twist,
-    base_link,
     cmd_vel_topic,
     twist,
-    yaw_of,
 )
 
 __all__ = ["Received", "RobotBridge"]
@@ -71,7 +70,8 @@ class RobotBridge:
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.robots = dict(robots)
-        self._frames = {base_link(robot): cid for cid, robot in self.robots.items()}
+        self._by_robot = {robot: cid for cid, robot in self.robots.items()}
+        """Its carrier by robot name: a pose's child frame names the robot (`base_robot`)."""
         self._parent = parent
         self._clock = clock
         self._stale_s, self._stall_s = stale_s, stall_s
@@ -116,13 +116,15 @@ class RobotBridge:
         now = self._clock()
         for message in reader.take(_TAKE):
             for tf in getattr(message, "transforms", ()):  # a writer's leaving has none
-                cid = self._frames.get(tf.child_frame_id)
-                if cid is None or tf.header.frame_id != self._parent:
+                robot = base_robot(tf.child_frame_id)
+                cid = None if robot is None else self._by_robot.get(robot)
+                if cid is None or tf.header.frame_id.lstrip("/") != self._parent:
                     self.ignored += 1
                     continue
                 stamp = tf.header.stamp.sec * _S + tf.header.stamp.nanosec
                 at = tf.transform.translation
-                pose = Received(at.x, at.y, yaw_of(tf.transform.rotation), stamp, now)
+                q = tf.transform.rotation
+                pose = Received(at.x, at.y, yaw(q.x, q.y, q.z, q.w), stamp, now)
                 with self._lock:
                     # Of the poses since the last poll, the latest stamp wins. Not held to
                     # the poses before: a robot that restarts may start its clock again.

@@ -28,7 +28,6 @@ __all__ = [
     "cmd_vel_topic",
     "transform",
     "twist",
-    "yaw_of",
 ]
 
 #: The DDS topic of ROS 2's `/tf`.
@@ -138,8 +137,3 @@ def transform(
         child,
         Transform(Vector3(x, y, 0.0), Quaternion(0.0, 0.0, math.sin(half), math.cos(half))),
     )
-
-
-def yaw_of(q: Quaternion) -> float:
-    """The heading about z of a rotation (a planar robot's)."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))

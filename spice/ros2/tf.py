@@ -16,11 +16,10 @@ definitions of TFMessage and the types it is made of are Humble's own
 
 from __future__ import annotations
 
-import math
-import re
 import struct
 from typing import TYPE_CHECKING, Any
 
+from spice.floor.frames import base_robot, yaw
 from spice.ros2.types import defines_as_humble
 
 if TYPE_CHECKING:
@@ -42,7 +41,6 @@ _TF_TYPES = (
 )
 _U32 = struct.Struct("<I")
 _SEVEN = struct.Struct("<7d")
-_BASE = re.compile(r"^(?P<robot>.+?)[_/]base_link$")
 
 
 def standard_tf(store: Typestore) -> bool:
@@ -90,18 +88,6 @@ def from_message(message: Any) -> list[Transform]:
         t, q = ts.transform.translation, ts.transform.rotation
         out.append((ts.header.frame_id, ts.child_frame_id, t.x, t.y, t.z, q.x, q.y, q.z, q.w))
     return out
-
-
-def base_robot(frame: str) -> str | None:
-    """The robot a base frame belongs to: `polybot03_base_link`, `/polybot03/base_link` ->
-    `polybot03`; None for any other frame."""
-    match = _BASE.match(frame.lstrip("/"))
-    return None if match is None else match["robot"]
-
-
-def yaw(qx: float, qy: float, qz: float, qw: float) -> float:
-    """The rotation about z of a unit quaternion, radians in (-pi, pi]."""
-    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
 _Pose3 = tuple[float, float, float, float, float, float, float]

@@ -8,7 +8,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from rosbags.typesys import Stores, get_typestore
 
-from spice.robots.messages import TFMessage, Twist, base_link, transform, twist, yaw_of
+from spice.floor.frames import yaw
+from spice.robots.messages import TFMessage, Twist, base_link, transform, twist
 
 _STORE = get_typestore(Stores.ROS2_HUMBLE)
 _FINITE = st.floats(-1e6, 1e6, allow_nan=False)
@@ -48,5 +49,9 @@ def test_a_tf_message_is_tf2_msgs_tfmessage(
         assert (tf.transform.translation.x, tf.transform.translation.y) == (x, y)
     back = TFMessage.deserialize(ours)
     for tf, (_, _, _, theta) in zip(back.transforms, poses, strict=True):
-        assert math.isclose(math.remainder(yaw_of(tf.transform.rotation) - theta, 2 * math.pi),
+        assert math.isclose(math.remainder(yaw(*_xyzw(tf.transform.rotation)) - theta, 2 * math.pi),
                             0.0, abs_tol=1e-9)  # fmt: skip
+
+
+def _xyzw(q: object) -> tuple[float, float, float, float]:
+    return q.x, q.y, q.z, q.w  # type: ignore[attr-defined]
