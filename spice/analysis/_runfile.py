@@ -151,6 +151,7 @@ def _run_row(path: Path, meta: RunMetadata, started: RunStarted | None) -> dict[
         "origin": meta.run_origin(path),
         "inputs": None if meta.inputs is None else list(meta.inputs),
         "config": _json_text(text("config")),
+        "profile": _json_text(meta.profile_params),
         "created_at": _timestamp(meta.created_at),
     }
 

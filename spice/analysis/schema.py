@@ -124,6 +124,7 @@ RUNS_COLUMNS: tuple[tuple[str, str], ...] = (
     ("unreadable", "BIGINT NOT NULL"),  # messages that did not decode
     ("inputs", "VARCHAR[]"),  # sources whose events are the run's inputs
     ("config", "JSON"),
+    ("profile", "JSON"),  # the profile's name and every value (metadata `profile_params`)
     ("created_at", "TIMESTAMPTZ"),  # wall clock of the recording
     ("ingested_at", "TIMESTAMPTZ NOT NULL"),
 )
@@ -138,11 +139,11 @@ def runs_ddl() -> str:
 def upgrade_runs(con: Any) -> None:
     """Bring the `runs` table of a database made by an earlier version up to date.
 
-    Such a table has no `origin`: it is added, `real` for the runs that were
+    Such a table may have no `origin`: it is added, `real` for the runs that were
     imported (`imported_from` set) and `sim` for the others, as ingest would
     have written them. (Without NOT NULL: DuckDB cannot add the constraint to
     a table with keys in the transaction that filled the column; ingest always
-    writes it.)
+    writes it.) Nor `profile`: it is added, NULL (not known) for the runs already in.
     """
     columns = con.execute(
         "SELECT column_name FROM information_schema.columns "
@@ -151,6 +152,8 @@ def upgrade_runs(con: Any) -> None:
     if ("origin",) not in columns:
         con.execute("ALTER TABLE runs ADD COLUMN origin VARCHAR DEFAULT 'sim'")
         con.execute("UPDATE runs SET origin = 'real' WHERE imported_from IS NOT NULL")
+    if ("profile",) not in columns:
+        con.execute("ALTER TABLE runs ADD COLUMN profile JSON")
 
 
 def table_name(topic: str) -> str:

@@ -88,6 +88,9 @@ def protocol_blocks(report: dict[str, Any]) -> list[Block]:
     if example:
         out.append(Paragraph(f"To run one again: {example}"))
     out.append(_groups_table(report))
+    profiles = _profiles_table(p.get("profiles"))
+    if profiles is not None:
+        out.append(profiles)
     return out
 
 
@@ -137,6 +140,29 @@ def _example(report: dict[str, Any]) -> str:
             "FILE -o DIR makes the whole campaign from its file."
         )
     return ""
+
+
+def _profiles_table(profiles: dict[str, Any] | None) -> Table | None:
+    """Every value of each run profile the runs were made with (report.json's
+    `protocol.profiles`); None if no run recorded one."""
+    if not profiles or not profiles["made"]:
+        return None
+    made = profiles["made"]
+    keys = sorted({k for p in made for k in p["values"]})
+    rows = [[key, *(_value(p["values"].get(key)) for p in made)] for key in keys]
+    header = [["value", *(f"{p['name']} ({p['runs']} runs)" for p in made)]]
+    note = "Each run's log records its profile (spice/profiles.py documents each value)."
+    if profiles["unrecorded"]:
+        note += f" {profiles['unrecorded']} runs record none."
+    return Table("Table P.2: the run profiles", header, rows, note=note)
+
+
+def _value(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def _groups_table(report: dict[str, Any]) -> Table:

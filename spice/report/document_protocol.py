@@ -3,7 +3,8 @@
 Report 5.1.1 describes its protocol in words; SPICE's runs record theirs. Per
 run the database holds its `RunConfig` (`runs.config`, the same JSON as
 `RunStarted.config`), its seed, which sources were its inputs (`runs.inputs`),
-when each carrier was switched on (`CarrierJoined`), how the run ended
+the run profile it was made with (`runs.profile`, every value), when each
+carrier was switched on (`CarrierJoined`), how the run ended
 (`RunEnded.detail`), each rescue by the operator and each scheduled fault
 (`FaultInjected`), and the versions it was made with (`RunStarted.versions`).
 `read_setups` reads those; `protocol` folds them, with the run groups, the
@@ -53,6 +54,7 @@ _QUERIES = {
     "GROUP BY run_id",
     "inputs": "SELECT run_id, inputs FROM runs",
     "carriers": "SELECT run_id, carriers FROM runs",
+    "profile": "SELECT run_id, profile FROM runs",
 }
 
 
@@ -81,6 +83,8 @@ def read_setups(con: Any) -> dict[str, dict[str, Any]]:
                 setup["inputs"] = None if values[0] is None else list(values[0])
             elif fact == "carriers":
                 setup["carriers"] = None if values[0] is None else int(values[0])
+            elif fact == "profile":
+                setup["profile"] = None if values[0] is None else json.loads(values[0])
             else:
                 setup[fact] = values[0] if fact == "ended" else int(values[0])
     for setup in out.values():  # counts of events a run did not have are zeros, not unknowns
@@ -129,6 +133,7 @@ def protocol(data: Dataset) -> dict[str, Any]:
         "settings": _settings(data.runs),
         "start": _start(data.runs),
         "operator": _operator(data.runs),
+        "profiles": _profiles(data.runs),
         "inputs": sorted(
             {", ".join(r.setup["inputs"]) for r in data.runs if r.setup.get("inputs") is not None}
         ),
@@ -150,6 +155,30 @@ def _settings(runs: Sequence[Run]) -> dict[str, list[Any]]:
             if key != "seed" and not isinstance(value, dict | list):
                 values.setdefault(key, set()).add(value)
     return {k: sorted(v, key=level_key) for k, v in sorted(values.items())}
+
+
+def _profiles(runs: Sequence[Run]) -> dict[str, Any]:
+    """Each distinct run profile (its name and every value, by dotted key) and how many
+    runs it made; the runs whose log records none are counted apart."""
+    made: dict[str, dict[str, Any]] = {}
+    unrecorded = 0
+    for run in runs:
+        profile = run.setup.get("profile")
+        if not isinstance(profile, dict):
+            unrecorded += 1
+            continue
+        values = {
+            f"{section}.{key}": value
+            for section, table in sorted(profile.items())
+            if isinstance(table, dict)
+            for key, value in sorted(table.items())
+        }
+        name = str(profile.get("name", ""))
+        key = json.dumps([name, values], sort_keys=True)
+        entry = made.setdefault(key, {"name": name, "runs": 0, "values": values})
+        entry["runs"] += 1
+    listed = sorted(made.values(), key=lambda p: (p["name"], json.dumps(p["values"])))
+    return {"made": listed, "unrecorded": unrecorded}
 
 
 def _start(runs: Sequence[Run]) -> dict[str, Any]:

@@ -83,3 +83,21 @@ def test_a_database_of_an_earlier_version_gets_the_column(
     con.close()
     assert origins == [("lab-stap-3-s2-d240", "sim"), ("real-later", "real"), ("real-real", "real")]
     assert "origin" in dict(RUNS_COLUMNS)
+
+
+def test_a_database_of_an_earlier_version_gets_the_profile_column(
+    fixtures: Fixtures, tmp_path: Path
+) -> None:
+    db = tmp_path / "old.duckdb"
+    ingest_runs([fixtures.simulated[0]], db)
+    con = duckdb.connect(str(db))
+    con.execute("ALTER TABLE runs DROP COLUMN profile")  # as an ingest before it made it
+    con.close()
+    later = imported_log(tmp_path / "later.mcap", tasks=2)
+    report = ingest_runs([fixtures.simulated[0], later], db)
+    assert not report.failed and report.unchanged == 1 and len(report.added) == 1
+    con = duckdb.connect(str(db), read_only=True)
+    rows = con.execute("SELECT run_id, profile FROM runs ORDER BY run_id").fetchall()
+    con.close()
+    # Not known for the run already in; an imported run records no profile either.
+    assert rows == [("lab-stap-3-s2-d240", None), ("real-later", None)]

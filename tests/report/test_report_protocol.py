@@ -96,3 +96,33 @@ def test_the_command_it_gives_makes_the_same_run(
         assert main(["events", str(log)]) == 0
         events.append(capsys.readouterr().out)
     assert events[0] == events[1] and events[0].count("\n") > 100
+
+
+def test_the_run_profiles_are_listed_with_every_value(
+    report: dict[str, Any], campaign: Path, report_dir: Path
+) -> None:
+    from spice.log import LogReader
+
+    recorded = {}
+    for run_id, file, profile in query(
+        campaign / "runs.duckdb", "SELECT run_id, file, profile FROM runs"
+    ):
+        with LogReader(file) as log:
+            params = log.run_metadata().profile_params
+        assert params is not None and json.loads(profile) == json.loads(params)
+        recorded[run_id] = json.loads(params)
+    made = report["protocol"]["profiles"]["made"]
+    assert report["protocol"]["profiles"]["unrecorded"] == 0
+    assert sum(p["runs"] for p in made) == len(recorded)
+    for p in made:
+        same = [r for r in recorded.values() if r["name"] == p["name"]]
+        flat = {
+            f"{s}.{k}": v for s, t in same[0].items() if isinstance(t, dict) for k, v in t.items()
+        }
+        assert p["values"] == flat and len(flat) > 20
+    for text in (html_text(report_dir), pdf_text((report_dir / "report.pdf").read_bytes())):
+        flat_text = " ".join(text.split())
+        assert "Table P.2: the run profiles" in flat_text
+        assert (
+            "localisation.noise_m" in flat_text and "defects.stap_ready_at_queue_point" in flat_text
+        )
