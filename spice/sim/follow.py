@@ -71,7 +71,8 @@ def follow(
     """
     last = len(path) - 1
     gx, gy = path[last]
-    if math.hypot(gx - x, gy - y) <= params.goal_tolerance:
+    remaining = math.hypot(gx - x, gy - y)
+    if remaining <= params.goal_tolerance:
         if goal_theta is None:
             return 0.0, 0.0, last
         error = wrap_angle(goal_theta - theta)
@@ -84,7 +85,6 @@ def follow(
     omega = _clamp(2.0 * heading, params.omega_max)
     if abs(heading) > params.turn_in_place:
         return 0.0, omega, i
-    remaining = math.hypot(gx - x, gy - y)
     v = params.v_max * max(0.0, math.cos(heading)) * min(1.0, remaining / params.lookahead)
     return max(v, params.v_min), omega, i
 

@@ -192,7 +192,12 @@ class FpspTraffic(Traffic):
         if cached is not None and cached[0] is path and cached[1] is here:
             return cached[2]
         x, y = here
-        nearest = min(range(len(path)), key=lambda i: (path[i][0] - x) ** 2 + (path[i][1] - y) ** 2)
+        # The first point of least squared distance, as min() with a key would pick it.
+        nearest, best = 0, math.inf
+        for i, (px, py) in enumerate(path):
+            d = (px - x) ** 2 + (py - y) ** 2
+            if d < best:
+                nearest, best = i, d
         rest = path[nearest:]
         self._ahead[carrier] = (path, here, rest)
         return rest
@@ -210,11 +215,13 @@ class FpspTraffic(Traffic):
         reach = limit + 1e-6
         xs, ys = [px for px, _ in ahead], [py for _, py in ahead]
         x_lo, x_hi, y_lo, y_hi = min(xs) - reach, max(xs) + reach, min(ys) - reach, max(ys) + reach
+        near = limit * limit
         for other, (ox, oy) in self.xy.items():
             if other == carrier or not (x_lo <= ox <= x_hi and y_lo <= oy <= y_hi):
                 continue
-            if any((px - ox) ** 2 + (py - oy) ** 2 < limit * limit for px, py in ahead):
-                return True
+            for px, py in ahead:
+                if (px - ox) ** 2 + (py - oy) ** 2 < near:
+                    return True
         return False
 
     def _try(self, carrier: str, t_ns: int) -> list[Event]:
